@@ -1,0 +1,1 @@
+# bench: targets are added as the module grows

@@ -1,0 +1,1 @@
+# contact_nscd: targets are added as the module grows

@@ -1,0 +1,7 @@
+sortflow_module(core
+  SOURCES
+    case_schema.cpp case_file.cpp expression.cpp
+  DEPS
+    Eigen3::Eigen PkgConfig::TOMLPP PkgConfig::MUPARSER PkgConfig::HDF5 MPI::MPI_CXX gmsh::gmsh
+)
+target_compile_definitions(sortflow_core PUBLIC SORTFLOW_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,1 @@
+# coupling: targets are added as the module grows

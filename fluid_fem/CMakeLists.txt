@@ -1,0 +1,1 @@
+# fluid_fem: targets are added as the module grows

@@ -1,0 +1,1 @@
+# system tests: case smoke runs (label system)

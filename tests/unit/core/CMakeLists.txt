@@ -1,0 +1,1 @@
+sortflow_test(test_case_file LABEL unit SOURCES test_case_file.cpp DEPS sortflow_core)
