@@ -4,7 +4,7 @@
 // mesh, the grains and the coupling exchange one type.
 #pragma once
 
-#include <Eigen/Core>
+#include <Eigen/Dense>
 #include <cstdint>
 
 namespace sortflow {

@@ -1,1 +1,4 @@
 add_subdirectory(core)
+add_subdirectory(fluid_fem)
+add_subdirectory(contact_nscd)
+add_subdirectory(coupling)

@@ -1,1 +1,3 @@
-# verification tests (label verification)
+add_subdirectory(fluid_fem)
+add_subdirectory(contact_nscd)
+add_subdirectory(coupling)

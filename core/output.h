@@ -1,0 +1,111 @@
+// Results a user opens in ParaView or a spreadsheet.
+//
+// XdmfFieldWriter: fluid fields on the mesh, node-centred, as an HDF5 file plus an XDMF
+//   temporal collection (0-based connectivity, NumberOfElements always written). The
+//   mesh is written once; each output adds one group /step_NNNNNN with its fields.
+// XdmfPointWriter: grains as a Polyvertex point cloud in its own HDF5 + XDMF pair; the
+//   number of points may change from one output to the next.
+// Both rewrite the .xdmf atomically (write a temporary file, then rename) and flush the
+// HDF5 file after every output, so a killed run leaves a readable time series.
+//
+// CsvWriter: a CSV time series with a header line, flushed after each row.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/types.h"
+
+namespace sortflow {
+
+/// A named field to write: `n_components` values per node/point (1 scalar, 3 vector).
+struct FieldView {
+  std::string name;
+  int n_components = 1;
+  const double* data = nullptr;  ///< n_items * n_components values, item-major
+};
+
+class XdmfFieldWriter {
+ public:
+  /// Creates `dir/basename.h5` and `dir/basename.xdmf` (overwriting), writes the mesh.
+  XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename, const Mesh& mesh);
+  ~XdmfFieldWriter();
+  XdmfFieldWriter(const XdmfFieldWriter&) = delete;
+  XdmfFieldWriter& operator=(const XdmfFieldWriter&) = delete;
+
+  /// Append one time with nodal fields (each n_nodes * n_components values).
+  void write(double time, const std::vector<FieldView>& fields);
+  std::size_t n_outputs() const { return steps_.size(); }
+  std::filesystem::path xdmf_path() const { return xdmf_; }
+
+ private:
+  struct Step {
+    double time;
+    std::string group;
+    std::vector<std::pair<std::string, int>> fields;
+  };
+  void write_xdmf() const;
+  std::filesystem::path h5_, xdmf_;
+  long h5file_ = -1;
+  int dim_;
+  std::size_t n_nodes_, n_cells_;
+  std::vector<Step> steps_;
+};
+
+class XdmfPointWriter {
+ public:
+  XdmfPointWriter(const std::filesystem::path& dir, const std::string& basename);
+  ~XdmfPointWriter();
+  XdmfPointWriter(const XdmfPointWriter&) = delete;
+  XdmfPointWriter& operator=(const XdmfPointWriter&) = delete;
+
+  /// Append one time: `positions` (3 per point) and per-point fields; `ids` and other
+  /// integer data may be passed as doubles.
+  void write(double time, const std::vector<Vec3>& positions, const std::vector<FieldView>& fields);
+  std::size_t n_outputs() const { return steps_.size(); }
+  std::filesystem::path xdmf_path() const { return xdmf_; }
+
+ private:
+  struct Step {
+    double time;
+    std::string group;
+    std::size_t n_points;
+    std::vector<std::pair<std::string, int>> fields;
+  };
+  void write_xdmf() const;
+  std::filesystem::path h5_, xdmf_;
+  long h5file_ = -1;
+  std::vector<Step> steps_;
+};
+
+class CsvWriter {
+ public:
+  CsvWriter(const std::filesystem::path& path, const std::vector<std::string>& columns);
+  void row(const std::vector<double>& values);
+  const std::filesystem::path& path() const { return path_; }
+  std::size_t n_columns() const { return n_columns_; }
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream out_;
+  std::size_t n_columns_;
+};
+
+/// Schedules outputs by simulated time: due(t) is true once per interval.
+class OutputClock {
+ public:
+  explicit OutputClock(double interval, double start = 0.0) : interval_(interval), next_(start) {}
+  /// True if an output is due at time t (then the next one is scheduled).
+  bool due(double t, double tol = 1e-12);
+  double next() const { return next_; }
+
+ private:
+  double interval_, next_;
+};
+
+}  // namespace sortflow

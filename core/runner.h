@@ -1,0 +1,46 @@
+// Case runners: what `sortflow run` does for a given `case.kind` ("fluid", "grains",
+// "coupled", "jig", ...). Each module or case registers its runner once (one line in
+// app/registration.cpp); the core never names a case.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "core/case_file.h"
+#include "core/case_schema.h"
+#include "core/registry.h"
+
+namespace sortflow {
+
+/// What a runner gets besides the case.
+struct RunContext {
+  std::filesystem::path out_dir;  ///< the run's output folder (exists, case.resolved.toml in it)
+  bool smoke = false;             ///< --smoke: coarse mesh, few steps (ctest smoke runs)
+  bool quiet = false;             ///< no progress line
+  int log_every = 0;              ///< progress line every N steps when not on a terminal (0: case value)
+};
+
+struct CaseRunner {
+  std::string doc;  ///< one line for `sortflow --help`
+  /// Declare every key the runner reads (common keys are declared by declare_common_keys).
+  std::function<void(CaseSchema&)> declare;
+  /// Checks that need more than the schema (e.g. physical-group names against the mesh).
+  /// Throws InputError; runs before anything is computed, also for `sortflow check`.
+  std::function<void(const Case&)> check;
+  /// The run; throws RunError on divergence. Returns 0 on success.
+  std::function<int(const Case&, const RunContext&)> run;
+};
+
+/// The process-wide registry of case runners.
+Registry<CaseRunner>& case_runners();
+
+/// Keys every case has: [case] kind/name/seed, [output] dir/interval/log_every.
+void declare_common_keys(CaseSchema& schema, const std::vector<std::string>& kinds);
+
+/// Load a case file: parse, read case.kind, build that runner's schema, validate, and
+/// run the runner's extra checks. Throws InputError.
+Case load_case(const std::filesystem::path& file, const std::vector<Override>& overrides,
+               const CaseRunner** runner = nullptr);
+
+}  // namespace sortflow

@@ -1,0 +1,1 @@
+# verification tests of fluid_fem
