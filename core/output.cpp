@@ -1,0 +1,217 @@
+#include "core/output.h"
+
+#include <hdf5.h>
+
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+namespace sortflow {
+
+namespace {
+
+hid_t as_hid(long h) { return static_cast<hid_t>(h); }
+
+void check(herr_t status, const std::string& what) {
+  if (status < 0) throw std::runtime_error("HDF5 error: " + what);
+}
+
+long create_file(const std::filesystem::path& p) {
+  std::filesystem::create_directories(p.parent_path());
+  hid_t f = H5Fcreate(p.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw std::runtime_error("cannot create HDF5 file " + p.string());
+  return static_cast<long>(f);
+}
+
+void write_dataset(hid_t loc, const std::string& name, hid_t type, std::size_t rows, std::size_t cols,
+                   const void* data) {
+  hsize_t dims[2] = {rows, cols};
+  hid_t space = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
+  hid_t ds = H5Dcreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (ds < 0) throw std::runtime_error("HDF5: cannot create dataset " + name);
+  if (rows * cols > 0) check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
+  H5Dclose(ds);
+  H5Sclose(space);
+}
+
+std::string group_name(std::size_t i) {
+  std::ostringstream os;
+  os << "step_" << std::setw(6) << std::setfill('0') << i;
+  return os.str();
+}
+
+std::string dims(std::size_t rows, int cols) {
+  return cols == 1 ? std::to_string(rows) : std::to_string(rows) + " " + std::to_string(cols);
+}
+
+void write_atomically(const std::filesystem::path& p, const std::string& text) {
+  auto tmp = p;
+  tmp += ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  std::filesystem::rename(tmp, p);
+}
+
+std::string attribute(const std::string& h5name, const std::string& group, const std::string& name,
+                      int ncomp, std::size_t n) {
+  std::ostringstream os;
+  const char* type = ncomp == 1 ? "Scalar" : ncomp == 3 ? "Vector" : ncomp == 9 ? "Tensor" : "Matrix";
+  os << "        <Attribute Name=\"" << name << "\" AttributeType=\"" << type << "\" Center=\"Node\">\n"
+     << "          <DataItem Dimensions=\"" << dims(n, ncomp)
+     << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/" << group << "/"
+     << name << "</DataItem>\n"
+     << "        </Attribute>\n";
+  return os.str();
+}
+
+}  // namespace
+
+XdmfFieldWriter::XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename,
+                                 const Mesh& mesh)
+    : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")), dim_(mesh.dim()),
+      n_nodes_(mesh.n_nodes()), n_cells_(mesh.n_cells()) {
+  h5file_ = create_file(h5_);
+  hid_t g = H5Gcreate2(as_hid(h5file_), "mesh", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  std::vector<double> xyz(3 * n_nodes_);
+  for (std::size_t i = 0; i < n_nodes_; ++i)
+    for (int k = 0; k < 3; ++k) xyz[3 * i + k] = mesh.node(i)[k];
+  write_dataset(g, "geometry", H5T_NATIVE_DOUBLE, n_nodes_, 3, xyz.data());
+  write_dataset(g, "topology", H5T_NATIVE_INT32, n_cells_, dim_ + 1, mesh.cells().data());
+  H5Gclose(g);
+  check(H5Fflush(as_hid(h5file_), H5F_SCOPE_GLOBAL), "flush");
+  write_xdmf();
+}
+
+XdmfFieldWriter::~XdmfFieldWriter() {
+  if (h5file_ >= 0) H5Fclose(as_hid(h5file_));
+}
+
+void XdmfFieldWriter::write(double time, const std::vector<FieldView>& fields) {
+  Step s{time, group_name(steps_.size()), {}};
+  hid_t g = H5Gcreate2(as_hid(h5file_), s.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  for (const auto& f : fields) {
+    write_dataset(g, f.name, H5T_NATIVE_DOUBLE, n_nodes_, f.n_components, f.data);
+    s.fields.push_back({f.name, f.n_components});
+  }
+  H5Gclose(g);
+  check(H5Fflush(as_hid(h5file_), H5F_SCOPE_GLOBAL), "flush");
+  steps_.push_back(std::move(s));
+  write_xdmf();
+}
+
+void XdmfFieldWriter::write_xdmf() const {
+  const std::string h5name = h5_.filename().string();
+  std::ostringstream os;
+  os.precision(15);
+  os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
+     << "    <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& s : steps_) {
+    os << "      <Grid Name=\"" << s.group << "\" GridType=\"Uniform\">\n"
+       << "        <Time Value=\"" << s.time << "\"/>\n"
+       << "        <Topology TopologyType=\"" << (dim_ == 2 ? "Triangle" : "Tetrahedron")
+       << "\" NumberOfElements=\"" << n_cells_ << "\">\n"
+       << "          <DataItem Dimensions=\"" << dims(n_cells_, dim_ + 1)
+       << "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << h5name << ":/mesh/topology</DataItem>\n"
+       << "        </Topology>\n"
+       << "        <Geometry GeometryType=\"XYZ\">\n"
+       << "          <DataItem Dimensions=\"" << dims(n_nodes_, 3)
+       << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/mesh/geometry</DataItem>\n"
+       << "        </Geometry>\n";
+    for (const auto& [name, nc] : s.fields) os << attribute(h5name, s.group, name, nc, n_nodes_);
+    os << "      </Grid>\n";
+  }
+  os << "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  write_atomically(xdmf_, os.str());
+}
+
+XdmfPointWriter::XdmfPointWriter(const std::filesystem::path& dir, const std::string& basename)
+    : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")) {
+  h5file_ = create_file(h5_);
+  write_xdmf();
+}
+
+XdmfPointWriter::~XdmfPointWriter() {
+  if (h5file_ >= 0) H5Fclose(as_hid(h5file_));
+}
+
+void XdmfPointWriter::write(double time, const std::vector<Vec3>& positions,
+                            const std::vector<FieldView>& fields) {
+  Step s{time, group_name(steps_.size()), positions.size(), {}};
+  hid_t g = H5Gcreate2(as_hid(h5file_), s.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  std::vector<double> xyz(3 * positions.size());
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    for (int k = 0; k < 3; ++k) xyz[3 * i + k] = positions[i][k];
+  write_dataset(g, "position", H5T_NATIVE_DOUBLE, positions.size(), 3, xyz.data());
+  std::vector<std::int32_t> conn(positions.size());
+  for (std::size_t i = 0; i < conn.size(); ++i) conn[i] = static_cast<std::int32_t>(i);
+  write_dataset(g, "connectivity", H5T_NATIVE_INT32, conn.size(), 1, conn.data());
+  for (const auto& f : fields) {
+    write_dataset(g, f.name, H5T_NATIVE_DOUBLE, positions.size(), f.n_components, f.data);
+    s.fields.push_back({f.name, f.n_components});
+  }
+  H5Gclose(g);
+  check(H5Fflush(as_hid(h5file_), H5F_SCOPE_GLOBAL), "flush");
+  steps_.push_back(std::move(s));
+  write_xdmf();
+}
+
+void XdmfPointWriter::write_xdmf() const {
+  const std::string h5name = h5_.filename().string();
+  std::ostringstream os;
+  os.precision(15);
+  os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
+     << "    <Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& s : steps_) {
+    os << "      <Grid Name=\"" << s.group << "\" GridType=\"Uniform\">\n"
+       << "        <Time Value=\"" << s.time << "\"/>\n"
+       << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << s.n_points
+       << "\" NodesPerElement=\"1\">\n"
+       << "          <DataItem Dimensions=\"" << s.n_points
+       << "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << h5name << ":/" << s.group
+       << "/connectivity</DataItem>\n"
+       << "        </Topology>\n"
+       << "        <Geometry GeometryType=\"XYZ\">\n"
+       << "          <DataItem Dimensions=\"" << dims(s.n_points, 3)
+       << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/" << s.group
+       << "/position</DataItem>\n"
+       << "        </Geometry>\n";
+    for (const auto& [name, nc] : s.fields) os << attribute(h5name, s.group, name, nc, s.n_points);
+    os << "      </Grid>\n";
+  }
+  os << "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  write_atomically(xdmf_, os.str());
+}
+
+CsvWriter::CsvWriter(const std::filesystem::path& path, const std::vector<std::string>& columns)
+    : path_(path), n_columns_(columns.size()) {
+  if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+  out_.open(path);
+  if (!out_) throw std::runtime_error("cannot write " + path.string());
+  for (std::size_t i = 0; i < columns.size(); ++i) out_ << (i ? "," : "") << columns[i];
+  out_ << "\n";
+  out_.flush();
+  out_.precision(10);
+}
+
+void CsvWriter::row(const std::vector<double>& values) {
+  if (values.size() != n_columns_)
+    throw std::logic_error("CsvWriter " + path_.string() + ": row of " + std::to_string(values.size()) +
+                           " values for " + std::to_string(n_columns_) + " columns");
+  for (std::size_t i = 0; i < values.size(); ++i) out_ << (i ? "," : "") << values[i];
+  out_ << "\n";
+  out_.flush();
+}
+
+bool OutputClock::due(double t, double tol) {
+  if (t + tol * std::max(1.0, std::abs(t)) < next_) return false;
+  // Skip intervals already passed (a large step), keep the grid of output times.
+  while (next_ <= t + tol * std::max(1.0, std::abs(t))) next_ += interval_;
+  return true;
+}
+
+}  // namespace sortflow
