@@ -71,7 +71,12 @@ PointLocator::PointLocator(const Mesh& mesh, double tolerance)
   // Bins.
   lo_ = mesh.lower();
   Vec3 ext = mesh.upper() - mesh.lower();
-  double h = std::max(mean_h, 1e-300);
+  // Bins of about two cells across: each bin remembers one cell near its centre, from
+  // which a query walks (1-2 steps typically); the bin's overlap list is the fallback.
+  double box = 1.0;
+  for (int k = 0; k < d; ++k) box *= std::max(ext[k], 1e-300);
+  double h = std::max(2.0 * std::pow(box / std::max<std::size_t>(nc, 1), 1.0 / d), 1e-300);
+  (void)mean_h;
   inv_h_ = 1.0 / h;
   for (int k = 0; k < 3; ++k) n_[k] = k < d ? std::max(1, static_cast<int>(std::ceil(ext[k] * inv_h_))) : 1;
   const std::size_t nb = static_cast<std::size_t>(n_[0]) * n_[1] * n_[2];
@@ -113,6 +118,28 @@ PointLocator::PointLocator(const Mesh& mesh, double tolerance)
           }
     }
   }
+  build_representatives();
+}
+
+void PointLocator::build_representatives() {
+  const std::size_t nb = n_bins();
+  bin_rep_.assign(nb, -1);
+  for (std::size_t b = 0; b < nb; ++b) {
+    if (bin_offsets_[b] == bin_offsets_[b + 1]) continue;
+    int i = static_cast<int>(b % n_[0]), j = static_cast<int>((b / n_[0]) % n_[1]),
+        k = static_cast<int>(b / (static_cast<std::size_t>(n_[0]) * n_[1]));
+    Vec3 centre = lo_ + Vec3(i + 0.5, j + 0.5, k + 0.5) / inv_h_;
+    if (dim_ == 2) centre.z() = 0;
+    double best = -1e300;
+    for (Index q = bin_offsets_[b]; q < bin_offsets_[b + 1]; ++q) {
+      auto l = barycentric(bin_cells_[q], centre);
+      double m = *std::min_element(l.begin(), l.begin() + nv_);
+      if (m > best) {
+        best = m;
+        bin_rep_[b] = bin_cells_[q];
+      }
+    }
+  }
 }
 
 std::array<double, 4> PointLocator::barycentric(Index c, const Vec3& x) const {
@@ -148,6 +175,7 @@ PointLocation PointLocator::locate(const Vec3& x) const {
     b[k] = std::clamp(static_cast<int>(s), 0, n_[k] - 1);
   }
   std::size_t bin = b[0] + static_cast<std::size_t>(n_[0]) * (b[1] + static_cast<std::size_t>(n_[1]) * b[2]);
+  if (bin_rep_[bin] >= 0 && walk_from(bin_rep_[bin], x, out)) return out;
   for (Index k = bin_offsets_[bin]; k < bin_offsets_[bin + 1]; ++k) {
     Index c = bin_cells_[k];
     auto l = barycentric(c, x);
@@ -160,16 +188,25 @@ PointLocation PointLocator::locate(const Vec3& x) const {
   return out;
 }
 
-PointLocation PointLocator::walk(Index start, const Vec3& x) const {
-  Index c = start;
+bool PointLocator::walk_from(Index c, const Vec3& x, PointLocation& out) const {
   for (int step = 0; c >= 0 && step < 64; ++step) {
     auto l = barycentric(c, x);
     int worst = 0;
     for (int i = 1; i < nv_; ++i)
       if (l[i] < l[worst]) worst = i;
-    if (l[worst] >= -tol_) return PointLocation{c, l};
+    if (l[worst] >= -tol_) {
+      out.cell = c;
+      out.bary = l;
+      return true;
+    }
     c = neighbour(c, worst);
   }
+  return false;  // left the mesh (x outside, or a non-convex domain) or too many steps
+}
+
+PointLocation PointLocator::walk(Index start, const Vec3& x) const {
+  PointLocation out;
+  if (start >= 0 && walk_from(start, x, out)) return out;
   return locate(x);
 }
 

@@ -1,9 +1,10 @@
 // Point location in a simplex mesh: which cell contains x, and x's barycentric coordinates.
 //
 // Two queries:
-//  * locate(x): a uniform grid of bins over the mesh bounding box (bin edge ≈ the mean
-//    cell diameter); each bin lists the cells whose bounding box overlaps it. A query
-//    tests the few candidates of x's bin with the precomputed inverse Jacobians.
+//  * locate(x): a uniform grid of bins over the mesh bounding box (bin edge ≈ two cells);
+//    each bin remembers the cell nearest its centre, and a query walks from it (below);
+//    if the walk leaves the mesh (non-convex domains), the cells whose bounding box
+//    overlaps the bin are tested one by one with the precomputed inverse Jacobians.
 //  * walk(start, x): from a cell guess (a grain's cell at the previous step), step across
 //    the face with the most negative barycentric coordinate; falls back to locate() after
 //    a bounded number of steps. O(1) for points that moved little.
@@ -42,6 +43,8 @@ class PointLocator {
 
  private:
   bool inside(const std::array<double, 4>& l) const;
+  bool walk_from(Index start, const Vec3& x, PointLocation& out) const;
+  void build_representatives();
   const Mesh& mesh_;
   int dim_, nv_;
   double tol_;
@@ -51,7 +54,7 @@ class PointLocator {
   Vec3 lo_;
   std::array<int, 3> n_{1, 1, 1};
   double inv_h_ = 1.0;
-  std::vector<Index> bin_offsets_, bin_cells_;
+  std::vector<Index> bin_offsets_, bin_cells_, bin_rep_;
 };
 
 }  // namespace sortflow

@@ -69,3 +69,19 @@ TEST_CASE("cell neighbours are symmetric", "[locator]") {
     }
   CHECK(boundary_faces == 6 * 9 * 2);
 }
+
+TEST_CASE("locate on an unstructured gmsh mesh agrees with brute force", "[locator][gmsh]") {
+  const char* root = std::getenv("SORTFLOW_SOURCE_DIR");
+  Mesh m = load_mesh({std::string(root ? root : ".") + "/meshes/test_box.geo", {{"lc", 0.2}}, 1.0});
+  PointLocator loc(m);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.05, 1.05);
+  for (int q = 0; q < 3000; ++q) {
+    Vec3 x(u(rng), u(rng), u(rng));
+    auto p = loc.locate(x);
+    Index bf = brute_force(loc, m, x);
+    REQUIRE(p.found() == (bf >= 0));
+    if (p.found())
+      for (int i = 0; i < 4; ++i) CHECK(p.bary[i] >= -1e-10);
+  }
+}

@@ -1,0 +1,80 @@
+#include "app/commands.h"
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "core/input_error.h"
+#include "core/parallel.h"
+#include "core/runner.h"
+
+namespace sortflow {
+
+namespace {
+
+int report_input_error(const InputError& e) {
+  if (mpi_rank() == 0)
+    for (const auto& m : e.messages()) std::fprintf(stderr, "error: %s\n", m.c_str());
+  return 2;
+}
+
+std::vector<Override> overrides(const RunOptions& o) {
+  std::vector<Override> out;
+  for (const auto& s : o.sets) out.push_back(parse_override(s));
+  return out;
+}
+
+}  // namespace
+
+int command_check(const RunOptions& o, bool print_keys) {
+  try {
+    const CaseRunner* runner = nullptr;
+    Case c = load_case(o.case_file, overrides(o), &runner);
+    if (print_keys) {
+      CaseSchema schema;
+      declare_common_keys(schema, case_runners().names());
+      if (runner->declare) runner->declare(schema);
+      std::cout << schema.reference();
+    } else {
+      std::cout << c.resolved_toml();
+      std::fprintf(stderr, "%s: ok (case kind \"%s\")\n", o.case_file.c_str(), c.string("case.kind").c_str());
+    }
+    return 0;
+  } catch (const InputError& e) {
+    return report_input_error(e);
+  }
+}
+
+int command_run(const RunOptions& o) {
+  const CaseRunner* runner = nullptr;
+  std::filesystem::path out;
+  try {
+    Case c = load_case(o.case_file, overrides(o), &runner);
+    out = !o.out_dir.empty()                     ? std::filesystem::path(o.out_dir)
+          : !c.string("output.dir").empty() ? std::filesystem::path(c.string("output.dir"))
+                                                 : std::filesystem::path("runs") / c.string("case.name");
+    if (mpi_rank() == 0) {
+      std::filesystem::create_directories(out);
+      std::ofstream(out / "case.resolved.toml") << c.resolved_toml();
+      std::printf("sortflow %s: running %s (kind \"%s\") into %s\n", SORTFLOW_VERSION, o.case_file.c_str(),
+                  c.string("case.kind").c_str(), out.c_str());
+    }
+    RunContext ctx;
+    ctx.out_dir = out;
+    ctx.smoke = o.smoke;
+    ctx.quiet = o.quiet;
+    int rc = runner->run(c, ctx);
+    if (mpi_rank() == 0 && rc == 0) std::printf("results in %s\n", std::filesystem::absolute(out).c_str());
+    return rc;
+  } catch (const InputError& e) {
+    return report_input_error(e);
+  } catch (const RunError& e) {
+    std::fprintf(stderr, "run failed: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "run failed: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace sortflow

@@ -1,0 +1,21 @@
+// The `sortflow` subcommands, as plain functions returning the process exit code:
+// 0 ok, 1 the run failed, 2 bad input.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace sortflow {
+
+struct RunOptions {
+  std::string case_file;
+  std::vector<std::string> sets;  ///< "key=value" overrides
+  std::string out_dir;            ///< empty: output.dir or runs/<case.name>
+  bool smoke = false;
+  bool quiet = false;
+};
+
+int command_run(const RunOptions& o);
+int command_check(const RunOptions& o, bool print_keys);
+
+}  // namespace sortflow

@@ -1,0 +1,56 @@
+// sortflow: the command-line entry point (thin: parsing and dispatch only).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+
+#include "app/commands.h"
+#include "app/registration.h"
+#include "core/parallel.h"
+#include "core/runner.h"
+
+int main(int argc, char** argv) {
+  sortflow::MpiSession mpi(&argc, &argv);
+  sortflow::register_all_cases();
+
+  CLI::App app{"sortflow " SORTFLOW_VERSION
+               " - simulation of grain sorting in fluids (water jigs, optical belt sorters)"};
+  app.set_version_flag("--version", std::string("sortflow ") + SORTFLOW_VERSION);
+  std::string kinds;
+  for (const auto& k : sortflow::case_runners().names())
+    kinds += "  " + k + ": " + sortflow::case_runners().get(k).doc + "\n";
+  app.footer(
+      "Examples:\n"
+      "  sortflow run cases/examples/channel2d.toml\n"
+      "  sortflow run cases/examples/channel2d.toml --set fluid.viscosity=2e-3 --out runs/nu2\n"
+      "  sortflow run CASE.toml --smoke            (coarse and short: a quick check)\n"
+      "  sortflow check CASE.toml                  (validate, print the resolved case)\n"
+      "  sortflow check CASE.toml --keys           (every key the case kind accepts)\n"
+      "Exit codes: 0 ok, 1 run failed, 2 bad input.\n"
+      "Case kinds:\n" +
+      kinds);
+  app.require_subcommand(1);
+
+  sortflow::RunOptions opt;
+  bool keys = false;
+  auto* run = app.add_subcommand("run", "run a case file");
+  run->add_option("case", opt.case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  run->add_option("--set", opt.sets, "override a case key: --set a.b.c=value (repeatable)");
+  run->add_option("--out", opt.out_dir, "output folder (default: output.dir or runs/<case.name>)");
+  run->add_flag("--smoke", opt.smoke, "coarse mesh and few steps: a quick end-to-end check");
+  run->add_flag("--quiet", opt.quiet, "no progress output");
+
+  auto* check = app.add_subcommand("check", "validate a case file and print it with every default filled");
+  check->add_option("case", opt.case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  check->add_option("--set", opt.sets, "override a case key: --set a.b.c=value (repeatable)");
+  check->add_flag("--keys", keys, "print the reference of every accepted key instead");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  if (run->parsed()) return sortflow::command_run(opt);
+  if (check->parsed()) return sortflow::command_check(opt, keys);
+  return 2;
+}
