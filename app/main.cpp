@@ -2,9 +2,11 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <filesystem>
 
 #include "app/commands.h"
 #include "app/registration.h"
+#include "app/sweep.h"
 #include "core/parallel.h"
 #include "core/runner.h"
 
@@ -25,6 +27,7 @@ int main(int argc, char** argv) {
       "  sortflow run CASE.toml --smoke            (coarse and short: a quick check)\n"
       "  sortflow check CASE.toml                  (validate, print the resolved case)\n"
       "  sortflow check CASE.toml --keys           (every key the case kind accepts)\n"
+      "  sortflow sweep CASE.toml --vary boundary.walls.penalty=1,600 --seeds 2 --jobs 2\n"
       "Exit codes: 0 ok, 1 run failed, 2 bad input.\n"
       "Case kinds:\n" +
       kinds);
@@ -44,6 +47,18 @@ int main(int argc, char** argv) {
   check->add_option("--set", opt.sets, "override a case key: --set a.b.c=value (repeatable)");
   check->add_flag("--keys", keys, "print the reference of every accepted key instead");
 
+  sortflow::SweepOptions sw;
+  auto* sweep = app.add_subcommand("sweep", "run variants of a case (a grid of values, seeds), K at a time");
+  sweep->add_option("case", sw.case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);
+  sweep->add_option("--vary", sw.vary, "key=v1,v2,... (repeatable: the grid is the product)");
+  sweep->add_option("--table", sw.table, "CSV of variants: header = keys, one row per variant")
+      ->check(CLI::ExistingFile);
+  sweep->add_option("--set", sw.sets, "a fixed override for every variant (repeatable)");
+  sweep->add_option("--seeds", sw.seeds, "deposits per variant: case.seed = seed, seed+1, ...")->check(CLI::PositiveNumber);
+  sweep->add_option("--jobs", sw.jobs, "variants run at the same time")->check(CLI::PositiveNumber);
+  sweep->add_option("--out", sw.out_dir, "sweep folder (default runs/<case.name>-sweep)");
+  sweep->add_flag("--smoke", sw.smoke, "run every variant as a smoke run");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -52,5 +67,9 @@ int main(int argc, char** argv) {
   }
   if (run->parsed()) return sortflow::command_run(opt);
   if (check->parsed()) return sortflow::command_check(opt, keys);
+  if (sweep->parsed()) {
+    sw.exe = std::filesystem::read_symlink("/proc/self/exe").string();
+    return sortflow::command_sweep(sw);
+  }
   return 2;
 }

@@ -52,6 +52,10 @@ int mpi_size() {
   return s;
 }
 
+void mpi_barrier() {
+  if (mpi_initialized()) MPI_Barrier(MPI_COMM_WORLD);
+}
+
 void at_finalize(std::function<void()> f) { finalizers().push_back(std::move(f)); }
 
 void run_finalizers() {

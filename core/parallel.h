@@ -21,6 +21,8 @@ class MpiSession {
 int mpi_rank();
 int mpi_size();
 bool mpi_initialized();
+/// MPI_Barrier on MPI_COMM_WORLD (no-op without MPI).
+void mpi_barrier();
 /// Run `f` at shut-down, before MPI_Finalize (last registered first).
 void at_finalize(std::function<void()> f);
 /// Run and clear the registered shut-down functions (called by ~MpiSession; idempotent).
