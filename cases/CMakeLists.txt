@@ -1,1 +1,1 @@
-# cases: targets are added as the module grows
+add_subdirectory(jig)

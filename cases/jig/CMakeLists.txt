@@ -1,0 +1,1 @@
+sortflow_module(jig SOURCES jig_metrics.cpp DEPS sortflow_core)
