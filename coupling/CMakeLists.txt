@@ -1,1 +1,3 @@
-# coupling: targets are added as the module grows
+sortflow_module(coupling
+  SOURCES drag_law.cpp porosity_projection.cpp
+  DEPS sortflow_core)

@@ -1,1 +1,2 @@
-# unit tests of coupling
+sortflow_test(test_drag_law LABEL unit SOURCES test_drag_law.cpp DEPS sortflow_coupling)
+sortflow_test(test_porosity LABEL unit SOURCES test_porosity.cpp DEPS sortflow_coupling)
