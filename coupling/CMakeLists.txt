@@ -1,3 +1,3 @@
 sortflow_module(coupling
-  SOURCES drag_law.cpp porosity_projection.cpp
-  DEPS sortflow_core)
+  SOURCES drag_law.cpp porosity_projection.cpp coupled_solver.cpp
+  DEPS sortflow_core sortflow_fluid_fem sortflow_contact_nscd)
