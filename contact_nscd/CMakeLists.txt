@@ -1,1 +1,8 @@
-# contact_nscd: targets are added as the module grows
+# contact_nscd: rigid grains, obstacles, contact detection and the queue-based NSCD solver.
+sortflow_module(contact_nscd
+  SOURCES
+    contact_law.cpp grains.cpp kinematic_driver.cpp obstacles.cpp contact_detection.cpp
+    queue_solver.cpp grain_system.cpp grain_fill.cpp
+  DEPS
+    sortflow_core OpenMP::OpenMP_CXX
+)

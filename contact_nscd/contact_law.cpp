@@ -101,6 +101,12 @@ void ContactLawTable::set(const std::string& a, const std::string& b, const std:
   set(index(a), index(b), contact_laws().get(law)(p));
 }
 
+void ContactLawTable::set_default(const PairLaw& law) {
+  default_ = law;
+  for (std::size_t k = 0; k < table_.size(); ++k)
+    if (!set_[k]) table_[k] = law;
+}
+
 void ContactLawTable::set(int a, int b, const PairLaw& law) {
   int n = n_materials();
   table_[a * n + b] = table_[b * n + a] = law;

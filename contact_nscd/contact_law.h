@@ -67,7 +67,7 @@ class ContactLawTable {
            const LawParameters& p);
   void set(int a, int b, const PairLaw& law);
   /// Use this law for every pair not set explicitly.
-  void set_default(const PairLaw& law) { default_ = law; }
+  void set_default(const PairLaw& law);
   const PairLaw& law(int a, int b) const { return table_[a * n_materials() + b]; }
 
  private:

@@ -60,20 +60,22 @@ void CoupledSolver::compute_drag_field(double dt) {
   const Index n = g.size();
   gamma_eff_.assign(n, 0.0);
   v_pred_.assign(n, Vec3::Zero());
+  const bool fixed = settings_.fixed_grains;
   for (Index p = 0; p < n; ++p) {
-    v_pred_[p] = g.v[p] + dt * settings_.gravity;
+    const double inv_mass = fixed ? 0.0 : g.inv_mass[p];  // a fixed grain: m → ∞
+    v_pred_[p] = fixed ? g.v[p] : Vec3(g.v[p] + dt * settings_.gravity);
     if (!loc[p].found()) continue;
     fluid::PointSample s = fluid_.sample(loc[p].cell, loc[p].bary);
     const double V = grain_volume(p);
-    v_pred_[p] += dt * (-V * s.grad_p) * g.inv_mass[p];
+    v_pred_[p] += dt * (-V * s.grad_p) * inv_mass;
     const double phi = std::max(s.phi, settings_.porosity_floor);
     // γ at the end-of-step slip w̃/(1 + γΔt/m) (the implicit grain velocity), by a short
     // fixed-point iteration: evaluating it at the drag-free slip w̃ would bias terminal
     // velocities by O(Δt) for Reynolds-dependent laws.
     const double slip_free = (s.u / phi - v_pred_[p]).norm();
     double gamma = drag_gamma(p, slip_free, phi);
-    for (int it = 0; it < 4; ++it) gamma = drag_gamma(p, slip_free / (1.0 + gamma * dt * g.inv_mass[p]), phi);
-    gamma_eff_[p] = gamma / (1.0 + gamma * dt * g.inv_mass[p]);
+    for (int it = 0; it < 4; ++it) gamma = drag_gamma(p, slip_free / (1.0 + gamma * dt * inv_mass), phi);
+    gamma_eff_[p] = gamma / (1.0 + gamma * dt * inv_mass);
   }
   if (!settings_.two_way) return;
   std::vector<Vec3> gv(n);
@@ -113,7 +115,8 @@ void CoupledSolver::compute_grain_forces(double dt, CoupledReport& report) {
       fluid::PointSample s = fluid_.sample(loc[p].cell, loc[p].bary);
       const double V = grain_volume(p);
       const Vec3 f_press = -V * s.grad_p;
-      const Vec3 v_tilde = g.v[p] + dt * (settings_.gravity + f_press * g.inv_mass[p]);
+      const Vec3 v_tilde =
+          settings_.fixed_grains ? g.v[p] : Vec3(g.v[p] + dt * (settings_.gravity + f_press * g.inv_mass[p]));
       const double phi = std::max(s.phi, settings_.porosity_floor);
       const Vec3 w = s.u / phi - v_tilde;
       drag_force_[p] = gamma_eff_[p] * w;
@@ -166,7 +169,7 @@ CoupledReport CoupledSolver::step(double dt) {
   compute_drag_field(dt);
   solve_fluid(dt, report);
   compute_grain_forces(dt, report);
-  advance_grains(dt, report);
+  if (!settings_.fixed_grains) advance_grains(dt, report);
   time_ += dt;
   ++n_steps_;
   report.n_clamped = projection_.n_clamped();

@@ -18,8 +18,11 @@
 //   naming the step, the time and the cause.
 // In 2D the grains are disks of area π r² with mass per unit thickness; the drag law's
 // sphere coefficient is scaled by (π r²)/(4/3 π r³) so a disk settles like the sphere.
+// With fixed_grains (a fixed packed bed) the grains feel the fluid but are not advanced:
+// step 5 is skipped and the drag uses m → ∞ (γ̃ = γ, ṽ = v).
 // The one-way mode (two_way = false) skips 1–3: the fluid is given (OneWayField or a fluid
-// solved without grains) and the grains only feel it.
+// solved without grains) and the grains only feel it; OneWayCoupling (one_way_field.h) is
+// the companion that drives grains in a loaded, replicated, scheduled OneWayField.
 #pragma once
 
 #include <memory>
@@ -48,6 +51,10 @@ struct CouplingSettings {
   bool sphere_equivalent = false; ///< 2D: convert the solid fraction of disks to spheres
   Vec3 gravity = Vec3(0, -9.81, 0);
   bool two_way = true;
+  /// Grains held in place (a fixed packed bed): forces are computed as for m → ∞ (no
+  /// implicit-drag reduction, predicted velocity = current velocity) and the grain step is
+  /// skipped. Default false.
+  bool fixed_grains = false;
 };
 
 struct CoupledReport {

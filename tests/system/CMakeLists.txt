@@ -2,3 +2,11 @@
 add_test(NAME system_cli COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR})
 set_tests_properties(system_cli PROPERTIES LABELS system TIMEOUT 600)
+# coupled runner smoke runs (the real example case files, coarse mesh, 5 steps)
+foreach(example sedimentation fluidised_bed)
+  add_test(NAME system_smoke_${example}
+           COMMAND $<TARGET_FILE:sortflow> run ${PROJECT_SOURCE_DIR}/cases/examples/${example}.toml --smoke --quiet
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/smoke_${example})
+  set_tests_properties(system_smoke_${example} PROPERTIES LABELS system TIMEOUT 600
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endforeach()

@@ -1,1 +1,3 @@
 # unit tests of contact_nscd
+sortflow_test(test_contact_nscd_units LABEL unit SOURCES test_contact_nscd_units.cpp
+  DEPS sortflow_contact_nscd)

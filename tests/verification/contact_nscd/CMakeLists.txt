@@ -1,1 +1,5 @@
-# verification tests of contact_nscd
+# verification tests of contact_nscd (closed forms, brute force, physics of piles and belts)
+foreach(t incline rolling impacts friction_cone pile drivers)
+  sortflow_test(test_contact_${t} LABEL verification SOURCES test_contact_${t}.cpp
+    DEPS sortflow_contact_nscd)
+endforeach()

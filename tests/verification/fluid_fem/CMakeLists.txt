@@ -1,1 +1,17 @@
-# verification tests of fluid_fem
+# verification tests of fluid_fem (each prints its numbers)
+sortflow_test(test_fluid_mms LABEL verification SOURCES test_fluid_mms.cpp DEPS sortflow_fluid_fem
+  ARGS "[mms2d]")
+add_test(NAME test_fluid_mms_3d COMMAND test_fluid_mms "[mms3d]" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(test_fluid_mms_3d PROPERTIES LABELS verification TIMEOUT 300)
+sortflow_test(test_fluid_taylor LABEL verification SOURCES test_fluid_taylor.cpp DEPS sortflow_fluid_fem)
+sortflow_test(test_fluid_flows LABEL verification SOURCES test_fluid_flows.cpp DEPS sortflow_fluid_fem)
+sortflow_test(test_fluid_mass LABEL verification SOURCES test_fluid_mass.cpp DEPS sortflow_fluid_fem)
+
+# 1 vs 2 MPI ranks: the executable runs under mpirun (the plain registration is removed)
+add_executable(test_fluid_mpi test_fluid_mpi.cpp)
+target_link_libraries(test_fluid_mpi PRIVATE sortflow_fluid_fem sortflow_test_main)
+add_test(NAME test_fluid_mpi
+  COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:test_fluid_mpi>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(test_fluid_mpi PROPERTIES LABELS verification TIMEOUT 300
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")

@@ -1,0 +1,161 @@
+// bench_contact_pile: deposition and settled pile of rigid spheres with the queue NSCD solver
+// (issue 4). 22,000 spheres d = 10 mm, 2500 kg/m^3, closed-bottom box 0.33 x 0.33 m base,
+// μ = 0.5 everywhere, inelastic, dt = 1e-3 s; loose lattice (spacing 1.05 d, jitter, seed 1),
+// settle `--settle` s, then time `--time` s of the settled pile.
+// Prints a table per phase and the line
+//   RESULT contact_pile grains=… contacts=… steps=… ns_per_contact_update=…
+//          wall_s_per_sim_s=… pops_per_contact=…
+// (the figures of the timed, settled phase; ns_per_contact_update = solver wall time per local
+// solve, the pops; ns/pop_all in the table = all the step's work per pop). Options: --grains N
+// --settle T --time T
+// --tol m --threads n --solver queue|gauss_seidel.
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "contact_nscd/grain_fill.h"
+#include "contact_nscd/grain_system.h"
+
+using namespace sortflow;
+using namespace sortflow::nscd;
+
+namespace {
+
+struct Phase {
+  long steps = 0, pops = 0, row_solves = 0, contacts = 0, rows = 0, warnings = 0, rebuilds = 0;
+  double wall = 0, sim = 0, max_pen = 0;
+  double t_detect = 0, t_rows = 0, t_solve = 0, t_integrate = 0;
+};
+
+Phase run(GrainSystem& sys, double dt, double duration, bool verbose) {
+  Phase ph;
+  const Vec3 g(0, -9.81, 0);
+  const long n_steps = std::lround(duration / dt);
+  auto t0 = std::chrono::steady_clock::now();
+  for (long k = 0; k < n_steps; ++k) {
+    Grains& gr = sys.grains();
+    for (Index i = 0; i < gr.size(); ++i) gr.force[i] = gr.mass[i] * g;
+    sys.step(dt);
+    const auto& d = sys.diagnostics();
+    ph.pops += d.pops;
+    ph.row_solves += static_cast<long>(d.n_candidates) * d.n_substeps;
+    ph.contacts = d.n_contacts;
+    ph.rows = d.n_candidates;
+    ph.warnings += d.n_warnings;
+    ph.rebuilds += d.n_rebuilds;
+    ph.max_pen = std::max(ph.max_pen, d.max_interpenetration);
+    ph.t_detect += d.time_detection;
+    ph.t_rows += d.time_rows;
+    ph.t_solve += d.time_solve;
+    ph.t_integrate += d.time_integrate;
+    if (verbose && (k + 1) % 100 == 0)
+      std::printf(
+          "  t %6.3f  contacts %7d  rows %7d  sub %d  pops/contact %7.2f  pen %.2e  KE %.3e\n",
+          sys.time(), d.n_contacts, d.n_candidates, d.n_substeps, d.pops_per_contact,
+          d.max_interpenetration, sys.grains().kinetic_energy());
+  }
+  ph.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ph.steps = n_steps;
+  ph.sim = duration;
+  return ph;
+}
+
+void print(const char* name, const Phase& p) {
+  std::printf("%-10s %7ld %9.3f %10.3f %9ld %9ld %10.2f %10.1f %10.1f %6ld %8ld %10.2e\n", name,
+              p.steps, p.wall, p.wall / p.sim, p.contacts, p.rows,
+              static_cast<double>(p.pops) / std::max(1L, p.row_solves),
+              1e9 * p.t_solve / std::max(1L, p.pops), 1e9 * p.wall / std::max(1L, p.pops),
+              p.warnings, p.rebuilds, p.max_pen);
+}
+
+void print_phases(const char* name, const Phase& p) {
+  std::printf(
+      "%-10s detection %6.1f %%  rows+free velocity %6.1f %%  solve %6.1f %%  "
+      "integrate+diagnostics %6.1f %%  (of %.3f s)\n",
+      name, 100 * p.t_detect / p.wall, 100 * p.t_rows / p.wall, 100 * p.t_solve / p.wall,
+      100 * p.t_integrate / p.wall, p.wall);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  long n_grains = 22000;
+  double settle = 1.0, timed = 0.5, tol = 1e-6;
+  int threads = 0;
+  std::string solver = "queue";
+  bool verbose = false;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    auto next = [&] { return i + 1 < argc ? argv[++i] : (std::exit(2), argv[0]); };
+    if (a == "--grains")
+      n_grains = std::atol(next());
+    else if (a == "--settle")
+      settle = std::atof(next());
+    else if (a == "--time")
+      timed = std::atof(next());
+    else if (a == "--tol")
+      tol = std::atof(next());
+    else if (a == "--threads")
+      threads = std::atoi(next());
+    else if (a == "--solver")
+      solver = next();
+    else if (a == "--verbose")
+      verbose = true;
+    else {
+      std::fprintf(stderr,
+                   "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
+                   "[--tol m] [--threads n] [--solver queue|gauss_seidel] [--verbose]\n");
+      return 2;
+    }
+  }
+  NscdSettings s;
+  s.tol = tol;
+  s.solver = solver;
+  s.n_threads = threads;
+  if (threads > 0) omp_set_num_threads(threads);
+  GrainSystem sys(3, s);
+  int glass = sys.laws().add_material({"glass", 2500});
+  int wall = sys.laws().add_material({"wall", 0});
+  sys.laws().set_default(PairLaw{0.0, 0.5, 0.0});
+  (void)glass;
+  const double L = 0.33, d = 0.01;
+  Vec3 lo(0, 0, 0), hi(L, 10.0, L);
+  sys.obstacles().add_box_container(lo, hi, {"-x", "+x", "-y", "-z", "+z"},
+                                    sys.obstacles().add_group("box", wall));
+  FillSpec f;
+  f.lo = lo;
+  f.hi = hi;
+  f.r_min = f.r_max = 0.5 * d;
+  f.spacing = 1.05 * d;
+  f.jitter = 0.2 * (f.spacing - d);
+  f.n_max = n_grains;
+  f.seed = 1;
+  FilledGrains fg = lattice_fill(f);
+  for (std::size_t i = 0; i < fg.x.size(); ++i)
+    sys.grains().add(fg.x[i], fg.radius[i], 2500, glass);
+  const double dt = 1e-3;
+  std::printf(
+      "bench_contact_pile: %d grains, box %.2f x %.2f m, dt %.0e s, tol %.1e m, solver %s, "
+      "%d threads\n",
+      sys.grains().size(), L, L, dt, tol, solver.c_str(), omp_get_max_threads());
+  Phase a = run(sys, dt, settle, verbose);
+  Phase b = run(sys, dt, timed, verbose);
+  std::printf("\n%-10s %7s %9s %10s %9s %9s %10s %10s %10s %6s %8s %10s\n", "phase", "steps",
+              "wall_s", "wall/sim", "contacts", "rows", "pops/row", "ns/pop", "ns/pop_all", "warn",
+              "rebuild", "max_pen");
+  print("settling", a);
+  print("settled", b);
+  std::printf("\n");
+  print_phases("settling", a);
+  print_phases("settled", b);
+  std::printf(
+      "\nRESULT contact_pile grains=%d contacts=%ld steps=%ld ns_per_contact_update=%.1f "
+      "wall_s_per_sim_s=%.3f pops_per_contact=%.2f\n",
+      sys.grains().size(), b.contacts, b.steps, 1e9 * b.t_solve / std::max(1L, b.pops),
+      b.wall / b.sim, static_cast<double>(b.pops) / std::max(1L, b.row_solves));
+  return 0;
+}

@@ -1,0 +1,145 @@
+// bench_fluid_step: time steps of the stabilised P1–P1 VANS solver (issue 3) on the jig tank.
+// Box 0.33 x 0.35 x 0.33 m (y vertical, meshes/jig_tank.geo), tetrahedra of size `--size`
+// (0.015 m), water (ρ = 1000, μ = 1e-3, g = −9.81 e_y), bottom inflow 0.28 m/s, side walls
+// Nitsche C = 1000, pressure top, Δt = 1e-3 s, backward Euler, 2 warm-up steps then 20 timed.
+// Prints the mesh size, a per-step table, medians, and the line
+//   RESULT fluid_step nodes=… tets=… dofs=… assembly_ns_per_tet=… solve_s_per_step=… step_s=…
+// assembly_ns_per_tet: one Jacobian + residual assembly including the insertion into the
+// PETSc matrix, per tetrahedron (median over the timed steps). Options: --size h,
+// --steps n, --warmup n, --newton one_step|converged (default one_step: one linearised
+// solve per step, MigFlow's default), and any -fluid_* PETSc option.
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+#include "core/parallel.h"
+#include "fluid_fem/fluid_solver.h"
+#include "fluid_fem/petsc_system.h"
+
+using namespace sortflow;
+using namespace sortflow::fluid;
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/// Current resident set size in bytes (/proc/self/statm).
+double rss_bytes() {
+  long pages = 0, resident = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return static_cast<double>(resident) * 4096.0;
+}
+
+Expression constant(const std::string& text) {
+  return Expression(text, "bench", SourcePos{"bench", 0});
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  MpiSession mpi(&argc, &argv);
+  double size = 0.015;
+  int steps = 20, warmup = 2;
+  bool one_step = true;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--size") && i + 1 < argc)
+      size = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
+      steps = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--warmup") && i + 1 < argc)
+      warmup = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--newton") && i + 1 < argc)
+      one_step = std::strcmp(argv[++i], "converged") != 0;
+  }
+  ensure_petsc_initialized(&argc, &argv);
+  const bool root = mpi_rank() == 0;
+
+  auto t0 = std::chrono::steady_clock::now();
+  MeshSource src;
+  src.file = std::string(SORTFLOW_SOURCE_DIR) + "/meshes/jig_tank.geo";
+  src.parameters = {{"lc", size}};
+  const Mesh mesh = load_mesh(src);
+  const double t_mesh =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double rss_mesh = rss_bytes();
+
+  FluidProblem pb;
+  pb.properties.density = 1000.0;
+  pb.properties.viscosity = 1e-3;
+  pb.properties.gravity = Vec3(0, -9.81, 0);
+  pb.newton.one_step = one_step;
+  BoundaryCondition bottom, top, walls;
+  bottom.group = "bottom";
+  bottom.kind = BoundaryKind::inflow;
+  bottom.normal_velocity = constant("0.28");
+  top.group = "top";
+  top.kind = BoundaryKind::pressure;
+  top.pressure = constant("0");
+  walls.group = "walls";
+  walls.kind = BoundaryKind::wall;
+  walls.penalty = 1000.0;
+  pb.boundaries = {bottom, top, walls};
+  t0 = std::chrono::steady_clock::now();
+  FluidSolver fluid(mesh, pb);
+  const double t_setup =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const long nodes = static_cast<long>(mesh.n_nodes()), tets = static_cast<long>(mesh.n_cells());
+  if (root) {
+    std::printf("bench_fluid_step: jig tank 0.33 x 0.35 x 0.33 m, size %.4g m, %d ranks\n", size,
+                mpi_size());
+    std::printf(
+        "  nodes %ld  tets %ld  dofs %ld  mesh %.2f s  setup %.2f s  solver %s  newton %s\n", nodes,
+        tets, fluid.n_dofs(), t_mesh, t_setup, fluid.solver_description().c_str(),
+        one_step ? "one_step" : "converged");
+    std::printf("  %5s %10s %10s %10s %8s %8s %11s\n", "step", "step_s", "assembly_s", "solve_s",
+                "newton", "ksp", "residual");
+  }
+  std::vector<double> step_s, solve_s, asm_ns;
+  const double dt = 1e-3;
+  for (int k = 0; k < warmup + steps; ++k) {
+    const long a0 = fluid.n_assemblies();
+    const auto s0 = std::chrono::steady_clock::now();
+    const StepReport r = fluid.step(dt);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+    const long na = std::max(1L, fluid.n_assemblies() - a0);
+    if (root)
+      std::printf("  %5d %10.4f %10.4f %10.4f %8d %8d %11.3e%s\n", k + 1, wall, r.assembly_seconds,
+                  r.solve_seconds, r.newton_iterations, r.ksp_iterations, r.residual0,
+                  k < warmup ? "  (warm-up)" : "");
+    if (k < warmup) continue;
+    step_s.push_back(wall);
+    solve_s.push_back(r.solve_seconds);
+    asm_ns.push_back(r.assembly_seconds / na / static_cast<double>(tets) * 1e9);
+  }
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  // the solver's memory: resident size now minus the size after meshing (gmsh, the mesh)
+  const double bytes_per_dof = (rss_bytes() - rss_mesh) / static_cast<double>(fluid.n_dofs());
+  if (root) {
+    std::printf(
+        "  medians over %d steps: step %.4f s, solve %.4f s, assembly %.0f ns/tet; "
+        "peak RSS %.0f MB, solver memory %.0f B/dof (rank 0)\n",
+        steps, median(step_s), median(solve_s), median(asm_ns), ru.ru_maxrss / 1024.0,
+        bytes_per_dof);
+    std::printf(
+        "RESULT fluid_step nodes=%ld tets=%ld dofs=%ld assembly_ns_per_tet=%.0f "
+        "solve_s_per_step=%.4f step_s=%.4f\n",
+        nodes, tets, fluid.n_dofs(), median(asm_ns), median(solve_s), median(step_s));
+  }
+  return 0;
+}

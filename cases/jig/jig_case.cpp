@@ -1,0 +1,413 @@
+#include "cases/jig/jig_case.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "cases/jig/jig_metrics.h"
+#include "cases/jig/jig_pile.h"
+#include "core/input_error.h"
+#include "core/output.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "core/runner.h"
+#include "coupling/coupled_solver.h"
+#include "fluid_fem/fluid_case.h"
+#include "fluid_fem/petsc_system.h"
+
+namespace sortflow::jig {
+
+namespace {
+
+// ---- inflow laws (registry: jig.inflow_law) -------------------------------------------
+using InflowLaw = std::function<Expression(double stroke, double period)>;
+Registry<InflowLaw>& inflow_laws() {
+  static Registry<InflowLaw> r = [] {
+    Registry<InflowLaw> reg("jig inflow law");
+    reg.add("sine", [](double h, double T) {
+      std::ostringstream os;
+      os.precision(17);
+      os << h << "*pi/" << T << "*sin(2*pi*t/" << T << ")";
+      return Expression(os.str(), "jig.inflow_law", SourcePos{"sine", 0});
+    });
+    return reg;
+  }();
+  return r;
+}
+
+const char* kFriction[] = {"light_light", "light_wall", "light_heavy", "heavy_heavy", "heavy_wall"};
+
+void declare_jig(CaseSchema& s) {
+  fluid::declare_fluid_keys(s);
+  s.add("time.dt").real().positive().def(2e-3).unit("s").doc("fluid time step (grains sub-step inside)");
+  s.add("materials.*.density").real().positive().required().unit("kg/m^3").doc("grain material density");
+  s.add("jig.light").string().required().doc("material of the light species");
+  s.add("jig.heavy").string().required().doc("material of the heavy species");
+  s.add("jig.mass_light").real().positive().required().unit("kg").doc("mass of light grains");
+  s.add("jig.mass_heavy").real().positive().required().unit("kg").doc("mass of heavy grains");
+  s.add("jig.diameter").reals().lengths({2}).positive().def("[0.009, 0.011]").unit("m").doc(
+      "grain diameters, uniform in [min, max]");
+  s.add("jig.configuration").string().choices({"inverse", "mixed"}).def_str("inverse").doc(
+      "initial bed: light below heavy, or random");
+  s.add("jig.width").reals().lengths({2}).positive().def("[0.33, 0.33]").unit("m").doc(
+      "tank width in x and z (must match the mesh)");
+  s.add("jig.pile_dir").string().def_str("runs/piles").doc("cache of deposited piles (reused by sweeps)");
+  s.add("jig.pile_friction").real().range(0, 2).def(0.5).doc("friction during the dry deposition");
+  s.add("jig.cycles").real().positive().def(21.0).doc("number of pulsation cycles to simulate");
+  s.add("jig.stroke").real().positive().def(0.07).unit("m").doc("water elevation per cycle h");
+  s.add("jig.period").real().positive().def(0.776).unit("s").doc("pulsation period T");
+  s.add("jig.inflow_law").string().choices({"sine", "case"}).def_str("sine").doc(
+      "bottom velocity: sine (h pi/T) sin(2 pi t/T), or case: boundary.<group>.normal_velocity");
+  s.add("jig.inflow_group").string().def_str("bottom").doc("physical group of the pulsed grid");
+  s.add("jig.obstacle_groups").strings().def("[\"bottom\", \"walls\"]").doc(
+      "mesh boundary groups the grains collide with");
+  for (const char* f : kFriction)
+    s.add(std::string("jig.friction.") + f).real().range(0, 2).def(0.5).doc("Coulomb friction coefficient");
+  s.add("jig.layers").reals().def("[0.0, 0.025, 0.05, 0.075, 0.1, 0.125, 0.15, 0.2, 0.25, 0.3, 0.35]")
+      .unit("m").doc("drawer edges from the bottom (6 x 2.5 cm then 4 x 5 cm)");
+  s.add("jig.interior_fraction").real().range(0.05, 0.95).def(0.5).doc(
+      "side of the central column Omega_int as a fraction of the width");
+  s.add("jig.ratio_start").real().non_negative().def(0.0).unit("s").doc("t0 of r = mean rho_int/rho_ext");
+  s.add("jig.sample_every").integer().min(1).def_int(10).doc("steps between two time-series samples");
+  s.add("jig.speed_map_cells").integer().min(4).def_int(33).doc("speed-map cells per direction");
+  s.add("jig.speed_map_h").real().positive().def(0.01).unit("m").doc("speed-map smoothing length");
+  s.add("jig.measured_profile").string().def_str("").doc("CSV (height, x_L) for the Pearson correlation");
+  s.add("coupling.drag_law").string().choices(coupling::drag_laws().names()).def_str("dallavalle").doc("drag law");
+  s.add("coupling.drag_multiplier").real().positive().def(1.0).doc("C_d");
+  s.add("coupling.beta").real().range(0, 10).def(1.8).doc("dallavalle porosity exponent");
+  s.add("coupling.porosity_floor").real().range(0.05, 0.95).def(0.3).doc("lowest porosity");
+  s.add("grains.tol").real().positive().def(1e-5).unit("m").doc("NSCD interpenetration tolerance");
+  s.add("grains.n_min").integer().min(1).def_int(1).doc("minimum grain sub-steps per fluid step");
+  s.add("grains.solver").string().choices({"queue", "gauss_seidel"}).def_str("queue").doc("contact solver");
+  s.add("grains.max_pops_per_contact").real().positive().def(100.0).doc("work budget per sub-step");
+  s.add("grains.threads").integer().non_negative().def_int(0).doc("OpenMP threads (0: all cores)");
+  s.add("output.fluid").boolean().def_bool(true).doc("write fluid.xdmf");
+  s.add("output.grains").boolean().def_bool(true).doc("write grains.xdmf");
+}
+
+void check_jig(const Case& c) {
+  const Mesh mesh = load_mesh(fluid::mesh_source_from_case(c, false));
+  fluid::check_fluid_boundaries(c, mesh);
+  for (const char* k : {"jig.light", "jig.heavy"})
+    if (!c.has("materials." + c.string(k) + ".density")) c.fail(k, "names no [materials.<name>] table");
+  const std::string g = c.string("jig.inflow_group");
+  if (!mesh.boundary(g)) c.fail("jig.inflow_group", "is not a physical group of the mesh");
+  if (c.string("boundary." + g + ".kind") != "inflow") c.fail("jig.inflow_group", "must name an inflow boundary");
+  for (const auto& o : c.strings("jig.obstacle_groups"))
+    if (!mesh.boundary(o)) c.fail("jig.obstacle_groups", "names '" + o + "', not a physical group of the mesh");
+  const auto d = c.reals("jig.diameter");
+  if (d[0] > d[1]) c.fail("jig.diameter", "must be [min, max] with min <= max");
+  const auto e = c.reals("jig.layers");
+  for (std::size_t i = 1; i < e.size(); ++i)
+    if (e[i] <= e[i - 1]) c.fail("jig.layers", "must increase");
+  if (!c.string("jig.measured_profile").empty() && !std::filesystem::exists(c.file_path("jig.measured_profile")))
+    c.fail("jig.measured_profile", "file not found");
+}
+
+PileSpec pile_spec(const Case& c) {
+  PileSpec s;
+  const auto w = c.reals("jig.width");
+  s.width_x = w[0];
+  s.width_z = w[1];
+  const auto d = c.reals("jig.diameter");
+  s.d_min = d[0];
+  s.d_max = d[1];
+  s.rho_light = c.real("materials." + c.string("jig.light") + ".density");
+  s.rho_heavy = c.real("materials." + c.string("jig.heavy") + ".density");
+  s.mass_light = c.real("jig.mass_light");
+  s.mass_heavy = c.real("jig.mass_heavy");
+  s.configuration = c.string("jig.configuration");
+  s.seed = static_cast<std::uint64_t>(c.integer("case.seed"));
+  s.friction = c.real("jig.pile_friction");
+  return s;
+}
+
+GrainSnapshot snapshot(const nscd::GrainSystem& sys, double rho_light, double rho_heavy) {
+  GrainSnapshot s;
+  const auto& g = sys.grains();
+  s.position = g.x;
+  s.velocity = g.v;
+  s.radius = g.radius;
+  s.species.resize(g.size());
+  s.density.resize(g.size());
+  for (Index i = 0; i < g.size(); ++i) {
+    s.species[i] = g.material[i] == 1 ? 1 : 0;
+    s.density[i] = s.species[i] ? rho_heavy : rho_light;
+  }
+  return s;
+}
+
+/// All the jig's outputs (rank 0 writes).
+class JigOutputs {
+ public:
+  JigOutputs(const Case& c, const RunContext& ctx, const Mesh& mesh, bool root)
+      : root_(root), dir_(ctx.out_dir), edges_(c.reals("jig.layers")), width_(c.reals("jig.width")),
+        fraction_(c.real("jig.interior_fraction")), t0_(c.real("jig.ratio_start")),
+        map_(width_[0], width_[1], static_cast<int>(c.integer("jig.speed_map_cells")),
+             static_cast<int>(c.integer("jig.speed_map_cells")), c.real("jig.speed_map_h")) {
+    if (!root_) return;
+    if (c.boolean("output.fluid")) fluid_ = std::make_unique<XdmfFieldWriter>(dir_, "fluid", mesh);
+    if (c.boolean("output.grains")) grains_ = std::make_unique<XdmfPointWriter>(dir_, "grains");
+    layers_ = std::make_unique<CsvWriter>(dir_ / "layers.csv", std::vector<std::string>{
+        "cycle", "t", "layer_bottom", "layer_top", "x_L", "x_L_mass", "n_L", "n_H"});
+    series_ = std::make_unique<CsvWriter>(dir_ / "jig_timeseries.csv", std::vector<std::string>{
+        "t", "rho_sup", "rho_int", "rho_ext", "ratio", "ke_light", "ke_heavy", "n_grains", "contacts",
+        "substeps", "newton", "ksp", "phi_min"});
+  }
+
+  void fields(const fluid::FluidSolver& f, const std::vector<double>& phi, const nscd::GrainSystem& g, double t) {
+    if (!root_) return;
+    if (fluid_) {
+      auto u = f.velocities();
+      std::vector<double> uu(3 * u.size());
+      for (std::size_t i = 0; i < u.size(); ++i)
+        for (int k = 0; k < 3; ++k) uu[3 * i + k] = u[i][k];
+      auto p = f.pressures();
+      fluid_->write(t, {{"velocity", 3, uu.data()}, {"pressure", 1, p.data()}, {"porosity", 1, phi.data()}});
+    }
+    if (grains_) {
+      const auto& gr = g.grains();
+      std::vector<double> v(3 * gr.size()), r(gr.size()), mat(gr.size()), id(gr.size());
+      for (Index i = 0; i < gr.size(); ++i) {
+        for (int k = 0; k < 3; ++k) v[3 * i + k] = gr.v[i][k];
+        r[i] = gr.radius[i];
+        mat[i] = gr.material[i];
+        id[i] = gr.id[i];
+      }
+      grains_->write(t, gr.x, {{"velocity", 3, v.data()}, {"radius", 1, r.data()}, {"material", 1, mat.data()},
+                               {"id", 1, id.data()}});
+    }
+  }
+
+  void layers(int cycle, double t, const GrainSnapshot& s, double rho_l, double rho_h) {
+    last_layers_ = layer_composition(s, edges_, rho_l, rho_h);
+    if (!root_) return;
+    for (const auto& l : last_layers_)
+      layers_->row({double(cycle), t, l.bottom, l.top, l.x_count, l.x_mass, double(l.n_light), double(l.n_heavy)});
+  }
+
+  void sample(double t, double dt_since, const GrainSnapshot& s, const coupling::CoupledReport& r) {
+    rho_sup_ = upper_half_density(s);
+    auto ie = interior_exterior(s, width_[0], width_[1], fraction_);
+    const double ratio = ie.rho_int / ie.rho_ext;
+    if (t > t0_ && std::isfinite(ratio)) {
+      ratio_integral_ += ratio * dt_since;
+      ratio_time_ += dt_since;
+    }
+    auto ke = kinetic_energy(s);
+    if (!root_) return;
+    series_->row({t, rho_sup_, ie.rho_int, ie.rho_ext, ratio, ke[0], ke[1], double(s.size()),
+                  double(r.grains.n_contacts), double(r.grains.n_substeps), double(r.fluid.newton_iterations),
+                  double(r.fluid.ksp_iterations), r.min_porosity});
+  }
+
+  void speed(const GrainSnapshot& s, double weight) { map_.add(s, weight); }
+
+  void finish(const Case& c, double wall, double cycles, std::size_t n_grains) {
+    if (!root_) return;
+    map_.write_csv((dir_ / "speed_map.csv").string());
+    double pearson_r = std::nan("");
+    if (!c.string("jig.measured_profile").empty()) {
+      std::ifstream in(c.file_path("jig.measured_profile"));
+      std::string line;
+      std::getline(in, line);
+      std::vector<double> h, x;
+      while (std::getline(in, line)) {
+        double a, b;
+        char comma;
+        std::istringstream ls(line);
+        if (ls >> a >> comma >> b) {
+          h.push_back(a);
+          x.push_back(b);
+        }
+      }
+      pearson_r = pearson(profile_at(last_layers_, h), x);
+    }
+    std::ofstream m(dir_ / "metrics.csv");
+    m.precision(10);
+    m << "key,value\n";
+    m << "r," << (ratio_time_ > 0 ? ratio_integral_ / ratio_time_ : std::nan("")) << "\n";
+    m << "rho_sup_final," << rho_sup_ << "\n";
+    m << "cycles," << cycles << "\n";
+    m << "grains," << n_grains << "\n";
+    m << "pearson," << pearson_r << "\n";
+    m << "run_wall_s," << wall << "\n";
+  }
+  double ratio_mean() const { return ratio_time_ > 0 ? ratio_integral_ / ratio_time_ : std::nan(""); }
+  double rho_sup() const { return rho_sup_; }
+
+ private:
+  bool root_;
+  std::filesystem::path dir_;
+  std::vector<double> edges_, width_;
+  double fraction_, t0_;
+  SpeedMap map_;
+  std::unique_ptr<XdmfFieldWriter> fluid_;
+  std::unique_ptr<XdmfPointWriter> grains_;
+  std::unique_ptr<CsvWriter> layers_, series_;
+  std::vector<Layer> last_layers_;
+  double ratio_integral_ = 0, ratio_time_ = 0, rho_sup_ = std::nan("");
+};
+
+void build_grains(const Case& c, const Mesh& mesh, const Pile& pile, nscd::GrainSystem& sys, double rho_l,
+                  double rho_h) {
+  auto& laws = sys.laws();
+  const int light = laws.add_material({c.string("jig.light"), rho_l});
+  const int heavy = laws.add_material({c.string("jig.heavy"), rho_h});
+  const int wall = laws.add_material({"wall", 1.0});
+  auto mu = [&](const char* k) { return c.real(std::string("jig.friction.") + k); };
+  laws.set(light, light, nscd::PairLaw{0.0, mu("light_light"), 0.0});
+  laws.set(light, wall, nscd::PairLaw{0.0, mu("light_wall"), 0.0});
+  laws.set(light, heavy, nscd::PairLaw{0.0, mu("light_heavy"), 0.0});
+  laws.set(heavy, heavy, nscd::PairLaw{0.0, mu("heavy_heavy"), 0.0});
+  laws.set(heavy, wall, nscd::PairLaw{0.0, mu("heavy_wall"), 0.0});
+  for (const auto& name : c.strings("jig.obstacle_groups")) {
+    const int g = sys.obstacles().add_group(name, wall);
+    sys.obstacles().add_boundary(mesh, *mesh.boundary(name), g);
+  }
+  for (std::size_t i = 0; i < pile.size(); ++i)
+    sys.grains().add(pile.x[i], pile.radius[i], pile.species[i] ? rho_h : rho_l, pile.species[i] ? heavy : light);
+}
+
+int run_jig(const Case& c, const RunContext& ctx) {
+  fluid::ensure_petsc_initialized();
+  const bool root = mpi_rank() == 0;
+  PhaseTimers timers;
+  Mesh mesh;
+  {
+    auto _ = timers.scope("mesh");
+    mesh = load_mesh(fluid::mesh_source_from_case(c, ctx.smoke));
+  }
+  fluid::check_fluid_boundaries(c, mesh);
+  fluid::FluidProblem problem = fluid::fluid_problem_from_case(c, mesh.dim());
+  const double period = c.real("jig.period");
+  if (c.string("jig.inflow_law") != "case") {
+    const Expression ub = inflow_laws().get(c.string("jig.inflow_law"))(c.real("jig.stroke"), period);
+    for (auto& bc : problem.boundaries)
+      if (bc.group == c.string("jig.inflow_group")) bc.normal_velocity = ub;
+  }
+  // Initial pile (cached, shared by the variants of a sweep).
+  const PileSpec spec = pile_spec(c);
+  Pile pile;
+  {
+    auto _ = timers.scope("initial pile");
+    bool generated = false;
+    const std::filesystem::path dir = c.string("jig.pile_dir");
+    if (root && !std::filesystem::exists(dir / pile_key(spec)))
+      std::printf("jig: depositing the initial pile (%s, seed %llu) into %s\n", spec.configuration.c_str(),
+                  static_cast<unsigned long long>(spec.seed), (dir / pile_key(spec)).c_str());
+    pile = cached_pile(dir, spec, &generated, [&](double t, double v) {
+      if (root && !ctx.quiet) std::printf("\r  deposition t = %.2f s, max speed %.3g m/s\033[K", t, v), std::fflush(stdout);
+    });
+    if (root && generated && !ctx.quiet) std::printf("\n");
+  }
+  const double rho_l = spec.rho_light, rho_h = spec.rho_heavy;
+
+  fluid::FluidSolver fluid(mesh, problem);
+  {
+    // Hydrostatic start: p = ρ g (H − y) with H the top of the mesh.
+    std::vector<Vec3> u(mesh.n_nodes(), Vec3::Zero());
+    std::vector<double> p(mesh.n_nodes());
+    const double top = mesh.upper().y();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      p[i] = -problem.properties.density * problem.properties.gravity.y() * (top - mesh.node(i).y());
+    fluid.set_state(u, p);
+  }
+  nscd::NscdSettings ns;
+  ns.tol = c.real("grains.tol");
+  ns.n_min = static_cast<int>(c.integer("grains.n_min"));
+  ns.solver = c.string("grains.solver");
+  ns.max_pops_per_contact = c.real("grains.max_pops_per_contact");
+  ns.n_threads = static_cast<int>(c.integer("grains.threads"));
+  nscd::GrainSystem grains(3, ns);
+  build_grains(c, mesh, pile, grains, rho_l, rho_h);
+
+  coupling::CouplingSettings cs;
+  cs.drag_law = c.string("coupling.drag_law");
+  cs.drag.multiplier = c.real("coupling.drag_multiplier");
+  cs.drag.beta = c.real("coupling.beta");
+  cs.porosity_floor = c.real("coupling.porosity_floor");
+  cs.gravity = problem.properties.gravity;
+  coupling::CoupledSolver coupled(mesh, fluid, grains, cs, {}, &timers);
+  coupled.initialize();
+
+  const double dt = c.real("time.dt");
+  double cycles = c.real("jig.cycles");
+  double t_end = cycles * period;
+  if (ctx.smoke) {
+    t_end = std::min(t_end, 20 * dt);
+    cycles = t_end / period;
+  }
+  const long n_steps = static_cast<long>(std::llround(t_end / dt));
+  const long steps_per_cycle = static_cast<long>(std::llround(period / dt));
+  if (root)
+    std::printf("jig: %zu grains (%s below %s: %s), fluid %zu nodes / %zu tets / %ld dofs (%s), dt %.2e s, %.3g cycles\n",
+                pile.size(), c.string("jig.light").c_str(), c.string("jig.heavy").c_str(), spec.configuration.c_str(),
+                mesh.n_nodes(), mesh.n_cells(), fluid.n_dofs(), fluid.solver_description().c_str(), dt, cycles);
+
+  JigOutputs out(c, ctx, mesh, root);
+  OutputClock clock(c.real("output.interval"));
+  const long sample_every = c.integer("jig.sample_every");
+  const int log_every = ctx.log_every > 0 ? ctx.log_every : static_cast<int>(c.integer("output.log_every"));
+  Progress progress(t_end, log_every, ctx.quiet || !root);
+  {
+    auto _ = timers.scope("output");
+    clock.due(0.0);
+    out.fields(fluid, coupled.porosity(), grains, 0.0);
+    auto s = snapshot(grains, rho_l, rho_h);
+    out.layers(0, 0.0, s, rho_l, rho_h);
+    out.sample(0.0, 0.0, s, coupling::CoupledReport{});
+  }
+  long warnings = 0;
+  for (long step = 1; step <= n_steps; ++step) {
+    const coupling::CoupledReport r = coupled.step(dt);
+    const double t = step * dt;
+    warnings += r.grains.n_warnings;
+    if (r.grains.n_warnings > 0 && root)
+      std::fprintf(stderr, "\nwarning: step %ld, t = %.4f s: contact solve out of budget in %d sub-step(s) (max interpenetration %.3g m)\n",
+                   step, t, r.grains.n_warnings, r.grains.max_interpenetration);
+    {
+      auto _ = timers.scope("metrics");
+      const bool sample = step % sample_every == 0, cycle_end = step % steps_per_cycle == 0;
+      if (sample || cycle_end) {
+        auto s = snapshot(grains, rho_l, rho_h);
+        if (sample) {
+          out.sample(t, sample_every * dt, s, r);
+          out.speed(s, sample_every * dt / t_end);
+        }
+        if (cycle_end) out.layers(static_cast<int>(step / steps_per_cycle), t, s, rho_l, rho_h);
+      }
+    }
+    if (clock.due(t)) {
+      auto _ = timers.scope("output");
+      out.fields(fluid, coupled.porosity(), grains, t);
+    }
+    progress.update(step, t, dt,
+                    {{"grains", double(r.grains.n_grains)}, {"contacts", double(r.grains.n_contacts)},
+                     {"sub", double(r.grains.n_substeps)}, {"newton", double(r.fluid.newton_iterations)},
+                     {"rho_sup", out.rho_sup()}});
+  }
+  progress.finish(n_steps, n_steps * dt);
+  out.finish(c, progress.elapsed(), cycles, pile.size());
+  if (root) {
+    std::printf("%s", timers.table(progress.elapsed()).c_str());
+    std::printf("jig: %zu grains, %.3g cycles, r = %.4f, final rho_sup = %.1f kg/m^3, %ld contact warnings\n",
+                pile.size(), cycles, out.ratio_mean(), out.rho_sup(), warnings);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_jig_case() {
+  if (case_runners().contains("jig")) return;
+  CaseRunner r;
+  r.doc = "water jig: a binary bed in pulsed water stratifying by density (CASES.md 1)";
+  r.declare = declare_jig;
+  r.check = check_jig;
+  r.run = run_jig;
+  case_runners().add("jig", std::move(r));
+}
+
+}  // namespace sortflow::jig

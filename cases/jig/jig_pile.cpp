@@ -1,0 +1,178 @@
+#include "cases/jig/jig_pile.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <unistd.h>
+
+#include "contact_nscd/grain_fill.h"
+#include "contact_nscd/grain_system.h"
+
+namespace sortflow::jig {
+
+double Pile::height() const {
+  double h = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) h = std::max(h, x[i].y() + radius[i]);
+  return h;
+}
+
+void draw_radii(const PileSpec& spec, std::vector<double>& radius, std::vector<int>& species) {
+  std::mt19937_64 rng(spec.seed * 7919 + 17);
+  std::uniform_real_distribution<double> d(spec.d_min, spec.d_max);
+  radius.clear();
+  species.clear();
+  for (int s = 0; s < 2; ++s) {
+    const double rho = s == 0 ? spec.rho_light : spec.rho_heavy;
+    const double target = s == 0 ? spec.mass_light : spec.mass_heavy;
+    double m = 0;
+    while (true) {
+      const double r = 0.5 * d(rng);
+      const double mi = rho * 4.0 / 3.0 * M_PI * r * r * r;
+      // stop at the count whose mass is closest to the target
+      if (m + mi > target && (m + mi - target) > (target - m)) break;
+      radius.push_back(r);
+      species.push_back(s);
+      m += mi;
+    }
+  }
+}
+
+Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)>& progress) {
+  std::vector<double> radius;
+  std::vector<int> species;
+  draw_radii(spec, radius, species);
+  const std::size_t n = radius.size();
+  // Order of the lattice sites from the bottom: inverse = light first, mixed = shuffled.
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  if (spec.configuration == "mixed") {
+    std::mt19937_64 rng(spec.seed * 104729 + 3);
+    std::shuffle(order.begin(), order.end(), rng);
+  } else if (spec.configuration != "inverse") {
+    throw std::invalid_argument("pile configuration must be inverse or mixed, got " + spec.configuration);
+  }
+  nscd::FillSpec fill;
+  fill.dim = 3;
+  fill.lo = Vec3(0, 0, 0);
+  fill.hi = Vec3(spec.width_x, 1e3, spec.width_z);
+  fill.r_min = fill.r_max = 0.5 * spec.d_max;
+  fill.spacing = 1.06 * spec.d_max;
+  fill.jitter = 0.02 * spec.d_max;
+  fill.n_max = static_cast<long>(n);
+  fill.seed = spec.seed;
+  nscd::FilledGrains sites = nscd::lattice_fill(fill);
+  if (sites.x.size() < n) throw std::runtime_error("pile: the lattice holds fewer grains than the mixture");
+
+  nscd::NscdSettings settings;
+  settings.tol = 1e-6;
+  if (n < 4000) settings.n_threads = 1;  // small piles: OpenMP regions cost more than they save
+  nscd::GrainSystem sys(3, settings);
+  const int m_light = sys.laws().add_material({"light", spec.rho_light});
+  const int m_heavy = sys.laws().add_material({"heavy", spec.rho_heavy});
+  const int m_wall = sys.laws().add_material({"wall", 1.0});
+  sys.laws().set_default(nscd::PairLaw{0.0, spec.friction, 0.0});
+  (void)m_light;
+  (void)m_heavy;
+  const int g = sys.obstacles().add_group("tank", m_wall);
+  sys.obstacles().add_box_container(Vec3(0, 0, 0), Vec3(spec.width_x, 1e3, spec.width_z), {"-x", "+x", "-y", "-z", "+z"}, g);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = order[k];
+    sys.grains().add(sites.x[k], radius[i], species[i] ? spec.rho_heavy : spec.rho_light, species[i]);
+  }
+  const Vec3 gravity(0, -9.81, 0);
+  double t = 0, vmax = 1e9;
+  long step = 0;
+  while (t < spec.max_time) {
+    auto& gr = sys.grains();
+    for (Index i = 0; i < gr.size(); ++i) {
+      gr.force[i] = gr.mass[i] * gravity;
+      gr.torque[i] = Vec3::Zero();
+    }
+    sys.step(spec.dt);
+    t += spec.dt;
+    ++step;
+    vmax = 0;
+    for (Index i = 0; i < gr.size(); ++i) vmax = std::max(vmax, gr.v[i].norm());
+    if (progress && step % 25 == 0) progress(t, vmax);
+    if (t > 0.2 && vmax < spec.rest_speed) break;
+  }
+  Pile pile;
+  const auto& gr = sys.grains();
+  for (Index i = 0; i < gr.size(); ++i) {
+    pile.x.push_back(gr.x[i]);
+    pile.radius.push_back(gr.radius[i]);
+    pile.species.push_back(gr.material[i]);
+  }
+  return pile;
+}
+
+std::string pile_key(const PileSpec& s) {
+  std::ostringstream os;
+  os.precision(10);
+  os << s.width_x << "," << s.width_z << "," << s.d_min << "," << s.d_max << "," << s.rho_light << "," << s.rho_heavy
+     << "," << s.mass_light << "," << s.mass_heavy << "," << s.configuration << "," << s.seed << "," << s.friction
+     << "," << s.dt << "," << s.max_time << "," << s.rest_speed;
+  // FNV-1a of the spec text: a stable short name.
+  std::uint64_t h = 1469598103934665603ull;
+  for (char c : os.str()) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ull;
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "pile_%s_s%llu_%016llx.csv", s.configuration.c_str(),
+                static_cast<unsigned long long>(s.seed), static_cast<unsigned long long>(h));
+  return buf;
+}
+
+void save_pile(const std::filesystem::path& path, const Pile& pile) {
+  std::filesystem::create_directories(path.parent_path());
+  auto tmp = path;
+  tmp += ".tmp" + std::to_string(getpid());
+  {
+    std::ofstream out(tmp);
+    out.precision(17);
+    out << "x,y,z,radius,species\n";
+    for (std::size_t i = 0; i < pile.size(); ++i)
+      out << pile.x[i].x() << "," << pile.x[i].y() << "," << pile.x[i].z() << "," << pile.radius[i] << ","
+          << pile.species[i] << "\n";
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+Pile load_pile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read pile " + path.string());
+  Pile p;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    double v[5];
+    char comma;
+    ls >> v[0] >> comma >> v[1] >> comma >> v[2] >> comma >> v[3] >> comma >> v[4];
+    if (!ls) continue;
+    p.x.emplace_back(v[0], v[1], v[2]);
+    p.radius.push_back(v[3]);
+    p.species.push_back(static_cast<int>(v[4]));
+  }
+  return p;
+}
+
+Pile cached_pile(const std::filesystem::path& dir, const PileSpec& spec, bool* generated,
+                 const std::function<void(double, double)>& progress) {
+  const auto path = dir / pile_key(spec);
+  if (std::filesystem::exists(path)) {
+    if (generated) *generated = false;
+    return load_pile(path);
+  }
+  Pile p = deposit_pile(spec, progress);
+  save_pile(path, p);
+  if (generated) *generated = true;
+  return p;
+}
+
+}  // namespace sortflow::jig

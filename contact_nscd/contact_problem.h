@@ -1,0 +1,137 @@
+// The problem the contact solvers see (STYLE.md habit 2): contact rows with their local
+// Delassus blocks, the bodies' velocities, and the topology needed to requeue neighbours.
+// Nothing here knows about grids, obstacles' geometry or materials.
+//
+// Conventions. Contact c joins body a (a grain) and body b (a grain, or an obstacle when
+// b < 0). n is the unit normal pointing from b to a; the contact point is x_a - r_a n =
+// x_b + r_b n. The relative velocity of a's point with respect to b's point is
+//   U = v_a - r_a w_a x n - (v_b + r_b w_b x n)       (b an obstacle: v_b + ... = u_b)
+// and the impulse P (N s, world frame) acts on a at its contact point, -P on b:
+//   v_a += P/m_a,  w_a += -(r_a/I_a) n x P,   v_b -= P/m_b,  w_b += -(r_b/I_b) n x P.
+// For spheres the Delassus block W (U = U_free + W P) is, in the contact frame,
+//   W = W_nn n n^T + W_tt (I - n n^T),  W_nn = 1/m_a + 1/m_b,  W_tt = W_nn + r_a^2/I_a + r_b^2/I_b
+// (1/m_b = 0 and r_b^2/I_b = 0 for an obstacle), so the local problem decouples into a scalar
+// normal problem and an isotropic tangential one, and the exact local solution is
+//   P_n = max(0, P_n + (u* - U_n)/W_nn),  P_t = proj_{|P_t| <= mu P_n}(P_t - U_t/W_tt)
+// (the Coulomb law with the sliding direction opposite to the post-solve slip velocity).
+// Rolling resistance: a torque impulse M on a (-M on b) with |M| <= mu_r R* P_n opposing
+// the tangential relative angular velocity w_a - w_b, solved after the contact impulse in the
+// same pop with W_rr = 1/I_a + 1/I_b (block Gauss–Seidel inside the contact; exact when
+// rolling and sliding do not interact).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <span>
+
+#include "core/types.h"
+
+namespace sortflow::nscd {
+
+struct ContactRow {
+  Index a = -1, b = -1;               ///< bodies (b < 0: obstacle)
+  Vec3 n = Vec3::UnitY();             ///< unit normal from b to a
+  double ra = 0, rb = 0;              ///< lever arms (m)
+  double w_nn = 0, w_tt = 0;          ///< Delassus block entries (1/kg)
+  double inv_w_nn = 0, inv_w_tt = 0;  ///< their inverses (kg)
+  double inv_w_rr = 0;                ///< 1/(1/I_a + 1/I_b) (kg m^2)
+  double mu = 0;                      ///< Coulomb coefficient
+  double mu_r_len = 0;                ///< mu_r R* (m)
+  double u_target = 0;                ///< u*: normal velocity asked by the law (m/s)
+  Vec3 u_b = Vec3::Zero();            ///< obstacle point velocity (b < 0) (m/s)
+  Vec3 P = Vec3::Zero();              ///< impulse on a (N s): warm start in, solution out
+  Vec3 M = Vec3::Zero();              ///< rolling torque impulse on a (N m s)
+};
+
+struct ContactProblem {
+  std::span<ContactRow> rows;
+  std::span<Vec3> v, w;  ///< in: free velocities; out: end-of-step velocities
+  std::span<const double> inv_mass, inv_inertia;
+  /// Body -> rows in CSR form (row indices of contacts touching each grain), for requeueing.
+  std::span<const Index> body_offsets, body_rows;
+  double h = 1e-3;    ///< sub-step (s)
+  double tol = 1e-6;  ///< interpenetration tolerance (m): a pop changing U by dU with
+                      ///< |dU| h > tol requeues the neighbours
+  double max_pops_per_contact = 100;  ///< work budget
+  bool warm_start = true;             ///< apply the rows' P and M to v, w first
+};
+
+enum class SolveStatus { converged, budget_exhausted };
+
+struct SolveResult {
+  long pops = 0;
+  int sweeps = 0;            ///< Gauss–Seidel sweeps (0 for the queue solver)
+  double last_change = 0.0;  ///< largest |dU| h of the last sweep / the last pop (m)
+  SolveStatus status = SolveStatus::converged;
+};
+
+/// Relative velocity U of contact c.
+[[gnu::always_inline]] inline Vec3 relative_velocity(const ContactRow& c, const Vec3* v,
+                                                     const Vec3* w) {
+  Vec3 u = v[c.a] - c.ra * w[c.a].cross(c.n);
+  if (c.b >= 0)
+    u -= v[c.b] + c.rb * w[c.b].cross(c.n);
+  else
+    u -= c.u_b;
+  return u;
+}
+
+/// Violation of the normal law (m/s): U_n below the target, or a pressed contact (P_n > 0)
+/// pulling away from it.
+inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w) {
+  const double un = relative_velocity(c, v, w).dot(c.n);
+  const double d = c.u_target - un;
+  if (d > 0) return d;
+  return c.P.dot(c.n) > 0 ? -d : 0.0;
+}
+
+/// Apply an impulse change dP (and rolling dM) of contact c to its bodies.
+[[gnu::always_inline]] inline void apply_impulse(const ContactRow& c, const Vec3& dP,
+                                                 const Vec3& dM, Vec3* v, Vec3* w, const double* im,
+                                                 const double* ii) {
+  Vec3 nxp = c.n.cross(dP);
+  v[c.a] += im[c.a] * dP;
+  w[c.a] += ii[c.a] * (dM - c.ra * nxp);
+  if (c.b >= 0) {
+    v[c.b] -= im[c.b] * dP;
+    w[c.b] -= ii[c.b] * (dM + c.rb * nxp);
+  }
+}
+
+/// The exact local solve of one contact; updates c.P, c.M and the bodies' velocities.
+/// Returns the squared velocity change max(|dU_n|, |dU_t|)^2 it caused ((m/s)^2).
+[[gnu::always_inline]] inline double solve_contact(ContactRow& c, Vec3* v, Vec3* w,
+                                                   const double* im, const double* ii) {
+  const Vec3 u = relative_velocity(c, v, w);
+  const Vec3& n = c.n;
+  const double un = u.dot(n);
+  const double pn = c.P.dot(n);
+  const Vec3 pt = c.P - pn * n;
+  const double pn1 = std::max(0.0, pn + (c.u_target - un) * c.inv_w_nn);
+  Vec3 pt1 = pt - (u - un * n) * c.inv_w_tt;
+  const double lim = c.mu * pn1;
+  const double s2 = pt1.squaredNorm();
+  if (s2 > lim * lim) pt1 *= lim / std::sqrt(s2);
+  const Vec3 p1 = pn1 * n + pt1;
+  const Vec3 dP = p1 - c.P;
+  Vec3 dM = Vec3::Zero();
+  if (c.mu_r_len > 0.0) {
+    // rolling, with the angular velocities after the impulse change
+    Vec3 wr = w[c.a] - ii[c.a] * c.ra * n.cross(dP);
+    if (c.b >= 0) wr -= w[c.b] - ii[c.b] * c.rb * n.cross(dP);
+    wr -= wr.dot(n) * n;
+    Vec3 m1 = c.M - wr * c.inv_w_rr;
+    const double lr = c.mu_r_len * pn1;
+    const double r2 = m1.squaredNorm();
+    if (r2 > lr * lr) m1 *= lr / std::sqrt(r2);
+    dM = m1 - c.M;
+    c.M = m1;
+  }
+  c.P = p1;
+  apply_impulse(c, dP, dM, v, w, im, ii);
+  const double dun = (pn1 - pn) * c.w_nn;
+  return dun * dun; (void)pt;
+}
+
+}  // namespace sortflow::nscd

@@ -1,0 +1,382 @@
+#include "contact_nscd/grain_system.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace sortflow::nscd {
+
+namespace {
+
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::uint64_t pair_key(Index id_a, Index id_b) {
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(id_a)) << 32) |
+         static_cast<std::uint32_t>(id_b);
+}
+std::uint64_t obstacle_key(Index id_a, ContactKind kind, Index prim) {
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(id_a)) << 32) | (1u << 31) |
+         (static_cast<std::uint32_t>(kind) << 29) | static_cast<std::uint32_t>(prim);
+}
+
+}  // namespace
+
+GrainSystem::GrainSystem(int dim, NscdSettings settings)
+    : dim_(dim), settings_(std::move(settings)), grains_(dim), obstacles_(dim) {}
+
+double GrainSystem::v_max(double dt) const {
+  const Index n = grains_.size();
+  double vm = 0.0;
+#pragma omp parallel for reduction(max : vm) schedule(static) if (n > 2048)
+  for (Index i = 0; i < n; ++i)
+    vm = std::max(vm, grains_.v[i].norm() + grains_.force[i].norm() * grains_.inv_mass[i] * dt);
+  return vm;
+}
+
+int GrainSystem::n_substeps_for(double dt) const {
+  double r_min = grains_.min_radius();
+  int n = std::max(settings_.n_min, 1);
+  if (r_min <= 0) return n;
+  double k = std::ceil(settings_.sub_step_factor * v_max(dt) * dt / r_min);
+  return std::max(n, static_cast<int>(std::min(k, 1e6)));
+}
+
+void GrainSystem::prepare() {
+  if (settings_.n_threads > 0) omp_set_num_threads(settings_.n_threads);
+  if (!solver_ || solver_name_ != settings_.solver) {
+    solver_ = contact_solvers().get(settings_.solver)();
+    solver_name_ = settings_.solver;
+  }
+  if (!obstacles_.finalized()) obstacles_.finalize();
+  alert_ = settings_.alert > 0 ? settings_.alert : 0.25 * grains_.min_radius();
+}
+
+void GrainSystem::step(double dt) {
+  prepare();
+  diag_ = StepDiagnostics{};
+  diag_.group_force.assign(obstacles_.n_groups(), Vec3::Zero());
+  long builds0 = detection_.n_builds();
+  step_dt_ = dt;
+  const int n_sub = n_substeps_for(dt);
+  const double h = dt / n_sub;
+  long solves = 0;
+  for (int k = 0; k < n_sub; ++k) {
+    substep(h, settings_.tol, 0);
+    ++solves;
+  }
+  diag_.n_grains = grains_.size();
+  diag_.n_rebuilds = detection_.n_builds() - builds0;
+  double row_solves = std::max<double>(1.0, static_cast<double>(rows_.size()) * diag_.n_substeps);
+  diag_.pops_per_contact = diag_.pops / row_solves;
+  for (auto& f : diag_.group_force) f /= dt;
+  if (diag_.n_warnings > 0) diag_.status = SolveStatus::budget_exhausted;
+}
+
+void GrainSystem::substep(double h, double tol, int depth) {
+  double t0 = now();
+  obstacles_.update(t_);
+  if (grains_.revision() != revision_seen_ ||
+      detection_.needs_rebuild(grains_, obstacles_, alert_, h, v_max(h)))
+    rebuild();
+  double t1 = now();
+  diag_.time_detection += t1 - t0;
+  v0_.assign(grains_.v.begin(), grains_.v.end());
+  w0_.assign(grains_.w.begin(), grains_.w.end());
+  const bool can_split = depth < settings_.max_splits;
+  if (can_split) {  // the previous impulses, before update_rows rescales them
+    p_save_.resize(rows_.size());
+    m_save_.resize(rows_.size());
+    for (std::size_t r = 0; r < rows_.size(); ++r) {
+      p_save_[r] = rows_[r].P;
+      m_save_[r] = rows_[r].M;
+    }
+  }
+  free_velocity(h);
+  update_rows(h);
+  double t2 = now();
+  diag_.time_rows += t2 - t1;
+  SolveResult res = solve(h, tol);
+  double t3 = now();
+  diag_.time_solve += t3 - t2;
+  diag_.pops += res.pops;
+  if (res.status == SolveStatus::budget_exhausted && can_split) {
+    ++diag_.n_splits;
+    std::copy(v0_.begin(), v0_.end(), grains_.v.begin());
+    std::copy(w0_.begin(), w0_.end(), grains_.w.begin());
+    for (std::size_t r = 0; r < rows_.size(); ++r) {
+      rows_[r].P = p_save_[r];
+      rows_[r].M = m_save_[r];
+    }
+    substep(0.5 * h, 0.5 * tol, depth + 1);
+    substep(0.5 * h, 0.5 * tol, depth + 1);
+    return;
+  }
+  if (res.status == SolveStatus::budget_exhausted) ++diag_.n_warnings;
+  finish_substep(h);
+  integrate(h);
+  diag_.time_integrate += now() - t3;
+  h_prev_ = h;
+  t_ += h;
+  ++diag_.n_substeps;
+}
+
+void GrainSystem::rebuild() {
+  // Save the impulses by key for the warm start.
+  std::vector<std::pair<std::uint64_t, Index>> old(refs_.size());
+  for (std::size_t r = 0; r < refs_.size(); ++r) old[r] = {refs_[r].key, static_cast<Index>(r)};
+  std::sort(old.begin(), old.end());
+  std::vector<ContactRow> old_rows;
+  old_rows.swap(rows_);
+
+  detection_.build(grains_, obstacles_, alert_, settings_.sort_by_cell, candidates_);
+  revision_seen_ = grains_.revision();
+  const Index n_rows = static_cast<Index>(candidates_.size());
+  rows_.assign(n_rows, ContactRow{});
+  refs_.resize(n_rows);
+  for (Index r = 0; r < n_rows; ++r) {
+    const Candidate& c = candidates_[r];
+    ContactRow& row = rows_[r];
+    RowRef& ref = refs_[r];
+    row.a = c.a;
+    row.b = c.b;
+    ref.kind = c.kind;
+    ref.prim = c.prim;
+    ref.group = -1;
+    if (c.kind == ContactKind::grain) {
+      ref.key = pair_key(grains_.id[c.a], grains_.id[c.b]);
+    } else {
+      ref.key = obstacle_key(grains_.id[c.a], c.kind, c.prim);
+      ref.group = c.kind == ContactKind::plane      ? obstacles_.planes()[c.prim].group
+                  : c.kind == ContactKind::triangle ? obstacles_.triangles()[c.prim].group
+                                                    : obstacles_.segments()[c.prim].group;
+    }
+    auto it = std::lower_bound(old.begin(), old.end(), std::make_pair(ref.key, Index(-1)));
+    if (it != old.end() && it->first == ref.key) {
+      row.P = old_rows[it->second].P;
+      row.M = old_rows[it->second].M;
+    }
+  }
+  // Body -> rows adjacency (CSR).
+  const Index n = grains_.size();
+  body_offsets_.assign(n + 1, 0);
+  for (const auto& row : rows_) {
+    ++body_offsets_[row.a + 1];
+    if (row.b >= 0) ++body_offsets_[row.b + 1];
+  }
+  for (Index i = 0; i < n; ++i) body_offsets_[i + 1] += body_offsets_[i];
+  body_rows_.resize(body_offsets_[n]);
+  {
+    std::vector<Index> fill(body_offsets_.begin(), body_offsets_.end() - 1);
+    for (Index r = 0; r < n_rows; ++r) {
+      body_rows_[fill[rows_[r].a]++] = r;
+      if (rows_[r].b >= 0) body_rows_[fill[rows_[r].b]++] = r;
+    }
+  }
+  // Spatial regions for the parallel queue: slabs along the longest extent.
+  const int n_threads = omp_get_max_threads();
+  regions_.n_regions = 1;
+  regions_.region_of_row.clear();
+  if (n_threads >= 2 && n_rows >= settings_.min_rows_parallel && n > 0) {
+    Vec3 lo = grains_.x[0], hi = grains_.x[0];
+    for (Index i = 1; i < n; ++i) {
+      lo = lo.cwiseMin(grains_.x[i]);
+      hi = hi.cwiseMax(grains_.x[i]);
+    }
+    int axis = 0;
+    for (int k = 1; k < dim_; ++k)
+      if (hi[k] - lo[k] > hi[axis] - lo[axis]) axis = k;
+    std::vector<double> coord(n);
+    for (Index i = 0; i < n; ++i) coord[i] = grains_.x[i][axis];
+    std::vector<double> sorted = coord;
+    const int nr = n_threads;
+    std::vector<double> cuts;
+    for (int k = 1; k < nr; ++k) {
+      auto mid = sorted.begin() + static_cast<long>(n) * k / nr;
+      std::nth_element(sorted.begin(), mid, sorted.end());
+      cuts.push_back(*mid);
+    }
+    std::sort(cuts.begin(), cuts.end());
+    std::vector<int> region(n);
+    for (Index i = 0; i < n; ++i)
+      region[i] =
+          static_cast<int>(std::upper_bound(cuts.begin(), cuts.end(), coord[i]) - cuts.begin());
+    regions_.n_regions = nr;
+    regions_.region_of_row.resize(n_rows);
+    for (Index r = 0; r < n_rows; ++r) {
+      int ra = region[rows_[r].a];
+      regions_.region_of_row[r] = rows_[r].b < 0 || region[rows_[r].b] == ra ? ra : -1;
+    }
+  }
+}
+
+void GrainSystem::free_velocity(double h) {
+  const Index n = grains_.size();
+#pragma omp parallel for schedule(static) if (n > 2048)
+  for (Index i = 0; i < n; ++i) {
+    grains_.v[i] += h * grains_.inv_mass[i] * grains_.force[i];
+    Vec3 dw = h * grains_.inv_inertia[i] * grains_.torque[i];
+    if (dim_ == 2) dw.x() = dw.y() = 0.0;
+    grains_.w[i] += dw;
+  }
+}
+
+void GrainSystem::update_rows(double h) {
+  const Index n_rows = static_cast<Index>(rows_.size());
+  const double scale = h_prev_ > 0 ? h / h_prev_ : 1.0;
+  const Grains& g = grains_;
+  const Vec3* v0 = v0_.data();
+  const Vec3* w0 = w0_.data();
+#pragma omp parallel for schedule(static) if (n_rows > 2048)
+  for (Index r = 0; r < n_rows; ++r) {
+    ContactRow& c = rows_[r];
+    RowRef& ref = refs_[r];
+    const Index a = c.a;
+    int mat_b;
+    double gap;
+    Vec3 q;
+    ref.valid = true;
+    if (c.b >= 0) {
+      Vec3 d = g.x[a] - g.x[c.b];
+      double dist = d.norm();
+      c.n = dist > 0 ? Vec3(d / dist) : Vec3::UnitY();
+      gap = dist - g.radius[a] - g.radius[c.b];
+      // lever arms to the mid-gap point: both bodies' points coincide, so the pair of
+      // impulses carries no net moment (angular momentum conserved with friction)
+      c.ra = g.radius[a] + 0.5 * gap;
+      c.rb = g.radius[c.b] + 0.5 * gap;
+      mat_b = g.material[c.b];
+      c.w_nn = g.inv_mass[a] + g.inv_mass[c.b];
+      c.w_tt = c.w_nn + c.ra * c.ra * g.inv_inertia[a] + c.rb * c.rb * g.inv_inertia[c.b];
+      c.inv_w_rr = 1.0 / (g.inv_inertia[a] + g.inv_inertia[c.b]);
+      c.u_b.setZero();
+    } else {
+      if (ref.kind == ContactKind::plane) {
+        const Plane& p = obstacles_.planes()[ref.prim];
+        c.n = p.n;
+        gap = (g.x[a] - p.p).dot(p.n) - g.radius[a];
+        q = g.x[a] - (gap + g.radius[a]) * p.n;
+      } else {
+        ClosestPoint cp = ref.kind == ContactKind::triangle
+                              ? obstacles_.closest_on_triangle(ref.prim, g.x[a])
+                              : obstacles_.closest_on_segment(ref.prim, g.x[a]);
+        q = cp.q;
+        Vec3 d = g.x[a] - q;
+        double dist = d.norm();
+        ref.valid = cp.valid;
+        const Vec3 n_in = ref.kind == ContactKind::triangle ? obstacles_.triangles()[ref.prim].n_in
+                                                            : obstacles_.segments()[ref.prim].n_in;
+        c.n = dist > 1e-12 * g.radius[a] ? Vec3(d / dist) : n_in;
+        gap = dist - g.radius[a];
+      }
+      c.ra = g.radius[a] + gap;  // to the obstacle point q
+      c.rb = 0.0;
+      mat_b = obstacles_.group(ref.group).material;
+      c.w_nn = g.inv_mass[a];
+      c.w_tt = c.w_nn + c.ra * c.ra * g.inv_inertia[a];
+      c.inv_w_rr = 1.0 / g.inv_inertia[a];
+      c.u_b = obstacles_.point_velocity(ref.group, q, c.n, h);
+    }
+    ref.gap = gap;
+    c.inv_w_nn = 1.0 / c.w_nn;
+    c.inv_w_tt = 1.0 / c.w_tt;
+    const PairLaw& law = laws_.law(g.material[a], mat_b);
+    if (!ref.valid) {
+      c.u_target = -1e300;
+      c.mu = 0.0;
+      c.mu_r_len = 0.0;
+      c.P.setZero();
+      c.M.setZero();
+      continue;
+    }
+    c.mu = law.mu;
+    const double ra = g.radius[a], rb = c.b >= 0 ? g.radius[c.b] : 0.0;
+    c.mu_r_len = law.mu_r > 0 ? law.mu_r * (c.b >= 0 ? ra * rb / (ra + rb) : ra) : 0.0;
+    c.u_target = -gap / h;
+    if (law.e > 0.0) {
+      const double un_free = relative_velocity(c, g.v.data(), g.w.data()).dot(c.n);
+      if (gap + h * un_free <= 0.0) {
+        const double un_minus = relative_velocity(c, v0, w0).dot(c.n);
+        c.u_target = std::max(c.u_target, -law.e * std::min(un_minus, 0.0));
+      }
+    }
+    c.P *= scale;
+    c.M *= scale;
+  }
+}
+
+SolveResult GrainSystem::solve(double h, double tol) {
+  ContactProblem p;
+  p.rows = rows_;
+  p.v = grains_.v;
+  p.w = grains_.w;
+  p.inv_mass = grains_.inv_mass;
+  p.inv_inertia = grains_.inv_inertia;
+  p.body_offsets = body_offsets_;
+  p.body_rows = body_rows_;
+  p.h = h;
+  p.tol = tol;
+  p.max_pops_per_contact = settings_.max_pops_per_contact;
+  p.warm_start = true;
+  return solver_->solve(p, regions_.n_regions > 1 ? &regions_ : nullptr);
+}
+
+void GrainSystem::finish_substep(double h) {
+  const Index n_rows = static_cast<Index>(rows_.size());
+  double pen = 0.0;
+  Index active = 0;
+  const Vec3* v = grains_.v.data();
+  const Vec3* w = grains_.w.data();
+#pragma omp parallel for reduction(max : pen) reduction(+ : active) schedule(static) if (n_rows > 2048)
+  for (Index r = 0; r < n_rows; ++r) {
+    const ContactRow& c = rows_[r];
+    if (!refs_[r].valid) continue;
+    const double un = relative_velocity(c, v, w).dot(c.n);
+    pen = std::max(pen, -(refs_[r].gap + h * un));
+    if (c.P.dot(c.n) > 0.0) ++active;
+  }
+  for (Index r = 0; r < n_rows; ++r)
+    if (rows_[r].b < 0) diag_.group_force[refs_[r].group] -= rows_[r].P;
+  diag_.max_interpenetration = std::max(diag_.max_interpenetration, pen);
+  diag_.n_candidates = n_rows;
+  diag_.n_contacts = active;
+}
+
+void GrainSystem::integrate(double h) {
+  const Index n = grains_.size();
+#pragma omp parallel for schedule(static) if (n > 2048)
+  for (Index i = 0; i < n; ++i) {
+    grains_.x[i] += h * grains_.v[i];
+    const Vec3& w = grains_.w[i];
+    const double wn = w.norm();
+    if (wn > 0.0) {
+      Eigen::Quaterniond dq(Eigen::AngleAxisd(wn * h, w / wn));
+      grains_.q[i] = (dq * grains_.q[i]).normalized();
+    }
+  }
+}
+
+std::vector<ContactRecord> GrainSystem::contact_network() const {
+  std::vector<ContactRecord> out;
+  const double inv_h = h_prev_ > 0 ? 1.0 / h_prev_ : 0.0;
+  for (std::size_t r = 0; r < rows_.size(); ++r) {
+    const ContactRow& c = rows_[r];
+    double pn = c.P.dot(c.n);
+    if (pn <= 0.0) continue;
+    ContactRecord rec;
+    rec.id_a = grains_.id[c.a];
+    rec.id_b = c.b >= 0 ? grains_.id[c.b] : -1;
+    rec.group = refs_[r].group;
+    rec.normal = c.n;
+    rec.point = grains_.x[c.a] - c.ra * c.n;  // mid-gap / obstacle point
+    rec.normal_force = pn * inv_h;
+    rec.force = c.P * inv_h;
+    out.push_back(rec);
+  }
+  return out;
+}
+
+}  // namespace sortflow::nscd

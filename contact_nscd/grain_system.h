@@ -1,0 +1,155 @@
+// GrainSystem: grains, obstacles and contact laws advanced in time by Moreau–Jean
+// non-smooth contact dynamics (MODEL.md §2.1–2.3). This is the API the coupling drives.
+//
+// One call step(dt) (dt: the caller's step, e.g. the fluid step, s):
+//   n_sub = max(n_min, ceil(8 v_max dt / r_min)),  h = dt / n_sub
+//   (v_max = max_i |v_i| + |F_i| dt / m_i, so no grain moves more than ~r_min/8 per sub-step),
+// then per sub-step [t, t+h], θ = 1 (velocity level, implicit in the contact impulses):
+//   1. obstacles moved to t; candidates rebuilt if the Verlet rule asks (ContactDetection);
+//   2. free velocity   v^f = v^n + h M^-1 F_ext  (F_ext = grains().force/torque, held fixed
+//                      over the sub-steps; the caller puts gravity and the fluid force there);
+//   3. contact rows: gap g, normal, Delassus block, law of the material pair, target normal
+//      velocity u* = -g/h (inelastic) or, with restitution e and a contact closing within
+//      the step (g + h U_n^f <= 0), u* = max(-g/h, -e U_n^-) with U_n^- the velocity at t;
+//      warm start P = P_prev h/h_prev;
+//   4. solve v^{n+1} = v^f + M^-1 Σ H_c^T P_c with the chosen solver ("queue" by default);
+//      if the budget runs out: restore, split h in two halves with tol/2 (at most max_splits
+//      times), then accept with a warning;
+//   5. x^{n+1} = x^n + h v^{n+1}; q^{n+1} = exp(h w^{n+1}) q^n.
+// Grain indices may change during step() (sort by cell; see Grains::index_of); forces are
+// permuted with the grains. Insertion/removal between steps is detected (Grains::revision)
+// and contacts are re-matched by grain id, so warm starts survive.
+//
+// Settings (unit, default, range):
+//   n_min               minimum sub-steps per step (-, 1, >= 1)
+//   sub_step_factor     the 8 of the rule (-, 8, > 0)
+//   tol                 interpenetration tolerance (m, 1e-6, > 0)
+//   max_pops_per_contact work budget per sub-step (-, 100, > 0; GS: sweeps)
+//   max_splits          step splittings before accepting with a warning (-, 3, >= 0)
+//   alert               alert distance of detection (m, 0 = 0.25 r_min, >= 0)
+//   solver              "queue" | "gauss_seidel" (registry contact_solvers())
+//   sort_by_cell        reorder grains by cell at each rebuild (true)
+//   n_threads           OpenMP threads (0: OpenMP default); the queue solver uses spatial
+//                       regions when n_threads >= 2 and there are >= min_rows_parallel rows
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "contact_nscd/contact_detection.h"
+#include "contact_nscd/contact_law.h"
+#include "contact_nscd/contact_problem.h"
+#include "contact_nscd/grains.h"
+#include "contact_nscd/obstacles.h"
+#include "contact_nscd/queue_solver.h"
+
+namespace sortflow::nscd {
+
+struct NscdSettings {
+  int n_min = 1;
+  double sub_step_factor = 8.0;
+  double tol = 1e-6;
+  double max_pops_per_contact = 100.0;
+  int max_splits = 3;
+  double alert = 0.0;
+  std::string solver = "queue";
+  bool sort_by_cell = true;
+  int n_threads = 0;
+  Index min_rows_parallel = 4000;
+};
+
+/// Per-step diagnostics (accumulated over the sub-steps of the last step()).
+struct StepDiagnostics {
+  Index n_grains = 0;
+  Index n_candidates = 0;                       ///< rows of the last sub-step
+  Index n_contacts = 0;                         ///< rows with P_n > 0 at the last sub-step
+  long pops = 0;                                ///< local solves, all sub-steps
+  double pops_per_contact = 0.0;                ///< pops / (rows * solves)
+  double max_interpenetration = 0;              ///< max over rows of -(g + h U_n) at step end (m)
+  int n_substeps = 0;                           ///< accepted sub-steps (after splitting)
+  int n_splits = 0;                             ///< budget failures that split a sub-step
+  int n_warnings = 0;                           ///< sub-steps accepted with the budget exhausted
+  long n_rebuilds = 0;                          ///< detection rebuilds during the step
+  SolveStatus status = SolveStatus::converged;  ///< budget_exhausted if any warning
+  std::vector<Vec3> group_force;                ///< mean contact force on each obstacle group (N)
+  // wall time of the phases during the step (s)
+  double time_detection = 0, time_rows = 0, time_solve = 0, time_integrate = 0;
+};
+
+/// One contact for output (the contact network).
+struct ContactRecord {
+  Index id_a = -1, id_b = -1;  ///< grain ids (id_b = -1: obstacle)
+  int group = -1;              ///< obstacle group (id_b = -1)
+  Vec3 point, normal;          ///< contact point, normal from b to a
+  double normal_force = 0;     ///< P_n / h (N)
+  Vec3 force;                  ///< P / h on a (N)
+};
+
+class GrainSystem {
+ public:
+  explicit GrainSystem(int dim, NscdSettings settings = {});
+  int dim() const { return dim_; }
+  Grains& grains() { return grains_; }
+  const Grains& grains() const { return grains_; }
+  Obstacles& obstacles() { return obstacles_; }
+  const Obstacles& obstacles() const { return obstacles_; }
+  ContactLawTable& laws() { return laws_; }
+  const NscdSettings& settings() const { return settings_; }
+  NscdSettings& settings() { return settings_; }
+
+  /// Advance by dt (s) with the external forces in grains().force / torque.
+  void step(double dt);
+  /// Sub-steps step(dt) would take now.
+  int n_substeps_for(double dt) const;
+  double time() const { return t_; }
+  void set_time(double t) { t_ = t; }
+  const StepDiagnostics& diagnostics() const { return diag_; }
+
+  /// Contact rows of the last sub-step (impulses of that sub-step) and their sub-step.
+  const std::vector<ContactRow>& rows() const { return rows_; }
+  double last_h() const { return h_prev_; }
+  std::vector<ContactRecord> contact_network() const;
+
+ private:
+  struct RowRef {
+    std::uint64_t key;
+    ContactKind kind;
+    Index prim;
+    int group;   ///< obstacle group, -1 for grain pairs
+    double gap;  ///< at the start of the sub-step (m)
+    bool valid;  ///< false: feature not reported (inactive row)
+  };
+  void prepare();
+  void substep(double h, double tol, int depth);
+  void rebuild();
+  void free_velocity(double h);
+  void update_rows(double h);
+  SolveResult solve(double h, double tol);
+  void finish_substep(double h);
+  void integrate(double h);
+  double v_max(double dt) const;
+
+  int dim_;
+  NscdSettings settings_;
+  Grains grains_;
+  Obstacles obstacles_;
+  ContactLawTable laws_;
+  ContactDetection detection_;
+  std::unique_ptr<ContactSolver> solver_;
+  std::string solver_name_;
+  double t_ = 0.0, h_prev_ = 0.0, alert_ = 0.0;
+  std::uint64_t revision_seen_ = ~std::uint64_t(0);
+  std::vector<Candidate> candidates_;
+  std::vector<ContactRow> rows_;
+  std::vector<RowRef> refs_;
+  std::vector<Index> body_offsets_, body_rows_;
+  RowRegions regions_;
+  std::vector<Vec3> v0_, w0_;  ///< velocities at the start of the sub-step
+  std::vector<Vec3> p_save_, m_save_;
+  StepDiagnostics diag_;
+  double step_dt_ = 0.0;
+};
+
+}  // namespace sortflow::nscd

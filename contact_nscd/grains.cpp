@@ -1,0 +1,140 @@
+#include "contact_nscd/grains.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace sortflow::nscd {
+
+double grain_mass(int dim, double r, double rho, bool mass_3d) {
+  if (dim == 3 || mass_3d) return rho * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  return rho * std::numbers::pi * r * r;
+}
+
+double grain_inertia(int dim, double r, double m) {
+  return dim == 3 ? 0.4 * m * r * r : 0.5 * m * r * r;
+}
+
+Index Grains::add(const Vec3& pos, double r, double rho, int mat, const Vec3& vel,
+                  const Vec3& omega, bool mass_3d) {
+  double m = grain_mass(dim_, r, rho, mass_3d);
+  return add_with_mass(pos, r, m, grain_inertia(dim_, r, m), mat, vel, omega);
+}
+
+Index Grains::add_with_mass(const Vec3& pos, double r, double m, double inertia, int mat,
+                            const Vec3& vel, const Vec3& omega) {
+  ++revision_;
+  Index new_id = static_cast<Index>(index_of_id_.size());
+  index_of_id_.push_back(size());
+  x.push_back(pos);
+  v.push_back(vel);
+  w.push_back(dim_ == 2 ? Vec3(0, 0, omega.z()) : omega);
+  q.push_back(Eigen::Quaterniond::Identity());
+  radius.push_back(r);
+  mass.push_back(m);
+  inv_mass.push_back(1.0 / m);
+  inv_inertia.push_back(1.0 / inertia);
+  material.push_back(mat);
+  id.push_back(new_id);
+  force.push_back(Vec3::Zero());
+  torque.push_back(Vec3::Zero());
+  return new_id;
+}
+
+void Grains::remove(Index i) {
+  ++revision_;
+  Index last = size() - 1;
+  index_of_id_[id[i]] = -1;
+  if (i != last) {
+    x[i] = x[last];
+    v[i] = v[last];
+    w[i] = w[last];
+    q[i] = q[last];
+    radius[i] = radius[last];
+    mass[i] = mass[last];
+    inv_mass[i] = inv_mass[last];
+    inv_inertia[i] = inv_inertia[last];
+    material[i] = material[last];
+    id[i] = id[last];
+    force[i] = force[last];
+    torque[i] = torque[last];
+    index_of_id_[id[i]] = i;
+  }
+  x.pop_back();
+  v.pop_back();
+  w.pop_back();
+  q.pop_back();
+  radius.pop_back();
+  mass.pop_back();
+  inv_mass.pop_back();
+  inv_inertia.pop_back();
+  material.pop_back();
+  id.pop_back();
+  force.pop_back();
+  torque.pop_back();
+}
+
+namespace {
+template <class T>
+void apply(std::vector<T>& a, const std::vector<Index>& perm, std::vector<T>& tmp) {
+  tmp.resize(a.size());
+  for (std::size_t k = 0; k < perm.size(); ++k) tmp[k] = a[perm[k]];
+  a.swap(tmp);
+}
+}  // namespace
+
+void Grains::permute(const std::vector<Index>& perm) {
+  {
+    std::vector<Vec3> t;
+    apply(x, perm, t);
+    apply(v, perm, t);
+    apply(w, perm, t);
+    apply(force, perm, t);
+    apply(torque, perm, t);
+  }
+  {
+    std::vector<Eigen::Quaterniond> t;
+    apply(q, perm, t);
+  }
+  {
+    std::vector<double> t;
+    apply(radius, perm, t);
+    apply(mass, perm, t);
+    apply(inv_mass, perm, t);
+    apply(inv_inertia, perm, t);
+  }
+  {
+    std::vector<int> t;
+    apply(material, perm, t);
+  }
+  {
+    std::vector<Index> t;
+    apply(id, perm, t);
+  }
+  for (Index i = 0; i < size(); ++i) index_of_id_[id[i]] = i;
+}
+
+void Grains::clear_forces() {
+  std::fill(force.begin(), force.end(), Vec3::Zero());
+  std::fill(torque.begin(), torque.end(), Vec3::Zero());
+}
+
+double Grains::min_radius() const {
+  return radius.empty() ? 0.0 : *std::min_element(radius.begin(), radius.end());
+}
+double Grains::max_radius() const {
+  return radius.empty() ? 0.0 : *std::max_element(radius.begin(), radius.end());
+}
+double Grains::total_mass() const {
+  double s = 0;
+  for (double m : mass) s += m;
+  return s;
+}
+double Grains::kinetic_energy() const {
+  double e = 0;
+  for (Index i = 0; i < size(); ++i)
+    e += 0.5 * mass[i] * v[i].squaredNorm() + 0.5 * w[i].squaredNorm() / inv_inertia[i];
+  return e;
+}
+
+}  // namespace sortflow::nscd

@@ -1,0 +1,80 @@
+// The queue-based Gauss–Seidel contact solver (MODEL.md §2.2), and the plain Gauss–Seidel
+// sweep it is compared against.
+//
+// QueueSolver: all rows start in a FIFO queue (warm-started from the previous step's
+// impulses). Pop a row, solve its local problem exactly (solve_contact); if the velocity
+// change dU it caused satisfies |dU| h > tol (an interpenetration / slip length), push every
+// other row sharing a movable body (a grain) with it, unless already queued. When the queue
+// is empty, one check pass requeues every row whose normal law is violated by more than
+// tol/h (small changes of several neighbours add up); converged when that pass finds none,
+// so the end-of-step interpenetration is below tol. The work budget is max_pops_per_contact *
+// n_rows pops; when it runs out the status is budget_exhausted (the caller splits the step). Rows
+// whose bodies did not move are never revisited, so the work goes where the pile moves.
+//
+// With two or more OpenMP threads and a problem split into `n_regions` spatial regions
+// (a row belongs to the region of its grains; a row joining grains of two regions is an
+// interface row; a grain-obstacle row belongs to the grain's region), the regions drain
+// their own queues in parallel
+// and the interface rows are drained serially between parallel phases: every row is solved
+// with the latest velocities of its bodies, so the fixed point is the same as the serial
+// solver's (rows are just visited in another order).
+//
+// GaussSeidelSolver: sweep all rows in order until a sweep's largest |dU| h <= tol or the
+// budget (sweeps <= max_pops_per_contact) is exhausted.
+//
+// Parameters (ContactProblem): h (s, > 0), tol (m, > 0, e.g. 1e-6 for mm grains),
+// max_pops_per_contact (> 0, default 100).
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "contact_nscd/contact_problem.h"
+#include "core/registry.h"
+
+namespace sortflow::nscd {
+
+/// Spatial regions for the parallel queue: region of each row in [0, n_regions), or -1 for
+/// interface rows.
+struct RowRegions {
+  std::vector<int> region_of_row;
+  int n_regions = 1;
+};
+
+/// A contact solver chosen by name ("queue", "gauss_seidel") through `contact_solvers()`.
+class ContactSolver {
+ public:
+  virtual ~ContactSolver() = default;
+  /// `regions` may be null (serial).
+  virtual SolveResult solve(const ContactProblem& p, const RowRegions* regions) = 0;
+};
+using ContactSolverFactory = std::function<std::unique_ptr<ContactSolver>()>;
+Registry<ContactSolverFactory>& contact_solvers();
+
+class QueueSolver : public ContactSolver {
+ public:
+  SolveResult solve(const ContactProblem& p, const RowRegions* regions) override {
+    return regions && regions->n_regions > 1
+               ? solve_regions(p, regions->region_of_row, regions->n_regions)
+               : solve(p);
+  }
+  SolveResult solve(const ContactProblem& p);
+  SolveResult solve_regions(const ContactProblem& p, const std::vector<int>& region_of_row,
+                            int n_regions);
+
+ private:
+  std::vector<Index> queue_;
+  std::vector<char> queued_;
+};
+
+class GaussSeidelSolver : public ContactSolver {
+ public:
+  SolveResult solve(const ContactProblem& p, const RowRegions*) override { return solve(p); }
+  SolveResult solve(const ContactProblem& p);
+};
+
+/// Apply every row's P and M to the body velocities (warm start).
+void apply_warm_start(const ContactProblem& p);
+
+}  // namespace sortflow::nscd

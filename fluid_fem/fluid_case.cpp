@@ -1,0 +1,414 @@
+#include "fluid_fem/fluid_case.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "core/input_error.h"
+#include "core/output.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "core/runner.h"
+#include "fluid_fem/fluid_solver.h"
+#include "fluid_fem/petsc_system.h"
+#include "fluid_fem/probes.h"
+
+namespace sortflow::fluid {
+
+void declare_fluid_keys(CaseSchema& s) {
+  s.add("mesh.file").string().required().doc("gmsh mesh: .msh, or .geo meshed at load time");
+  s.add("mesh.parameters").table().doc(".geo DefineConstant overrides (name = value)");
+  s.add("mesh.parameters.*").real().doc("a .geo parameter");
+  s.add("mesh.size_factor").real().positive().def(1.0).doc("gmsh Mesh.MeshSizeFactor");
+
+  s.add("fluid.density").real().positive().def(1000.0).unit("kg/m^3").doc("fluid density rho");
+  s.add("fluid.viscosity").real().positive().def(1e-3).unit("Pa s").doc("dynamic viscosity mu");
+  s.add("fluid.gravity")
+      .reals()
+      .lengths({2, 3})
+      .def("[0.0, -9.81, 0.0]")
+      .unit("m/s^2")
+      .doc("gravity vector g");
+  s.add("fluid.initial_velocity")
+      .expressions()
+      .lengths({2, 3})
+      .def("[0.0, 0.0, 0.0]")
+      .unit("m/s")
+      .doc("initial superficial velocity u(x, y, z, 0)");
+  s.add("fluid.initial_pressure").expression().def(0.0).unit("Pa").doc("initial pressure");
+
+  const std::vector<std::string> nitsche = {"wall", "slip", "inflow"};
+  s.add("boundary.*.kind")
+      .string()
+      .required()
+      .choices({"wall", "slip", "inflow", "pressure"})
+      .doc("boundary condition of the physical group (MODEL.md 1.1)");
+  s.add("boundary.*.penalty")
+      .real()
+      .positive()
+      .def(100.0)
+      .when("kind", nitsche)
+      .doc("Nitsche coefficient C in C mu/h_n (wall: the jig's penalisation, 1..1e6)");
+  s.add("boundary.*.normal_penalty")
+      .real()
+      .positive()
+      .when("kind", nitsche)
+      .doc("C for the normal component (default: penalty)");
+  s.add("boundary.*.symmetric")
+      .boolean()
+      .def_bool(false)
+      .when("kind", {"wall", "inflow"})
+      .doc("add the symmetric Nitsche term");
+  s.add("boundary.*.velocity")
+      .expressions()
+      .lengths({2, 3})
+      .def("[0.0, 0.0, 0.0]")
+      .when("kind", {"wall"})
+      .unit("m/s")
+      .doc("wall velocity v_w(x, y, z, t) (a belt)");
+  s.add("boundary.*.normal_velocity")
+      .expression()
+      .def(0.0)
+      .when("kind", {"inflow"})
+      .unit("m/s")
+      .doc("superficial velocity into the domain u_in(x, y, z, t); u.n = -u_in");
+  s.add("boundary.*.normal_velocity_table").string().when("kind", {"inflow"}).doc(
+      "file of (t, u_in) rows, linear interpolation; replaces normal_velocity (a measured pump law)");
+  s.add("boundary.*.table_period").real().non_negative().def(0.0).when("kind", {"inflow"}).unit("s")
+      .doc("repeat the table with this period (0: hold the end values)");
+  s.add("boundary.*.tangential_velocity")
+      .expressions()
+      .lengths({2, 3})
+      .def("[0.0, 0.0, 0.0]")
+      .when("kind", {"inflow"})
+      .unit("m/s")
+      .doc("tangential velocity (normal part removed)");
+  s.add("boundary.*.pressure")
+      .expression()
+      .def(0.0)
+      .when("kind", {"pressure"})
+      .unit("Pa")
+      .doc("p_ref(x, y, z, t)");
+
+  s.add("solver.newton")
+      .string()
+      .choices({"converged", "one_step"})
+      .def_str("converged")
+      .doc("Newton to convergence, or one Newton step per time step (linearised implicit Euler)");
+  s.add("solver.newton_max_iterations").integer().min(1).def_int(15).doc("Newton iterations");
+  s.add("solver.newton_rtol").real().positive().def(1e-8).doc("relative residual tolerance");
+  s.add("solver.newton_atol").real().positive().def(1e-10).doc("absolute residual tolerance");
+  s.add("solver.line_search").boolean().def_bool(true).doc("backtracking when the residual grows");
+  s.add("solver.max_step_reductions")
+      .integer()
+      .non_negative()
+      .def_int(4)
+      .doc("halvings of a failed step");
+  s.add("solver.petsc_options")
+      .string()
+      .def_str("")
+      .doc("PETSc options, prefix fluid_ added: \"-ksp_type gmres -pc_type asm\"");
+  s.add("solver.pspg").boolean().def_bool(true).doc("PSPG stabilisation");
+  s.add("solver.supg").boolean().def_bool(true).doc("SUPG stabilisation");
+  s.add("solver.lsic").boolean().def_bool(true).doc("LSIC (grad-div) stabilisation");
+  s.add("solver.drag_in_tau").boolean().def_bool(false).doc("drag coefficient in tau");
+  s.add("solver.element_size")
+      .string()
+      .choices({"equivalent_diameter", "longest_edge"})
+      .def_str("equivalent_diameter")
+      .doc("h in tau: ball of the cell volume, or longest edge");
+}
+
+namespace {
+
+void declare_fluid_case(CaseSchema& s) {
+  declare_fluid_keys(s);
+  s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step");
+  s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
+  s.add("time.scheme")
+      .string()
+      .choices({"backward_euler", "bdf2", "steady"})
+      .def_str("backward_euler")
+      .doc("time scheme; steady: pseudo-time steps to a steady state");
+  s.add("time.steady_tolerance")
+      .real()
+      .positive()
+      .def(1e-6)
+      .doc("steady: stop when max|u^{n+1} - u^n| <= tol max|u|");
+  s.add("probes.*.x").reals().lengths({2, 3}).required().unit("m").doc("probe point");
+  s.add("probes.*.name").string().def_str("").doc("column prefix in probes.csv");
+}
+
+VectorExpression vector_expr(const Case& c, const std::string& key) {
+  VectorExpression v = c.expressions(key);
+  while (v.size() < 3) v.emplace_back(0.0);
+  return v;
+}
+
+}  // namespace
+
+MeshSource mesh_source_from_case(const Case& c, bool smoke) {
+  MeshSource src;
+  src.file = c.file_path("mesh.file").string();
+  for (const auto& k : c.children("mesh.parameters"))
+    src.parameters[k] = c.real("mesh.parameters." + k);
+  src.size_factor = c.real("mesh.size_factor") * (smoke ? 2.0 : 1.0);
+  return src;
+}
+
+void check_fluid_boundaries(const Case& c, const Mesh& mesh) {
+  std::vector<std::string> errors;
+  const auto named = c.children("boundary");
+  std::string groups;
+  for (const auto& g : mesh.boundary_names()) groups += (groups.empty() ? "" : ", ") + g;
+  for (const auto& g : named)
+    if (!mesh.boundary(g)) {
+      try {
+        c.fail("boundary." + g + ".kind", "names physical group '" + g + "', which mesh " +
+                                              c.string("mesh.file") +
+                                              " does not have (groups: " + groups + ")");
+      } catch (const InputError& e) {
+        errors.insert(errors.end(), e.messages().begin(), e.messages().end());
+      }
+    }
+  for (const auto& g : mesh.boundary_names())
+    if (std::find(named.begin(), named.end(), g) == named.end())
+      errors.push_back("boundary." + g + ".kind missing: mesh group '" + g + "' of " +
+                       c.describe("mesh.file") + " needs a boundary condition");
+  if (!errors.empty()) throw InputError(errors);
+}
+
+FluidProblem fluid_problem_from_case(const Case& c, int dim) {
+  FluidProblem pb;
+  pb.properties.density = c.real("fluid.density");
+  pb.properties.viscosity = c.real("fluid.viscosity");
+  const auto g = c.reals("fluid.gravity");
+  pb.properties.gravity = Vec3(g[0], g[1], g.size() > 2 && dim == 3 ? g[2] : 0.0);
+  for (const auto& name : c.children("boundary")) {
+    const std::string k = "boundary." + name + ".";
+    BoundaryCondition bc;
+    bc.group = name;
+    const std::string kind = c.string(k + "kind");
+    if (kind == "wall") bc.kind = BoundaryKind::wall;
+    if (kind == "slip") bc.kind = BoundaryKind::slip;
+    if (kind == "inflow") bc.kind = BoundaryKind::inflow;
+    if (kind == "pressure") bc.kind = BoundaryKind::pressure;
+    if (bc.kind != BoundaryKind::pressure) {
+      bc.penalty = c.real(k + "penalty");
+      if (c.has(k + "normal_penalty")) bc.normal_penalty = c.real(k + "normal_penalty");
+    }
+    if (bc.kind == BoundaryKind::wall || bc.kind == BoundaryKind::inflow)
+      bc.symmetric = c.boolean(k + "symmetric");
+    if (bc.kind == BoundaryKind::wall) bc.wall_velocity = vector_expr(c, k + "velocity");
+    if (bc.kind == BoundaryKind::inflow) {
+      bc.normal_velocity = c.expression(k + "normal_velocity");
+      if (c.has(k + "normal_velocity_table"))
+        bc.normal_velocity_table = TimeTable::load(c.file_path(k + "normal_velocity_table").string(),
+                                                   k + "normal_velocity_table",
+                                                   c.real(k + "table_period"));
+      bc.tangential_velocity = vector_expr(c, k + "tangential_velocity");
+    }
+    if (bc.kind == BoundaryKind::pressure) bc.pressure = c.expression(k + "pressure");
+    pb.boundaries.push_back(std::move(bc));
+  }
+  if (c.has("time.scheme") && c.string("time.scheme") == "bdf2") pb.scheme = TimeScheme::bdf2;
+  pb.newton.one_step = c.string("solver.newton") == "one_step";
+  pb.newton.max_iterations = static_cast<int>(c.integer("solver.newton_max_iterations"));
+  pb.newton.rtol = c.real("solver.newton_rtol");
+  pb.newton.atol = c.real("solver.newton_atol");
+  pb.newton.line_search = c.boolean("solver.line_search");
+  pb.newton.max_step_reductions = static_cast<int>(c.integer("solver.max_step_reductions"));
+  pb.petsc_options = c.string("solver.petsc_options");
+  pb.stabilisation.pspg = c.boolean("solver.pspg");
+  pb.stabilisation.supg = c.boolean("solver.supg");
+  pb.stabilisation.lsic = c.boolean("solver.lsic");
+  pb.stabilisation.drag_in_tau = c.boolean("solver.drag_in_tau");
+  pb.stabilisation.element_size = c.string("solver.element_size") == "longest_edge"
+                                      ? ElementSize::longest_edge
+                                      : ElementSize::equivalent_diameter;
+  return pb;
+}
+
+namespace {
+
+/// The outputs of a fluid run (written on rank 0 only).
+class FluidOutputs {
+ public:
+  FluidOutputs(const std::filesystem::path& dir, const Mesh& mesh, const FluidSolver& fluid,
+               const ProbeSet& probes, bool root)
+      : root_(root), probes_(probes) {
+    if (!root_) return;
+    xdmf_ = std::make_unique<XdmfFieldWriter>(dir, "fluid", mesh);
+    probes_csv_ = std::make_unique<CsvWriter>(dir / "probes.csv", probes.columns(mesh.dim()));
+    std::vector<std::string> bcols{"t"};
+    const char* fc[] = {"_Fx", "_Fy", "_Fz"};
+    for (const auto& b : fluid.problem().boundaries) {
+      bcols.push_back(b.group + "_flux");
+      for (int k = 0; k < mesh.dim(); ++k) bcols.push_back(b.group + fc[k]);
+    }
+    boundary_csv_ = std::make_unique<CsvWriter>(dir / "boundary.csv", bcols);
+    solver_csv_ = std::make_unique<CsvWriter>(
+        dir / "solver.csv",
+        std::vector<std::string>{"step", "t", "dt", "newton", "ksp", "residual0", "residual",
+                                 "step_reductions", "mass_balance", "divergence_l2", "assembly_s",
+                                 "solve_s"});
+  }
+
+  void fields(const FluidSolver& fluid) {
+    const auto u = fluid.velocities();
+    const auto p = fluid.pressures();  // collective-free: state is replicated
+    if (!root_) return;
+    std::vector<double> uf(3 * u.size());
+    for (std::size_t i = 0; i < u.size(); ++i)
+      for (int k = 0; k < 3; ++k) uf[3 * i + k] = u[i][k];
+    xdmf_->write(fluid.time(), {{"velocity", 3, uf.data()},
+                                {"pressure", 1, p.data()},
+                                {"porosity", 1, fluid.porosity().data()}});
+  }
+
+  /// Per-step diagnostics; boundary_fluxes/mass_balance/divergence are collective.
+  void step(const FluidSolver& fluid, long step, double dt, const StepReport& r) {
+    const auto fluxes = fluid.boundary_fluxes();
+    const double mass = fluid.mass_balance();
+    const double div = fluid.divergence_l2();
+    if (!root_) return;
+    const double t = fluid.time();
+    probes_csv_->row(probes_.row(fluid, t));
+    std::vector<double> b{t};
+    for (const auto& f : fluxes) {
+      b.push_back(f.flux);
+      for (int k = 0; k < fluid.dim(); ++k) b.push_back(f.force[k]);
+    }
+    boundary_csv_->row(b);
+    solver_csv_->row({static_cast<double>(step), t, dt, static_cast<double>(r.newton_iterations),
+                      static_cast<double>(r.ksp_iterations), r.residual0, r.residual,
+                      static_cast<double>(r.step_reductions), mass, div, r.assembly_seconds,
+                      r.solve_seconds});
+  }
+
+ private:
+  bool root_;
+  const ProbeSet& probes_;
+  std::unique_ptr<XdmfFieldWriter> xdmf_;
+  std::unique_ptr<CsvWriter> probes_csv_, boundary_csv_, solver_csv_;
+};
+
+std::vector<Probe> probes_from_case(const Case& c) {
+  std::vector<Probe> out;
+  for (std::size_t i = 0; i < c.size("probes"); ++i) {
+    const std::string k = "probes." + std::to_string(i) + ".";
+    const auto x = c.reals(k + "x");
+    out.push_back({c.string(k + "name"), Vec3(x[0], x[1], x.size() > 2 ? x[2] : 0.0)});
+  }
+  return out;
+}
+
+void set_initial_state(const Case& c, const Mesh& mesh, FluidSolver& fluid) {
+  const VectorExpression u0 = vector_expr(c, "fluid.initial_velocity");
+  const Expression p0 = c.expression("fluid.initial_pressure");
+  std::vector<Vec3> u(mesh.n_nodes());
+  std::vector<double> p(mesh.n_nodes());
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const Vec3& x = mesh.node(static_cast<Index>(i));
+    for (int k = 0; k < 3; ++k) u[i][k] = u0[k](x[0], x[1], x[2], 0.0);
+    p[i] = p0(x[0], x[1], x[2], 0.0);
+  }
+  fluid.set_state(u, p);
+}
+
+/// max |u^{n+1} − u^n| / max |u| over the nodes (steady-state monitor).
+double relative_change(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double d = 0.0, m = 1e-300;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    d = std::max(d, (a[i] - b[i]).lpNorm<Eigen::Infinity>());
+    m = std::max(m, b[i].lpNorm<Eigen::Infinity>());
+  }
+  return d / m;
+}
+
+int run_fluid(const Case& c, const RunContext& ctx) {
+  ensure_petsc_initialized();
+  const bool root = mpi_rank() == 0;
+  PhaseTimers timers;
+  Mesh mesh;
+  {
+    auto _ = timers.scope("mesh");
+    mesh = load_mesh(mesh_source_from_case(c, ctx.smoke));
+  }
+  check_fluid_boundaries(c, mesh);
+  FluidSolver fluid(mesh, fluid_problem_from_case(c, mesh.dim()));
+  set_initial_state(c, mesh, fluid);
+  const ProbeSet probes(mesh, probes_from_case(c));
+  FluidOutputs out(ctx.out_dir, mesh, fluid, probes, root);
+  const bool steady = c.string("time.scheme") == "steady";
+  const double dt = c.real("time.dt");
+  double t_end = c.real("time.end");
+  if (ctx.smoke) t_end = std::min(t_end, 5 * dt);
+  if (root)
+    std::printf("fluid: %dD mesh %s, %zu nodes, %zu cells, %ld dofs, solver %s\n", mesh.dim(),
+                c.string("mesh.file").c_str(), mesh.n_nodes(), mesh.n_cells(), fluid.n_dofs(),
+                fluid.solver_description().c_str());
+  const int log_every =
+      ctx.log_every > 0 ? ctx.log_every : static_cast<int>(c.integer("output.log_every"));
+  Progress progress(t_end, log_every, ctx.quiet || !root);
+  OutputClock clock(c.real("output.interval"));
+  {
+    auto _ = timers.scope("output");
+    clock.due(0.0);
+    out.fields(fluid);
+  }
+  long step = 0;
+  const double tol = c.real("time.steady_tolerance");
+  while (fluid.time() < t_end - 1e-9 * dt) {
+    const double h = std::min(dt, t_end - fluid.time());
+    const std::vector<Vec3> u_prev = steady ? fluid.velocities() : std::vector<Vec3>{};
+    StepReport r;
+    {
+      auto _ = timers.scope("fluid step");
+      r = fluid.step(h);
+    }
+    ++step;
+    {
+      auto _ = timers.scope("diagnostics");
+      out.step(fluid, step, h, r);
+    }
+    double change = 0.0;
+    if (steady) change = relative_change(fluid.velocities(), u_prev);
+    const bool done = steady && change <= tol;
+    if (clock.due(fluid.time()) || done) {
+      auto _ = timers.scope("output");
+      out.fields(fluid);
+    }
+    std::vector<std::pair<std::string, double>> counters{{"newton", r.newton_iterations},
+                                                         {"ksp", r.ksp_iterations}};
+    if (steady) counters.push_back({"change", change});
+    progress.update(step, fluid.time(), h, counters);
+    if (done) break;
+  }
+  progress.finish(step, fluid.time());
+  const double mass = fluid.mass_balance();  // collective
+  if (root) {
+    std::printf("%s", timers.table(progress.elapsed()).c_str());
+    std::printf("fluid: %ld steps, %ld assemblies (%.3f s), mass balance %.3e\n", step,
+                fluid.n_assemblies(), fluid.assembly_seconds(), mass);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_fluid_case() {
+  if (case_runners().contains("fluid")) return;
+  CaseRunner r;
+  r.doc = "fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)";
+  r.declare = declare_fluid_case;
+  r.check = [](const Case& c) {
+    const Mesh mesh = load_mesh(mesh_source_from_case(c, false));
+    check_fluid_boundaries(c, mesh);
+  };
+  r.run = run_fluid;
+  case_runners().add("fluid", std::move(r));
+}
+
+}  // namespace sortflow::fluid

@@ -1,0 +1,115 @@
+// The PETSc boundary of fluid_fem: a block-sparse matrix, a right-hand side and a KSP, with
+// every PETSc C call kept in petsc_system.cpp.
+//
+// Layout. The mesh is replicated on every rank; rank r owns the contiguous node range
+// [n r / P, n (r+1) / P) and the rows of those nodes (global dof = node·bs + component).
+// The matrix is MATAIJ with block size bs, preallocated exactly from the node graph (per
+// block row: neighbours in / outside the owned range), then filled once with zeros over
+// the whole pattern and locked (new nonzeros are an error), so the pattern is reused.
+//
+// Assembly into precomputed positions. Callers add into a block-CSR value array whose
+// layout is that of a sequential AIJ matrix with sorted columns: block row i (node i) is
+// bs consecutive rows, each holding its n_i neighbours × bs columns. block_offset(i, j)
+// gives the position of entry (i·bs, j·bs); entry (a, c) of the block lies at
+// offset + a·row_stride(i) + c. On one rank that array *is* PETSc's value array
+// (MatSeqAIJGetArray), so nothing is copied; on several ranks it is a local buffer sent
+// with one MatSetValuesBlocked per touched block row (off-rank rows travel in PETSc's stash).
+//
+// Solver: options prefix `fluid_`. Defaults (overridable from the options database):
+// MUMPS LU for up to `direct_limit` dofs, else GMRES(100) + ILU(0) (one rank) or ASM/ILU(0)
+// (several), rtol 1e-8. Krylov preconditioners are reused across solves until the iteration
+// count grows (a reused factorisation: the jig's matrices change little from step to step).
+// Inserting options: `insert_options` adds the prefix and skips names given on the command line, so
+// the command line wins over the case file.
+#pragma once
+
+#include <mpi.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/types.h"
+
+namespace sortflow::fluid {
+
+/// Initialise PETSc once (no-op if already done), on the MPI that core/parallel.h started.
+/// Pass the program's arguments so that -fluid_* options of the command line apply; without
+/// them only PETSC_OPTIONS and the case file's petsc_options are seen. PetscFinalize is
+/// registered with sortflow::at_finalize (if PETSc was started here).
+void ensure_petsc_initialized(int* argc = nullptr, char*** argv = nullptr);
+
+struct LinearSolveResult {
+  bool converged = false;
+  int iterations = 0;
+  int reason = 0;  ///< KSPConvergedReason
+  double seconds = 0.0;
+};
+
+class PetscSystem {
+ public:
+  /// `adj_offsets`, `adj`: the node graph in CSR form, sorted rows, diagonal included.
+  PetscSystem(MPI_Comm comm, Index n_nodes, int block_size, const std::vector<Index>& adj_offsets,
+              const std::vector<Index>& adj, long direct_limit = 150000);
+  ~PetscSystem();
+  PetscSystem(const PetscSystem&) = delete;
+  PetscSystem& operator=(const PetscSystem&) = delete;
+
+  /// Insert "-ksp_type gmres -pc_type asm ..." with the `fluid_` prefix added where missing;
+  /// options also present on the command line are skipped. Call before the first solve.
+  static void insert_options(const std::string& text);
+
+  int rank() const { return rank_; }
+  int n_ranks() const { return size_; }
+  Index owner(Index node) const;
+  Index owned_begin() const { return own_begin_; }
+  Index owned_end() const { return own_end_; }
+  int block_size() const { return bs_; }
+  long n_dofs() const { return static_cast<long>(n_nodes_) * bs_; }
+  long n_nonzeros() const { return static_cast<long>(adj_.size()) * bs_ * bs_; }
+
+  /// Position of block (row_node, col_node) in the value array; -1 if not in the pattern.
+  long block_offset(Index row_node, Index col_node) const;
+  long row_stride(Index row_node) const {
+    return static_cast<long>(adj_off_[row_node + 1] - adj_off_[row_node]) * bs_;
+  }
+  /// Rows (nodes) this rank adds to; only they are sent in the MPI path. Default: all.
+  void set_touched_rows(const std::vector<char>& touched);
+
+  /// Start an assembly: zeroed value array (if `matrix`) and residual array (n_nodes·bs).
+  void begin(bool matrix);
+  double* values() { return vals_; }
+  double* residual() { return res_.data(); }
+  /// Finish: transfer, assemble, then pin the given global dofs (identity row, residual 0).
+  /// Returns the global residual 2-norm.
+  double end(bool matrix, const std::vector<long>& pinned);
+
+  /// Solve J dx = r with the last assembled J and r; dx (n_nodes·bs) is gathered on every rank.
+  LinearSolveResult solve(std::vector<double>& dx);
+  /// The last assembled residual, gathered on every rank (n_nodes·bs).
+  std::vector<double> gathered_residual();
+  /// J v for a full (replicated) vector v, gathered on every rank.
+  std::vector<double> multiply(const std::vector<double>& v);
+  /// Keep Krylov preconditioners across solves while they work (default on; see solve()).
+  void set_reuse_preconditioner(bool on) { reuse_pc_ = on; }
+  long n_preconditioner_builds() const { return n_pc_rebuilds_; }
+  /// Description of the KSP/PC in use ("preonly/lu(mumps)", "gmres/asm", ...).
+  std::string solver_description() const;
+
+ private:
+  struct Handles;
+  std::unique_ptr<Handles> h_;
+  int rank_ = 0, size_ = 1, bs_ = 1;
+  Index n_nodes_ = 0, own_begin_ = 0, own_end_ = 0;
+  std::vector<Index> adj_off_, adj_;
+  std::vector<char> touched_;
+  std::vector<double> local_vals_, res_;
+  double* vals_ = nullptr;
+  bool direct_write_ = false;
+  long nnz_ = 0;
+  bool reuse_pc_ = true, have_pc_ = false;
+  int its_after_rebuild_ = 0;
+  long n_pc_rebuilds_ = 0;
+};
+
+}  // namespace sortflow::fluid

@@ -1,0 +1,350 @@
+#include "fluid_fem/vans_kernels.h"
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "fluid_fem/quadrature.h"
+
+namespace sortflow::fluid {
+
+namespace {
+
+template <int D>
+struct CellRule {
+  static const std::vector<QuadraturePoint>& get() {
+    static const std::vector<QuadraturePoint> q = simplex_rule(D, 2);
+    return q;
+  }
+};
+
+template <int D>
+Eigen::Matrix<double, D, 1> head(const Vec3& v) {
+  return v.template head<D>();
+}
+
+}  // namespace
+
+const std::vector<std::array<double, 3>>& facet_points(int D) {
+  static const auto make = [](int d) {
+    std::vector<std::array<double, 3>> pts;
+    for (const auto& q : simplex_rule(d - 1, 2)) pts.push_back({q.bary[0], q.bary[1], q.bary[2]});
+    return pts;
+  };
+  static const std::vector<std::array<double, 3>> p2 = make(2), p3 = make(3);
+  return D == 2 ? p2 : p3;
+}
+
+const std::vector<double>& facet_weights(int D) {
+  static const auto make = [](int d) {
+    std::vector<double> w;
+    for (const auto& q : simplex_rule(d - 1, 2)) w.push_back(q.weight);
+    return w;
+  };
+  static const std::vector<double> w2 = make(2), w3 = make(3);
+  return D == 2 ? w2 : w3;
+}
+
+// -------------------------------------------------------------------------------------
+// Cell kernel
+// -------------------------------------------------------------------------------------
+template <int D>
+void cell_kernel(const CellData<D>& c, const KernelParams& k, ElemSystem<D>& out, bool jacobian) {
+  constexpr int NB = D + 1, NU = D * NB;
+  using VecD = Eigen::Matrix<double, D, 1>;
+  using MatD = Eigen::Matrix<double, D, D>;
+  using VecB = Eigen::Matrix<double, NB, 1>;
+  using VecU = Eigen::Matrix<double, NU, 1>;
+  const double rho = k.rho, mu = k.mu, V = c.volume;
+  const VecD g = head<D>(k.gravity);
+  // ru, rp, uu, up, pu are assigned below; only pp accumulates from zero
+  if (jacobian) out.pp.setZero();
+
+  const MatD G = c.u * c.grad.transpose();  // G_ij = ∂_j u_i
+  const double divu = G.trace();
+  const VecD gphi = c.grad * c.phi;  // ∇φ
+  const VecD gp = c.grad * c.p;      // ∇p
+
+  // ---- Galerkin terms: quadrature sums ----
+  Eigen::Matrix<double, D, NB> P = Eigen::Matrix<double, D, NB>::Zero();  // ∫ N_a (pointwise)
+  MatD A = MatD::Zero();                                                  // ∫ u⊗u/φ
+  VecD ubar = VecD::Zero();                                               // ∫ u/φ
+  VecB cont = VecB::Zero();  // ∫ N_a (∂φ/∂t − s_m)
+  Eigen::Matrix<double, NB, NB> M = Eigen::Matrix<double, NB, NB>::Zero();  // ∫ N_aN_b(ρα+γ/φ)
+  VecB s = VecB::Zero(), m = VecB::Zero();                                // ∫ N_b/φ, ∫ φ N_a
+  Eigen::Matrix<double, D, NB> v = Eigen::Matrix<double, D, NB>::Zero();  // ∫ N_b u/φ
+  for (const auto& q : CellRule<D>::get()) {
+    const double w = q.weight * V;
+    VecB N;
+    for (int a = 0; a < NB; ++a) N[a] = q.bary[a];
+    const double phi = N.dot(c.phi), iphi = 1.0 / phi;
+    const VecD u = c.u * N;
+    const double gam = N.dot(c.gamma);
+    VecD src = VecD::Zero();
+    double msrc = 0.0;
+    if (k.momentum_source || k.mass_source) {
+      Vec3 x = Vec3::Zero();
+      for (int a = 0; a < NB; ++a) x += N[a] * c.x[a];
+      if (k.momentum_source) src = head<D>((*k.momentum_source)(x, k.time));
+      if (k.mass_source) msrc = (*k.mass_source)(x, k.time);
+    }
+    const VecD pointwise = rho * (k.alpha * u - c.hist * N) + phi * gp + gam * iphi * u -
+                           (phi * rho * g + c.f * N + src);
+    P.noalias() += (w * pointwise) * N.transpose();
+    A.noalias() += (w * iphi) * u * u.transpose();
+    ubar += (w * iphi) * u;
+    cont += (w * (N.dot(c.phidot) - msrc)) * N;
+    if (!jacobian) continue;
+    M.noalias() += (w * (rho * k.alpha + gam * iphi)) * N * N.transpose();
+    s += (w * iphi) * N;
+    m += (w * phi) * N;
+    v.noalias() += (w * iphi) * u * N.transpose();
+  }
+  // 2μφD(u/φ) integrated: 2μ sym(|K| G − (∫u/φ) ∇φᵀ)
+  const MatD Vs =
+      mu * ((V * G - ubar * gphi.transpose()) + (V * G - ubar * gphi.transpose()).transpose());
+  const VecD umean = c.u.rowwise().mean();
+  {
+    const Eigen::Matrix<double, D, NB> mom = P + (Vs - rho * A) * c.grad;
+    for (int a = 0; a < NB; ++a) out.ru.template segment<D>(a * D) = mom.col(a);
+    out.rp = cont - V * (c.grad.transpose() * umean);
+  }
+  if (jacobian) {
+    // h_b = μ(|K|∇N_b − (∫N_b/φ) ∇φ) − ρ ∫N_b u/φ;  K_uu(a,i;b,k) = δ_ik (M_ab + h_b·∇N_a) + h_b,i
+    // ∂_kN_a
+    const Eigen::Matrix<double, D, NB> h = mu * (V * c.grad - gphi * s.transpose()) - rho * v;
+    const Eigen::Matrix<double, NB, NB> hg = M + c.grad.transpose() * h;  // (a, b): M_ab + ∇N_a·h_b
+    for (int a = 0; a < NB; ++a)
+      for (int i = 0; i < D; ++i) {
+        double* row = &out.uu(a * D + i, 0);
+        for (int b = 0; b < NB; ++b)
+          for (int kk = 0; kk < D; ++kk)
+            row[b * D + kk] = h(i, b) * c.grad(kk, a) + (i == kk ? hg(a, b) : 0.0);
+      }
+    for (int a = 0; a < NB; ++a) {
+      out.up.template block<D, NB>(a * D, 0).noalias() = m[a] * c.grad;
+      for (int b = 0; b < NB; ++b)
+        out.pu.template block<1, D>(a, b * D) = (-V / NB) * c.grad.col(a).transpose();
+    }
+  }
+
+  // ---- stabilisation at the centroid ----
+  const Stabilisation& st = k.stab;
+  if (!(st.pspg || st.supg || st.lsic)) return;
+  const double cb = 1.0 / NB;
+  const double phi = c.phi.mean(), iphi = 1.0 / phi;
+  const VecD uc = umean, bc = c.hist.rowwise().mean(), fc = c.f.rowwise().mean();
+  const double gam = c.gamma.mean(), phidot = c.phidot.mean();
+  const VecD uf = uc * iphi;
+  const double speed = uf.norm(), hh = c.h, nu = mu / rho;
+  VecD src = VecD::Zero();
+  double msrc = 0.0;
+  if (k.momentum_source || k.mass_source) {
+    Vec3 x = Vec3::Zero();
+    for (int a = 0; a < NB; ++a) x += cb * c.x[a];
+    if (k.momentum_source) src = head<D>((*k.momentum_source)(x, k.time));
+    if (k.mass_source) msrc = (*k.mass_source)(x, k.time);
+  }
+  const double ufgphi = uf.dot(gphi);
+  const VecD r = rho * (k.alpha * uc - bc) + rho * (G * uf + uf * divu - uf * ufgphi) + phi * gp -
+                 phi * rho * g - fc + gam * uf - src;
+  double S = 4.0 * speed * speed / (hh * hh) + (4.0 * nu / (hh * hh)) * (4.0 * nu / (hh * hh));
+  if (k.inv_dt > 0.0) S += 4.0 * k.inv_dt * k.inv_dt;
+  if (st.drag_in_tau) S += (gam / (rho * phi)) * (gam / (rho * phi));
+  const double tau = 1.0 / std::sqrt(S);
+  const double re_h = speed * hh / (2.0 * nu);
+  const double tau_c = re_h < 3.0 ? hh * hh * speed * speed / (12.0 * nu) : 0.5 * hh * speed;
+  const double e = divu + phidot - msrc;
+  const double t_supg = st.supg ? tau : 0.0, t_lsic = st.lsic ? tau_c : 0.0;
+  const double t_pspg = st.pspg ? tau : 0.0;
+  const VecB ufg = c.grad.transpose() * uf;  // u_f·∇N_a
+  VecU Sr, Dv;                               // Sr(a,i) = ufg_a r_i, Dv(a,i) = ∂_iN_a
+  for (int a = 0; a < NB; ++a) {
+    Sr.template segment<D>(a * D) = ufg[a] * r;
+    Dv.template segment<D>(a * D) = c.grad.col(a);
+  }
+  out.ru += V * (t_supg * Sr + (rho * t_lsic * e) * Dv);
+  out.rp += (V * t_pspg / rho) * (c.grad.transpose() * r);
+  if (!jacobian) return;
+  // dr/du_{b,k} = Dr(:, bD+k), dr/dp_b = φ ∇N_b;  dτ/du_{b,k} = −4τ³/h² u_f,k c_b/φ
+  const double dtau_coef = -4.0 * tau * tau * tau / (hh * hh) * cb * iphi;
+  const double dtauc_coef = re_h < 3.0 ? hh * hh / (6.0 * nu) * cb * iphi
+                                       : (speed > 0 ? 0.5 * hh * cb * iphi / speed : 0.0);
+  // Dr (row-major D × NU), Uf(b·D+k) = u_f,k
+  double Dr[D][NU], Uf[NU], Dva[NU];
+  const MatD base = rho * cb * iphi * (G - uf * gphi.transpose());
+  const double dd0 = cb * (rho * k.alpha + rho * iphi * divu - rho * iphi * ufgphi + gam * iphi);
+  for (int b = 0; b < NB; ++b)
+    for (int kk = 0; kk < D; ++kk) {
+      const int j = b * D + kk;
+      Uf[j] = uf[kk];
+      Dva[j] = Dv[j];
+      for (int i = 0; i < D; ++i)
+        Dr[i][j] = base(i, kk) + rho * uf[i] * c.grad(kk, b) + (i == kk ? dd0 + rho * ufg[b] : 0.0);
+    }
+  // SUPG + LSIC, velocity block, one pass per row (a, i):
+  //   V[(dτ Sr + ρ e dτ_c Dv)_ai Uf_j + ρ τ_c Dv_ai Dv_j + τ ufg_a Dr(i, j) + τ c_b/φ r_i ∂_kN_a]
+  const double cl_s = st.supg ? V * dtau_coef : 0.0;
+  const double cl_l = st.lsic ? V * rho * e * dtauc_coef : 0.0;
+  const double cd = V * rho * t_lsic;
+  for (int a = 0; a < NB; ++a)
+    for (int i = 0; i < D; ++i) {
+      const int row = a * D + i;
+      const double s1 = cl_s * Sr[row] + cl_l * Dv[row], s2 = cd * Dv[row];
+      const double s3 = V * t_supg * ufg[a];
+      double w[D];
+      for (int kk = 0; kk < D; ++kk) w[kk] = V * t_supg * cb * iphi * r[i] * c.grad(kk, a);
+      double* out_row = &out.uu(row, 0);
+      for (int b = 0; b < NB; ++b)
+        for (int kk = 0; kk < D; ++kk) {
+          const int j = b * D + kk;
+          out_row[j] += s1 * Uf[j] + s2 * Dva[j] + s3 * Dr[i][j] + w[kk];
+        }
+      if (st.supg)
+        for (int b = 0; b < NB; ++b) out.up(row, b) += s3 * phi * c.grad(i, b);
+    }
+  if (st.pspg) {
+    const VecB gr = c.grad.transpose() * r;  // ∇N_a·r
+    for (int a = 0; a < NB; ++a) {
+      const double c1 = V / rho * dtau_coef * gr[a], c2 = V / rho * tau;
+      double* out_row = &out.pu(a, 0);
+      for (int j = 0; j < NU; ++j) {
+        double sum = 0.0;
+        for (int i = 0; i < D; ++i) sum += c.grad(i, a) * Dr[i][j];
+        out_row[j] += c1 * Uf[j] + c2 * sum;
+      }
+      for (int b = 0; b < NB; ++b) out.pp(a, b) += V / rho * tau * phi * c.grad.col(a).dot(c.grad.col(b));
+    }
+  }
+}
+
+// -------------------------------------------------------------------------------------
+// Facet kernel
+// -------------------------------------------------------------------------------------
+template <int D>
+void facet_kernel(const CellData<D>& c, const FacetData<D>& f, const FacetCondition& bc,
+                  const KernelParams& k, ElemSystem<D>& out, bool jacobian) {
+  constexpr int NB = D + 1, P = D;
+  using VecD = Eigen::Matrix<double, D, 1>;
+  using MatD = Eigen::Matrix<double, D, D>;
+  const double rho = k.rho, mu = k.mu;
+  const VecD n = head<D>(bc.normal);
+  const MatD nn = n * n.transpose();
+  const MatD G = c.u * c.grad.transpose();
+  const VecD gphi = c.grad * c.phi;
+  const auto& pts = facet_points(D);
+  const auto& wts = facet_weights(D);
+  const bool is_pressure = bc.kind == BoundaryKind::pressure;
+  const bool is_slip = bc.kind == BoundaryKind::slip;
+  const MatD Pm = is_slip ? nn : MatD::Identity();
+  MatD Pi = mu / bc.h_n * (bc.c_n * nn);
+  if (!is_slip) Pi += mu / bc.h_n * bc.c_t * (MatD::Identity() - nn);
+
+  for (std::size_t qi = 0; qi < pts.size(); ++qi) {
+    const double w = wts[qi] * f.measure;
+    Eigen::Matrix<double, NB, 1> N = Eigen::Matrix<double, NB, 1>::Zero();
+    for (int j = 0; j < D; ++j) N[f.local[j]] = pts[qi][j];
+    const double phi = N.dot(c.phi), iphi = 1.0 / phi;
+    const VecD u = c.u * N;
+    const double pq = N.dot(c.p);
+    const double un_u = u.dot(n);
+    if (is_pressure) {
+      const double dp = bc.p_ref[qi] - pq;
+      const double upos = un_u > 0 ? un_u : 0.0;
+      for (int a = 0; a < NB; ++a) {
+        if (N[a] == 0.0) continue;
+        for (int i = 0; i < D; ++i)
+          out.R(a, i) += w * N[a] * (phi * dp * n[i] + rho * upos * u[i] * iphi);
+        out.R(a, P) += w * N[a] * un_u;
+        if (!jacobian) continue;
+        for (int b2 = 0; b2 < NB; ++b2) {
+          if (N[b2] == 0.0) continue;
+          const double NN = w * N[a] * N[b2];
+          for (int i = 0; i < D; ++i) {
+            out.K(a, i, b2, P) += -NN * phi * n[i];
+            if (upos > 0)
+              for (int kk = 0; kk < D; ++kk)
+                out.K(a, i, b2, kk) += NN * rho * iphi * (n[kk] * u[i] + (i == kk ? un_u : 0.0));
+          }
+          for (int kk = 0; kk < D; ++kk) out.K(a, P, b2, kk) += NN * n[kk];
+        }
+      }
+      continue;
+    }
+    // wall / slip / inflow
+    VecD ug = VecD::Zero();  // imposed superficial velocity u_Γ
+    if (bc.kind == BoundaryKind::wall) ug = phi * head<D>(bc.value[qi]);
+    if (bc.kind == BoundaryKind::inflow) ug = head<D>(bc.value[qi]);
+    const double ugn = ug.dot(n);
+    const MatD gv = G * iphi - u * gphi.transpose() * (iphi * iphi);
+    const VecD tr = 2.0 * mu * phi * (0.5 * (gv + gv.transpose())) * n;  // 2μφD(u/φ)n
+    const VecD cons = -(Pm * tr);
+    const VecD pen = Pi * (u - ug);
+    const VecD du = u - ug;
+    const bool inflow = bc.kind == BoundaryKind::inflow;
+    const double upos = inflow && ugn > 0 ? ugn : 0.0, uneg = inflow && ugn < 0 ? ugn : 0.0;
+    Eigen::Matrix<double, D, NB> gb;
+    for (int b2 = 0; b2 < NB; ++b2) gb.col(b2) = c.grad.col(b2) * iphi - N[b2] * gphi * iphi * iphi;
+    for (int a = 0; a < NB; ++a) {
+      const VecD ga = c.grad.col(a);
+      const double gan = ga.dot(n);
+      for (int i = 0; i < D; ++i) {
+        double val = N[a] * (cons[i] + pen[i] + rho * iphi * (upos * u[i] + uneg * ug[i]));
+        if (bc.symmetric && !is_slip) val -= mu * (du[i] * gan + du.dot(ga) * n[i]);
+        out.R(a, i) += w * val;
+      }
+      if (inflow) out.R(a, P) += w * N[a] * ugn;
+      if (!jacobian) continue;
+      for (int b2 = 0; b2 < NB; ++b2) {
+        const double gbn = gb.col(b2).dot(n);
+        const VecD Pgb = Pm * gb.col(b2);
+        for (int i = 0; i < D; ++i)
+          for (int kk = 0; kk < D; ++kk) {
+            double val = -N[a] * mu * phi * (Pm(i, kk) * gbn + Pgb[i] * n[kk]);
+            val += N[a] * N[b2] * (Pi(i, kk) + (i == kk ? rho * iphi * upos : 0.0));
+            if (bc.symmetric && !is_slip)
+              val -= mu * N[b2] * ((i == kk ? gan : 0.0) + ga[kk] * n[i]);
+            out.K(a, i, b2, kk) += w * val;
+          }
+      }
+    }
+  }
+}
+
+template <int D>
+void facet_traction(const CellData<D>& c, const FacetData<D>& f, const Vec3& normal, double mu,
+                    Vec3& force, double& velocity_flux) {
+  constexpr int NB = D + 1;
+  using VecD = Eigen::Matrix<double, D, 1>;
+  using MatD = Eigen::Matrix<double, D, D>;
+  const VecD n = head<D>(normal);
+  const MatD G = c.u * c.grad.transpose();
+  const VecD gphi = c.grad * c.phi;
+  const auto& pts = facet_points(D);
+  const auto& wts = facet_weights(D);
+  force.setZero();
+  velocity_flux = 0.0;
+  for (std::size_t qi = 0; qi < pts.size(); ++qi) {
+    const double w = wts[qi] * f.measure;
+    Eigen::Matrix<double, NB, 1> N = Eigen::Matrix<double, NB, 1>::Zero();
+    for (int j = 0; j < D; ++j) N[f.local[j]] = pts[qi][j];
+    const double phi = N.dot(c.phi), iphi = 1.0 / phi;
+    const VecD u = c.u * N;
+    const MatD gv = G * iphi - u * gphi.transpose() * (iphi * iphi);
+    const VecD t = 2.0 * mu * phi * (0.5 * (gv + gv.transpose())) * n - phi * N.dot(c.p) * n;
+    force.template head<D>() -= w * t;
+    velocity_flux += w * u.dot(n);
+  }
+}
+
+template void cell_kernel<2>(const CellData<2>&, const KernelParams&, ElemSystem<2>&, bool);
+template void cell_kernel<3>(const CellData<3>&, const KernelParams&, ElemSystem<3>&, bool);
+template void facet_kernel<2>(const CellData<2>&, const FacetData<2>&, const FacetCondition&,
+                              const KernelParams&, ElemSystem<2>&, bool);
+template void facet_kernel<3>(const CellData<3>&, const FacetData<3>&, const FacetCondition&,
+                              const KernelParams&, ElemSystem<3>&, bool);
+template void facet_traction<2>(const CellData<2>&, const FacetData<2>&, const Vec3&, double, Vec3&,
+                                double&);
+template void facet_traction<3>(const CellData<3>&, const FacetData<3>&, const Vec3&, double, Vec3&,
+                                double&);
+
+}  // namespace sortflow::fluid

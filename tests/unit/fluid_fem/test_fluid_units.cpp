@@ -1,0 +1,184 @@
+// Unit tests of fluid_fem: the PETSc wrapper (options prefix, block layout, direct write),
+// input checks of FluidSolver, point sampling, and element-kernel identities.
+#include <petscsys.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "core/input_error.h"
+#include "fluid_fem/petsc_system.h"
+#include "fluid_fem/vans_kernels.h"
+#include "tests/verification/fluid_fem/fluid_test_util.h"
+
+using namespace fluid_test;
+using sortflow::Index;
+using sortflow::Vec3;
+
+TEST_CASE("PETSc options get the fluid_ prefix; the command line wins", "[unit][petsc]") {
+  PetscSystem::insert_options(
+      "-ksp_type gmres -fluid_pc_type jacobi -ksp_rtol 1e-7 -ksp_monitor_x");
+  char buf[64];
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetString(nullptr, nullptr, "-fluid_ksp_type", buf, sizeof buf, &set);
+  CHECK(set);
+  CHECK(std::string(buf) == "gmres");
+  PetscOptionsGetString(nullptr, nullptr, "-fluid_pc_type", buf, sizeof buf, &set);
+  CHECK(std::string(buf) == "jacobi");
+  PetscReal rtol = 0;
+  PetscOptionsGetReal(nullptr, nullptr, "-fluid_ksp_rtol", &rtol, &set);
+  CHECK(rtol == Approx(1e-7));
+  PetscOptionsHasName(nullptr, nullptr, "-fluid_ksp_monitor_x", &set);
+  CHECK(set);
+  CHECK_THROWS_AS(PetscSystem::insert_options("ksp_type gmres"), std::invalid_argument);
+  for (const char* o :
+       {"-fluid_ksp_type", "-fluid_pc_type", "-fluid_ksp_rtol", "-fluid_ksp_monitor_x"})
+    PetscOptionsClearValue(nullptr, o);
+}
+
+TEST_CASE("block-CSR layout equals PETSc's and the KSP takes the options", "[unit][petsc]") {
+  const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {3, 2, 1}, Vec3(1, 1, 0));
+  PetscSystem sys(MPI_COMM_SELF, static_cast<Index>(mesh.n_nodes()), 3, mesh.adjacency_offsets(),
+                  mesh.adjacency());
+  CHECK(sys.n_dofs() == 3 * static_cast<long>(mesh.n_nodes()));
+  // An identity plus a coupling between nodes 0 and 1, written through block offsets.
+  sys.begin(true);
+  for (Index i = 0; i < static_cast<Index>(mesh.n_nodes()); ++i) {
+    const long off = sys.block_offset(i, i);
+    REQUIRE(off >= 0);
+    for (int a = 0; a < 3; ++a) sys.values()[off + a * sys.row_stride(i) + a] = 2.0;
+    for (int a = 0; a < 3; ++a) sys.residual()[i * 3 + a] = 2.0 * (i + 1);
+  }
+  const long off01 = sys.block_offset(0, 1);
+  REQUIRE(off01 >= 0);
+  sys.values()[off01 + 0 * sys.row_stride(0) + 0] = 1.0;                     // J(0, 3) = 1
+  CHECK(sys.block_offset(0, static_cast<Index>(mesh.n_nodes()) - 1) == -1);  // not neighbours
+  const double norm = sys.end(true, {});
+  CHECK(norm > 0);
+  std::vector<double> dx;
+  const LinearSolveResult r = sys.solve(dx);
+  CHECK(r.converged);
+  // 2 dx_i = 2 (i+1) except row 0: 2 dx_0 + dx_3 = 2 with dx_3 = 2
+  CHECK(dx[0] == Approx(0.0).margin(1e-14));
+  CHECK(dx[3] == Approx(2.0));
+  CHECK(dx[5] == Approx(2.0));
+  CHECK(sys.solver_description() == "preonly/lu(mumps)");
+  // J v
+  std::vector<double> v(dx.size(), 1.0), Jv = sys.multiply(v);
+  CHECK(Jv[0] == Approx(3.0));
+  CHECK(Jv[1] == Approx(2.0));
+}
+
+TEST_CASE("FluidSolver checks the boundary groups against the mesh", "[unit][input]") {
+  const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {2, 2, 1}, Vec3(1, 1, 0));
+  FluidProblem pb;
+  pb.boundaries = {wall("left", 10), wall("right", 10), wall("bottom", 10), wall("lid", 10)};
+  try {
+    FluidSolver s(mesh, pb);
+    FAIL("no InputError");
+  } catch (const sortflow::InputError& e) {
+    REQUIRE(e.messages().size() == 2);
+    CHECK(e.messages()[0].find("'lid'") != std::string::npos);
+    CHECK(e.messages()[1].find("'top'") != std::string::npos);
+  }
+}
+
+TEST_CASE("sample() interpolates P1 fields and their pressure gradient exactly", "[unit][sample]") {
+  const sortflow::Mesh mesh = sortflow::make_box_mesh(3, {2, 3, 2}, Vec3(1, 2, 1));
+  FluidProblem pb;
+  for (const auto& g : box_groups(3)) pb.boundaries.push_back(wall(g, 10));
+  FluidSolver s(mesh, pb);
+  std::vector<Vec3> u(mesh.n_nodes());
+  std::vector<double> p(mesh.n_nodes());
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const Vec3& x = mesh.node(static_cast<Index>(i));
+    u[i] = Vec3(1 + x[0], 2 * x[1] - x[2], 3 * x[2]);
+    p[i] = 5 - 2 * x[0] + 3 * x[1] + 0.5 * x[2];
+  }
+  s.set_state(u, p);
+  const Index c = 7;
+  const auto* cn = mesh.cell(c);
+  const std::array<double, 4> l = {0.1, 0.2, 0.3, 0.4};
+  Vec3 x = Vec3::Zero();
+  for (int a = 0; a < 4; ++a) x += l[a] * mesh.node(cn[a]);
+  const PointSample ps = s.sample(c, l);
+  CHECK((ps.u - Vec3(1 + x[0], 2 * x[1] - x[2], 3 * x[2])).norm() < 1e-13);
+  CHECK(ps.p == Approx(5 - 2 * x[0] + 3 * x[1] + 0.5 * x[2]));
+  CHECK((ps.grad_p - Vec3(-2, 3, 0.5)).norm() < 1e-12);
+  CHECK(ps.phi == Approx(1.0));
+  CHECK_THROWS_AS(s.set_porosity(std::vector<double>(3, 1.0), {}), std::invalid_argument);
+}
+
+TEST_CASE("cell kernel: a uniform flow is conserved element-wise", "[unit][kernel]") {
+  // u constant, p constant, no forces, steady: the strong residual is zero, so only the
+  // Galerkin fluxes −∫ρ(u⊗u):∇w and −∫∇q·u remain, and they sum to zero over the nodes.
+  CellData<3> c;
+  // tetrahedron (0,0,0), e_x, e_y, e_z: ∇N_0 = −(1,1,1), ∇N_a = e_a
+  c.grad << -1, 1, 0, 0, -1, 0, 1, 0, -1, 0, 0, 1;
+  c.volume = 1.0 / 6;
+  c.h = 1.0;
+  for (int a = 0; a < 4; ++a) {
+    c.u.col(a) = Eigen::Vector3d(0.3, -0.2, 0.1);
+    c.hist.col(a).setZero();
+    c.f.col(a).setZero();
+    c.p[a] = 7.0;
+    c.phi[a] = 1.0;
+    c.phidot[a] = 0.0;
+    c.gamma[a] = 0.0;
+    c.x[a] = Vec3::Zero();
+  }
+  KernelParams k;
+  k.rho = 1000;
+  k.mu = 1e-3;
+  ElemSystem<3> E;
+  cell_kernel<3>(c, k, E, true);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double sum_p = 0.0;
+  for (int a = 0; a < 4; ++a) {
+    sum += E.ru.segment<3>(a * 3);
+    sum_p += E.rp[a];
+  }
+  CHECK(sum.norm() < 1e-12);
+  CHECK(std::abs(sum_p) < 1e-15);
+  // node 1 (∇N_1 = e_x): −ρ u (u·e_x)|K| and −u_x |K|
+  CHECK(E.ru[3] == Approx(-1000 * 0.3 * 0.3 / 6));
+  CHECK(E.ru[4] == Approx(1000 * 0.2 * 0.3 / 6));
+  CHECK(E.rp[1] == Approx(-0.3 / 6));
+  // continuity is linear in u: its rows of the Jacobian reproduce it
+  Eigen::Matrix<double, 12, 1> x;
+  for (int a = 0; a < 4; ++a) x.segment<3>(a * 3) = c.u.col(a);
+  const Eigen::Vector4d Kx = E.pu * x;
+  for (int a = 0; a < 4; ++a) CHECK(Kx[a] == Approx(E.rp[a]).margin(1e-12));
+}
+
+TEST_CASE("time tables interpolate, hold or repeat", "[unit][table]") {
+  const auto dir = std::filesystem::temp_directory_path();
+  { std::ofstream(dir / "pump.csv") << "# pump law\nt,u\n0, 0.0\n0.5; 1.0\n1.0 0.0\n"; }
+  const TimeTable held = TimeTable::load((dir / "pump.csv").string(), "k");
+  CHECK(held.size() == 3);
+  CHECK(held(0.25) == Approx(0.5));
+  CHECK(held(-1.0) == Approx(0.0));
+  CHECK(held(2.0) == Approx(0.0));
+  const TimeTable periodic = TimeTable::load((dir / "pump.csv").string(), "k", 1.0);
+  CHECK(periodic(1.75) == Approx(0.5));
+  CHECK(periodic(-0.25) == Approx(0.5));
+  { std::ofstream(dir / "bad.csv") << "0 1\n0 2\n"; }
+  CHECK_THROWS_AS(TimeTable::load((dir / "bad.csv").string(), "k"), sortflow::InputError);
+  CHECK_THROWS_AS(TimeTable::load((dir / "none.csv").string(), "k"), sortflow::InputError);
+}
+
+TEST_CASE("an inflow table drives the boundary flux", "[unit][table]") {
+  const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {4, 4, 1}, Vec3(1, 1, 0));
+  FluidProblem pb;
+  pb.boundaries = {wall("left", 100), wall("right", 100), inflow("bottom", "0"), pressure("top", "0")};
+  pb.boundaries[2].normal_velocity_table = TimeTable({0.0, 1.0}, {0.0, 0.2});
+  FluidSolver s(mesh, pb);
+  s.step(0.5);
+  double bottom = 0, top = 0;
+  for (const auto& b : s.boundary_fluxes()) {
+    if (b.group == "bottom") bottom = b.flux;
+    if (b.group == "top") top = b.flux;
+  }
+  CHECK(bottom == Approx(-0.1));  // u_in(0.5) = 0.1 over a unit length, into the domain
+  CHECK(top == Approx(0.1).epsilon(1e-8));
+}

@@ -1,0 +1,160 @@
+// A pile of polydisperse spheres deposited in a box under gravity: once settled, no
+// interpenetration beyond the tolerance and the floor's normal forces carry the pile's
+// weight within 0.1 % (side walls frictionless, so they carry none of it). The queue solver
+// and plain Gauss–Seidel, started from the same state, converge to the same impulses.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <map>
+
+#include "contact_nscd/grain_fill.h"
+#include "contact_nscd/grain_system.h"
+
+using namespace sortflow;
+using namespace sortflow::nscd;
+
+namespace {
+
+const Vec3 gravity(0, -9.81, 0);
+
+struct Pile {
+  std::unique_ptr<GrainSystem> sys;
+  int floor_group = 0;
+};
+
+Pile make_pile(int dim, double mu, const std::string& solver, long n_max, double tol = 1e-6) {
+  NscdSettings s;
+  s.tol = tol;
+  s.solver = solver;
+  Pile p{std::make_unique<GrainSystem>(dim, s)};
+  GrainSystem& sys = *p.sys;
+  int glass = sys.laws().add_material({"glass", 2500});
+  int floor = sys.laws().add_material({"floor", 0});
+  int wall = sys.laws().add_material({"wall", 0});
+  sys.laws().set(glass, glass, PairLaw{0, mu, 0});
+  sys.laws().set(glass, floor, PairLaw{0, mu, 0});
+  sys.laws().set(glass, wall, PairLaw{0, 0.0, 0});
+  const double L = 0.06;
+  Vec3 lo(0, 0, 0), hi(L, 1.0, dim == 3 ? L : 0.0);
+  p.floor_group = sys.obstacles().add_group("floor", floor);
+  sys.obstacles().add_box_container(lo, hi, {"-y"}, p.floor_group);
+  int walls = sys.obstacles().add_group("walls", wall);
+  if (dim == 3)
+    sys.obstacles().add_box_container(lo, hi, {"-x", "+x", "-z", "+z"}, walls);
+  else
+    sys.obstacles().add_box_container(lo, hi, {"-x", "+x"}, walls);
+  FillSpec f;
+  f.dim = dim;
+  f.lo = lo;
+  f.hi = hi;
+  f.r_min = 0.0045;
+  f.r_max = 0.0055;
+  f.spacing = 1.05 * 0.011 + 0.001;
+  f.jitter = 0.0005;
+  f.n_max = n_max;
+  f.seed = 3;
+  FilledGrains fg = lattice_fill(f);
+  for (std::size_t i = 0; i < fg.x.size(); ++i)
+    sys.grains().add(fg.x[i], fg.radius[i], 2500, glass);
+  return p;
+}
+
+void apply_gravity(Grains& g) {
+  for (Index i = 0; i < g.size(); ++i) g.force[i] = g.mass[i] * gravity;
+}
+
+}  // namespace
+
+TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verification][pile]") {
+  {
+    const int dim = 3;
+    const double tol = 1e-7;
+    Pile p = make_pile(dim, 0.5, "queue", 150, tol);
+    GrainSystem& sys = *p.sys;
+    const double dt = 1e-3;
+    const double weight = sys.grains().total_mass() * 9.81;
+    int warnings = 0;
+    Vec3 floor_force = Vec3::Zero(), wall_force = Vec3::Zero();
+    double pen = 0, ppc = 0;
+    const int n_settle = 700, n_avg = 200;
+    for (int k = 0; k < n_settle + n_avg; ++k) {
+      apply_gravity(sys.grains());
+      sys.step(dt);
+      if (k < n_settle) continue;
+      // settled phase: the floor force averaged over n_avg steps (impulse balance)
+      const auto& d = sys.diagnostics();
+      warnings += d.n_warnings;
+      floor_force += d.group_force[p.floor_group] / n_avg;
+      wall_force += d.group_force[1] / n_avg;
+      pen = std::max(pen, d.max_interpenetration);
+      ppc += d.pops_per_contact / n_avg;
+    }
+    double ke_trans = 0;
+    const Grains& g = sys.grains();
+    for (Index i = 0; i < g.size(); ++i) ke_trans += 0.5 * g.mass[i] * g.v[i].squaredNorm();
+    // the force on the floor is -P: the pile pushes the floor down with its weight
+    CHECK(-floor_force.y() == Approx(weight).epsilon(1e-3));
+    CHECK(std::abs(wall_force.y()) < 1e-9 * weight);  // frictionless walls
+    CHECK(pen <= tol);
+    CHECK(ke_trans < 1e-6 * weight * 0.01);  // mean speed < ~1e-3 m/s
+    CHECK(warnings == 0);
+    CHECK(sys.diagnostics().n_contacts > sys.grains().size());
+    WARN("dim " << dim << ": mean floor force / weight - 1 = " << (-floor_force.y() / weight - 1)
+                << ", max interpenetration " << pen << " m, pops/contact " << ppc << ", contacts "
+                << sys.diagnostics().n_contacts << ", KE " << ke_trans);
+  }
+}
+
+TEST_CASE("queue solver and plain Gauss–Seidel converge to the same impulses",
+          "[verification][pile]") {
+  for (double mu : {0.0, 0.5}) {
+    INFO("mu " << mu);
+    // Deposit part-way (grains landing on a forming pile), then solve one step from the same
+    // state with both solvers, without warm start.
+    Pile a = make_pile(3, mu, "queue", 100);
+    for (int k = 0; k < 200; ++k) {
+      apply_gravity(a.sys->grains());
+      a.sys->step(1e-3);
+    }
+    auto clone = [&](const std::string& solver) {
+      Pile b = make_pile(3, mu, solver, 0, 1e-13);
+      Grains& gb = b.sys->grains();
+      gb.remove_if([](Index) { return true; });
+      const Grains& ga = a.sys->grains();
+      for (Index i = 0; i < ga.size(); ++i)
+        gb.add_with_mass(ga.x[i], ga.radius[i], ga.mass[i], 1.0 / ga.inv_inertia[i], ga.material[i],
+                         ga.v[i], ga.w[i]);
+      b.sys->settings().max_pops_per_contact = 1e5;
+      b.sys->settings().max_splits = 0;
+      b.sys->settings().n_min = 1;
+      apply_gravity(gb);
+      b.sys->step(1e-3);
+      return b;
+    };
+    Pile q = clone("queue"), gs = clone("gauss_seidel");
+    const auto& rq = q.sys->rows();
+    const auto& rg = gs.sys->rows();
+    REQUIRE(rq.size() == rg.size());
+    REQUIRE(q.sys->diagnostics().n_warnings == 0);
+    REQUIRE(gs.sys->diagnostics().n_warnings == 0);
+    double pmax = 0, dmax = 0, vmax = 0, dv = 0;
+    for (std::size_t r = 0; r < rq.size(); ++r) {
+      REQUIRE(rq[r].a == rg[r].a);
+      REQUIRE(rq[r].b == rg[r].b);
+      pmax = std::max(pmax, rq[r].P.norm());
+      dmax = std::max(dmax, (rq[r].P - rg[r].P).norm());
+    }
+    const Grains& g1 = q.sys->grains();
+    const Grains& g2 = gs.sys->grains();
+    for (Index i = 0; i < g1.size(); ++i) {
+      vmax = std::max(vmax, g1.v[i].norm());
+      dv = std::max(dv, (g1.v[i] - g2.v[i]).norm());
+    }
+    WARN("mu " << mu << ": rows " << rq.size() << " max |P| " << pmax << " max |dP| " << dmax
+               << " max |v| " << vmax << " max |dv| " << dv << " pops queue "
+               << q.sys->diagnostics().pops << " GS " << gs.sys->diagnostics().pops);
+    CHECK(dmax <= 1e-6 * pmax);
+    CHECK(dv <= 1e-6 * vmax);
+    CHECK(q.sys->diagnostics().pops < gs.sys->diagnostics().pops);
+  }
+}
