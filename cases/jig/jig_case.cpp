@@ -288,7 +288,17 @@ int run_jig(const Case& c, const RunContext& ctx) {
       if (bc.group == c.string("jig.inflow_group")) bc.normal_velocity = ub;
   }
   // Initial pile (cached, shared by the variants of a sweep).
-  const PileSpec spec = pile_spec(c);
+  PileSpec spec = pile_spec(c);
+  if (ctx.smoke) {
+    // Smoke runs check the case end to end, not its physics: a thin bed of at most ~300
+    // grains (both species scaled alike) so that even the full jig deposits in seconds.
+    const double d = 0.5 * (spec.d_min + spec.d_max), v = M_PI * d * d * d / 6;
+    const double n = spec.mass_light / (spec.rho_light * v) + spec.mass_heavy / (spec.rho_heavy * v);
+    if (n > 300) {
+      spec.mass_light *= 300 / n;
+      spec.mass_heavy *= 300 / n;
+    }
+  }
   Pile pile;
   {
     auto _ = timers.scope("initial pile");
@@ -297,10 +307,12 @@ int run_jig(const Case& c, const RunContext& ctx) {
     if (root && !std::filesystem::exists(dir / pile_key(spec)))
       std::printf("jig: depositing the initial pile (%s, seed %llu) into %s\n", spec.configuration.c_str(),
                   static_cast<unsigned long long>(spec.seed), (dir / pile_key(spec)).c_str());
+    Progress deposition(spec.max_time, 10, ctx.quiet || !root);  // a log line every 0.5 s simulated
+    long calls = 0;
     pile = cached_pile(dir, spec, &generated, [&](double t, double v) {
-      if (root && !ctx.quiet) std::printf("\r  deposition t = %.2f s, max speed %.3g m/s\033[K", t, v), std::fflush(stdout);
+      deposition.update(++calls, t, spec.dt, {{"max speed", v}});
     });
-    if (root && generated && !ctx.quiet) std::printf("\n");
+    if (generated) deposition.finish(calls, 0.0);
   }
   const double rho_l = spec.rho_light, rho_h = spec.rho_heavy;
 

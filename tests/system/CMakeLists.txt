@@ -10,3 +10,9 @@ foreach(example sedimentation fluidised_bed)
   set_tests_properties(system_smoke_${example} PROPERTIES LABELS system TIMEOUT 600
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endforeach()
+add_test(NAME system_jig_smoke COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_jig.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} smoke)
+set_tests_properties(system_jig_smoke PROPERTIES LABELS system TIMEOUT 900)
+add_test(NAME system_jig_sweep COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_jig.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} sweep)
+set_tests_properties(system_jig_sweep PROPERTIES LABELS system TIMEOUT 900)
