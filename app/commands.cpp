@@ -1,6 +1,7 @@
 #include "app/commands.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 
@@ -43,6 +44,28 @@ int command_check(const RunOptions& o, bool print_keys) {
   } catch (const InputError& e) {
     return report_input_error(e);
   }
+}
+
+int command_post(const std::string& folder, const std::string& measured, const std::string& cycles) {
+  namespace fs = std::filesystem;
+  const fs::path dir = folder, post = fs::path(SORTFLOW_SOURCE_ROOT) / "post";
+  std::vector<std::string> args = {SORTFLOW_PYTHON_EXE};
+  if (fs::exists(dir / "summary.csv")) {
+    args.push_back((post / "plot_sweep.py").string());
+    args.push_back(folder);
+  } else if (fs::exists(dir / "layers.csv")) {
+    args.push_back((post / "plot_jig.py").string());
+    args.push_back(folder);
+    if (!measured.empty()) args.insert(args.end(), {"--measured", measured});
+    if (!cycles.empty()) args.insert(args.end(), {"--cycles", cycles});
+  } else {
+    args.push_back((post / "plot_run.py").string());
+    args.push_back(folder);
+  }
+  std::string cmd;
+  for (const auto& a : args) cmd += "'" + a + "' ";
+  const int rc = std::system(cmd.c_str());
+  return rc == 0 ? 0 : 1;
 }
 
 int command_run(const RunOptions& o) {

@@ -17,5 +17,7 @@ struct RunOptions {
 
 int command_run(const RunOptions& o);
 int command_check(const RunOptions& o, bool print_keys);
+/// Run the plotting script that fits the folder (post/plot_jig.py, plot_sweep.py, plot_run.py).
+int command_post(const std::string& folder, const std::string& measured, const std::string& cycles);
 
 }  // namespace sortflow

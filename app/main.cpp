@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
       "  sortflow check CASE.toml                  (validate, print the resolved case)\n"
       "  sortflow check CASE.toml --keys           (every key the case kind accepts)\n"
       "  sortflow sweep CASE.toml --vary boundary.walls.penalty=1,600 --seeds 2 --jobs 2\n"
+      "  sortflow post runs/demo                   (composition curves, rho_sup(t), ... as PNG)\n"
       "Exit codes: 0 ok, 1 run failed, 2 bad input.\n"
       "Case kinds:\n" +
       kinds);
@@ -59,6 +60,14 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", sw.out_dir, "sweep folder (default runs/<case.name>-sweep)");
   sweep->add_flag("--smoke", sw.smoke, "run every variant as a smoke run");
 
+  std::string post_dir, measured, cycles;
+  auto* post = app.add_subcommand("post", "plots of a run folder (jig curves) or of a sweep folder (summary plots)");
+  post->add_option("folder", post_dir, "a run folder (with layers.csv) or a sweep folder (with summary.csv)")
+      ->required()->check(CLI::ExistingDirectory);
+  post->add_option("--measured", measured, "CSV of a measured profile (height, x_L): Pearson correlation")
+      ->check(CLI::ExistingFile);
+  post->add_option("--cycles", cycles, "cycles to draw in the composition plot, e.g. 0,5,10,21");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -67,6 +76,7 @@ int main(int argc, char** argv) {
   }
   if (run->parsed()) return sortflow::command_run(opt);
   if (check->parsed()) return sortflow::command_check(opt, keys);
+  if (post->parsed()) return sortflow::command_post(post_dir, measured, cycles);
   if (sweep->parsed()) {
     sw.exe = std::filesystem::read_symlink("/proc/self/exe").string();
     return sortflow::command_sweep(sw);

@@ -5,4 +5,5 @@ sortflow_module(core
   DEPS
     Eigen3::Eigen PkgConfig::TOMLPP PkgConfig::MUPARSER PkgConfig::HDF5 MPI::MPI_CXX gmsh::gmsh
 )
-target_compile_definitions(sortflow_core PUBLIC SORTFLOW_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(sortflow_core PUBLIC SORTFLOW_VERSION="${PROJECT_VERSION}"
+  SORTFLOW_SOURCE_ROOT="${PROJECT_SOURCE_DIR}" SORTFLOW_PYTHON_EXE="${SORTFLOW_PYTHON}")
