@@ -270,144 +270,191 @@ void build_grains(const Case& c, const Mesh& mesh, const Pile& pile, nscd::Grain
     sys.grains().add(pile.x[i], pile.radius[i], pile.species[i] ? rho_h : rho_l, pile.species[i] ? heavy : light);
 }
 
-int run_jig(const Case& c, const RunContext& ctx) {
-  fluid::ensure_petsc_initialized();
-  const bool root = mpi_rank() == 0;
-  PhaseTimers timers;
-  Mesh mesh;
-  {
-    auto _ = timers.scope("mesh");
-    mesh = load_mesh(fluid::mesh_source_from_case(c, ctx.smoke));
-  }
-  fluid::check_fluid_boundaries(c, mesh);
-  fluid::FluidProblem problem = fluid::fluid_problem_from_case(c, mesh.dim());
-  const double period = c.real("jig.period");
+/// The fluid problem of the case with the jig's pulsed inflow on the grid.
+fluid::FluidProblem jig_fluid_problem(const Case& c, int dim) {
+  fluid::FluidProblem problem = fluid::fluid_problem_from_case(c, dim);
   if (c.string("jig.inflow_law") != "case") {
-    const Expression ub = inflow_laws().get(c.string("jig.inflow_law"))(c.real("jig.stroke"), period);
+    const Expression ub = inflow_laws().get(c.string("jig.inflow_law"))(c.real("jig.stroke"), c.real("jig.period"));
     for (auto& bc : problem.boundaries)
       if (bc.group == c.string("jig.inflow_group")) bc.normal_velocity = ub;
   }
-  // Initial pile (cached, shared by the variants of a sweep).
-  PileSpec spec = pile_spec(c);
-  if (ctx.smoke) {
-    // Smoke runs check the case end to end, not its physics: a thin bed of at most ~300
-    // grains (both species scaled alike) so that even the full jig deposits in seconds.
-    const double d = 0.5 * (spec.d_min + spec.d_max), v = M_PI * d * d * d / 6;
-    const double n = spec.mass_light / (spec.rho_light * v) + spec.mass_heavy / (spec.rho_heavy * v);
-    if (n > 300) {
-      spec.mass_light *= 300 / n;
-      spec.mass_heavy *= 300 / n;
-    }
-  }
-  Pile pile;
-  {
-    auto _ = timers.scope("initial pile");
-    bool generated = false;
-    const std::filesystem::path dir = c.string("jig.pile_dir");
-    if (root && !std::filesystem::exists(dir / pile_key(spec)))
-      std::printf("jig: depositing the initial pile (%s, seed %llu) into %s\n", spec.configuration.c_str(),
-                  static_cast<unsigned long long>(spec.seed), (dir / pile_key(spec)).c_str());
-    Progress deposition(spec.max_time, 10, ctx.quiet || !root);  // a log line every 0.5 s simulated
-    long calls = 0;
-    pile = cached_pile(dir, spec, &generated, [&](double t, double v) {
-      deposition.update(++calls, t, spec.dt, {{"max speed", v}});
-    });
-    if (generated) deposition.finish(calls, 0.0);
-  }
-  const double rho_l = spec.rho_light, rho_h = spec.rho_heavy;
+  return problem;
+}
 
-  fluid::FluidSolver fluid(mesh, problem);
-  {
-    // Hydrostatic start: p = ρ g (H − y) with H the top of the mesh.
-    std::vector<Vec3> u(mesh.n_nodes(), Vec3::Zero());
-    std::vector<double> p(mesh.n_nodes());
-    const double top = mesh.upper().y();
-    for (std::size_t i = 0; i < p.size(); ++i)
-      p[i] = -problem.properties.density * problem.properties.gravity.y() * (top - mesh.node(i).y());
-    fluid.set_state(u, p);
+/// Smoke runs check the case end to end, not its physics: a thin bed of at most ~300 grains
+/// (both species scaled alike) so that even the full jig deposits in seconds.
+void thin_smoke_bed(PileSpec& spec) {
+  const double d = 0.5 * (spec.d_min + spec.d_max), v = M_PI * d * d * d / 6;
+  const double n = spec.mass_light / (spec.rho_light * v) + spec.mass_heavy / (spec.rho_heavy * v);
+  if (n > 300) {
+    spec.mass_light *= 300 / n;
+    spec.mass_heavy *= 300 / n;
   }
+}
+
+/// The initial pile: cached in jig.pile_dir (shared by the variants of a sweep), else deposited.
+Pile initial_pile(const Case& c, const RunContext& ctx, const PileSpec& spec, bool root) {
+  const std::filesystem::path dir = c.string("jig.pile_dir");
+  if (root && !std::filesystem::exists(dir / pile_key(spec)))
+    std::printf("jig: depositing the initial pile (%s, seed %llu) into %s\n", spec.configuration.c_str(),
+                static_cast<unsigned long long>(spec.seed), (dir / pile_key(spec)).c_str());
+  Progress deposition(spec.max_time, 10, ctx.quiet || !root);  // a log line every 0.5 s simulated
+  long calls = 0;
+  bool generated = false;
+  Pile pile = cached_pile(dir, spec, &generated, [&](double t, double v) {
+    deposition.update(++calls, t, spec.dt, {{"max speed", v}});
+  });
+  if (generated) deposition.finish(calls, 0.0);
+  return pile;
+}
+
+/// Water at rest with the hydrostatic pressure p = ρ g (H − y), H the top of the mesh.
+void hydrostatic_start(const Mesh& mesh, const fluid::FluidProblem& problem, fluid::FluidSolver& fluid) {
+  std::vector<Vec3> u(mesh.n_nodes(), Vec3::Zero());
+  std::vector<double> p(mesh.n_nodes());
+  const double top = mesh.upper().y();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p[i] = -problem.properties.density * problem.properties.gravity.y() * (top - mesh.node(i).y());
+  fluid.set_state(u, p);
+}
+
+nscd::NscdSettings nscd_settings(const Case& c) {
   nscd::NscdSettings ns;
   ns.tol = c.real("grains.tol");
   ns.n_min = static_cast<int>(c.integer("grains.n_min"));
   ns.solver = c.string("grains.solver");
   ns.max_pops_per_contact = c.real("grains.max_pops_per_contact");
   ns.n_threads = static_cast<int>(c.integer("grains.threads"));
-  nscd::GrainSystem grains(3, ns);
-  build_grains(c, mesh, pile, grains, rho_l, rho_h);
+  return ns;
+}
 
+coupling::CouplingSettings coupling_settings(const Case& c, const fluid::FluidProblem& problem) {
   coupling::CouplingSettings cs;
   cs.drag_law = c.string("coupling.drag_law");
   cs.drag.multiplier = c.real("coupling.drag_multiplier");
   cs.drag.beta = c.real("coupling.beta");
   cs.porosity_floor = c.real("coupling.porosity_floor");
   cs.gravity = problem.properties.gravity;
-  coupling::CoupledSolver coupled(mesh, fluid, grains, cs, {}, &timers);
-  coupled.initialize();
+  return cs;
+}
 
-  const double dt = c.real("time.dt");
-  double cycles = c.real("jig.cycles");
-  double t_end = cycles * period;
-  if (ctx.smoke) {
-    t_end = std::min(t_end, 20 * dt);
-    cycles = t_end / period;
-  }
-  const long n_steps = static_cast<long>(std::llround(t_end / dt));
-  const long steps_per_cycle = static_cast<long>(std::llround(period / dt));
-  if (root)
-    std::printf("jig: %zu grains (%s below %s: %s), fluid %zu nodes / %zu tets / %ld dofs (%s), dt %.2e s, %.3g cycles\n",
-                pile.size(), c.string("jig.light").c_str(), c.string("jig.heavy").c_str(), spec.configuration.c_str(),
-                mesh.n_nodes(), mesh.n_cells(), fluid.n_dofs(), fluid.solver_description().c_str(), dt, cycles);
-
-  JigOutputs out(c, ctx, mesh, root);
-  OutputClock clock(c.real("output.interval"));
-  const long sample_every = c.integer("jig.sample_every");
-  const int log_every = ctx.log_every > 0 ? ctx.log_every : static_cast<int>(c.integer("output.log_every"));
-  Progress progress(t_end, log_every, ctx.quiet || !root);
-  {
-    auto _ = timers.scope("output");
-    clock.due(0.0);
-    out.fields(fluid, coupled.porosity(), grains, 0.0);
-    auto s = snapshot(grains, rho_l, rho_h);
-    out.layers(0, 0.0, s, rho_l, rho_h);
-    out.sample(0.0, 0.0, s, coupling::CoupledReport{});
-  }
-  long warnings = 0;
-  for (long step = 1; step <= n_steps; ++step) {
-    const coupling::CoupledReport r = coupled.step(dt);
-    const double t = step * dt;
-    warnings += r.grains.n_warnings;
-    if (r.grains.n_warnings > 0 && root)
-      std::fprintf(stderr, "\nwarning: step %ld, t = %.4f s: contact solve out of budget in %d sub-step(s) (max interpenetration %.3g m)\n",
-                   step, t, r.grains.n_warnings, r.grains.max_interpenetration);
+/// Everything of one jig run, set up from the case; run() is the time loop.
+class JigRun {
+ public:
+  JigRun(const Case& c, const RunContext& ctx)
+      : c_(c), ctx_(ctx), root_(mpi_rank() == 0), mesh_(timed_mesh()), problem_(jig_fluid_problem(c, mesh_.dim())),
+        spec_(pile_spec(c)) {
+    fluid::check_fluid_boundaries(c, mesh_);
+    if (ctx.smoke) thin_smoke_bed(spec_);
     {
-      auto _ = timers.scope("metrics");
-      const bool sample = step % sample_every == 0, cycle_end = step % steps_per_cycle == 0;
-      if (sample || cycle_end) {
-        auto s = snapshot(grains, rho_l, rho_h);
-        if (sample) {
-          out.sample(t, sample_every * dt, s, r);
-          out.speed(s, sample_every * dt / t_end);
+      auto _ = timers_.scope("initial pile");
+      pile_ = initial_pile(c, ctx, spec_, root_);
+    }
+    fluid_ = std::make_unique<fluid::FluidSolver>(mesh_, problem_);
+    hydrostatic_start(mesh_, problem_, *fluid_);
+    grains_ = std::make_unique<nscd::GrainSystem>(3, nscd_settings(c));
+    build_grains(c, mesh_, pile_, *grains_, spec_.rho_light, spec_.rho_heavy);
+    coupled_ = std::make_unique<coupling::CoupledSolver>(mesh_, *fluid_, *grains_, coupling_settings(c, problem_),
+                                                         std::vector<coupling::GrainShape>{}, &timers_);
+    coupled_->initialize();
+  }
+
+  int run() {
+    const double dt = c_.real("time.dt"), period = c_.real("jig.period");
+    double cycles = c_.real("jig.cycles"), t_end = cycles * period;
+    if (ctx_.smoke) {
+      t_end = std::min(t_end, 20 * dt);
+      cycles = t_end / period;
+    }
+    const long n_steps = static_cast<long>(std::llround(t_end / dt));
+    const long steps_per_cycle = static_cast<long>(std::llround(period / dt));
+    const long sample_every = c_.integer("jig.sample_every");
+    announce(dt, cycles);
+    JigOutputs out(c_, ctx_, mesh_, root_);
+    OutputClock clock(c_.real("output.interval"));
+    const int log_every = ctx_.log_every > 0 ? ctx_.log_every : static_cast<int>(c_.integer("output.log_every"));
+    Progress progress(t_end, log_every, ctx_.quiet || !root_);
+    clock.due(0.0);
+    write_fields(out, 0.0);
+    {
+      auto s = snapshot(*grains_, spec_.rho_light, spec_.rho_heavy);
+      out.layers(0, 0.0, s, spec_.rho_light, spec_.rho_heavy);
+      out.sample(0.0, 0.0, s, coupling::CoupledReport{});
+    }
+    long warnings = 0;
+    for (long step = 1; step <= n_steps; ++step) {
+      const coupling::CoupledReport r = coupled_->step(dt);
+      const double t = step * dt;
+      warnings += report_warnings(r, step, t);
+      {
+        auto _ = timers_.scope("metrics");
+        const bool sample = step % sample_every == 0, cycle_end = step % steps_per_cycle == 0;
+        if (sample || cycle_end) {
+          auto s = snapshot(*grains_, spec_.rho_light, spec_.rho_heavy);
+          if (sample) {
+            out.sample(t, sample_every * dt, s, r);
+            out.speed(s, sample_every * dt / t_end);
+          }
+          if (cycle_end) out.layers(static_cast<int>(step / steps_per_cycle), t, s, spec_.rho_light, spec_.rho_heavy);
         }
-        if (cycle_end) out.layers(static_cast<int>(step / steps_per_cycle), t, s, rho_l, rho_h);
       }
+      if (clock.due(t)) write_fields(out, t);
+      progress.update(step, t, dt,
+                      {{"grains", double(r.grains.n_grains)}, {"contacts", double(r.grains.n_contacts)},
+                       {"sub", double(r.grains.n_substeps)}, {"newton", double(r.fluid.newton_iterations)},
+                       {"rho_sup", out.rho_sup()}});
     }
-    if (clock.due(t)) {
-      auto _ = timers.scope("output");
-      out.fields(fluid, coupled.porosity(), grains, t);
+    progress.finish(n_steps, n_steps * dt);
+    out.finish(c_, progress.elapsed(), cycles, pile_.size());
+    if (root_) {
+      std::printf("%s", timers_.table(progress.elapsed()).c_str());
+      std::printf("jig: %zu grains, %.3g cycles, r = %.4f, final rho_sup = %.1f kg/m^3, %ld contact warnings\n",
+                  pile_.size(), cycles, out.ratio_mean(), out.rho_sup(), warnings);
     }
-    progress.update(step, t, dt,
-                    {{"grains", double(r.grains.n_grains)}, {"contacts", double(r.grains.n_contacts)},
-                     {"sub", double(r.grains.n_substeps)}, {"newton", double(r.fluid.newton_iterations)},
-                     {"rho_sup", out.rho_sup()}});
+    return 0;
   }
-  progress.finish(n_steps, n_steps * dt);
-  out.finish(c, progress.elapsed(), cycles, pile.size());
-  if (root) {
-    std::printf("%s", timers.table(progress.elapsed()).c_str());
-    std::printf("jig: %zu grains, %.3g cycles, r = %.4f, final rho_sup = %.1f kg/m^3, %ld contact warnings\n",
-                pile.size(), cycles, out.ratio_mean(), out.rho_sup(), warnings);
+
+ private:
+  Mesh timed_mesh() {
+    auto _ = timers_.scope("mesh");
+    return load_mesh(fluid::mesh_source_from_case(c_, ctx_.smoke));
   }
-  return 0;
+  void announce(double dt, double cycles) const {
+    if (!root_) return;
+    std::printf("jig: %zu grains (%s below %s: %s), fluid %zu nodes / %zu tets / %ld dofs (%s), dt %.2e s, %.3g cycles\n",
+                pile_.size(), c_.string("jig.light").c_str(), c_.string("jig.heavy").c_str(),
+                spec_.configuration.c_str(), mesh_.n_nodes(), mesh_.n_cells(), fluid_->n_dofs(),
+                fluid_->solver_description().c_str(), dt, cycles);
+  }
+  void write_fields(JigOutputs& out, double t) {
+    auto _ = timers_.scope("output");
+    out.fields(*fluid_, coupled_->porosity(), *grains_, t);
+  }
+  /// A contact solve out of budget is reported with the step, time and size; returns the count.
+  long report_warnings(const coupling::CoupledReport& r, long step, double t) const {
+    if (r.grains.n_warnings > 0 && root_)
+      std::fprintf(stderr, "\nwarning: step %ld, t = %.4f s: contact solve out of budget in %d sub-step(s) "
+                   "(max interpenetration %.3g m)\n", step, t, r.grains.n_warnings, r.grains.max_interpenetration);
+    return r.grains.n_warnings;
+  }
+
+  const Case& c_;
+  const RunContext& ctx_;
+  bool root_;
+  PhaseTimers timers_;
+  Mesh mesh_;
+  fluid::FluidProblem problem_;
+  PileSpec spec_;
+  Pile pile_;
+  std::unique_ptr<fluid::FluidSolver> fluid_;
+  std::unique_ptr<nscd::GrainSystem> grains_;
+  std::unique_ptr<coupling::CoupledSolver> coupled_;
+};
+
+int run_jig(const Case& c, const RunContext& ctx) {
+  fluid::ensure_petsc_initialized();
+  JigRun run(c, ctx);
+  return run.run();
 }
 
 }  // namespace
