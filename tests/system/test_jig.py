@@ -33,10 +33,14 @@ with tempfile.TemporaryDirectory() as tmp:
     tmp = pathlib.Path(tmp)
     piles = tmp / "piles"
     if WHAT == "smoke":
+        # A "measured" profile shaped like the initial inverse bed: light grains at the bottom.
+        measured = tmp / "measured.csv"
+        measured.write_text("height,x_L\n0.005,1.0\n0.015,0.9\n0.025,0.6\n0.035,0.1\n0.045,0.0\n")
         for name in ("demo", "quarter", "full"):
             out = tmp / name
+            extra = ["--set", f"jig.measured_profile={measured}"] if name == "demo" else []
             p = run([EXE, "run", str(SRC / f"cases/jig/{name}.toml"), "--smoke", "--out", str(out),
-                     "--set", f"jig.pile_dir={piles}"], tmp)
+                     "--set", f"jig.pile_dir={piles}", *extra], tmp)
             check(p.returncode == 0, f"{name}: smoke run exits 0")
             for f in ("case.resolved.toml", "fluid.xdmf", "grains.xdmf", "layers.csv", "jig_timeseries.csv",
                       "speed_map.csv", "metrics.csv"):
@@ -46,6 +50,9 @@ with tempfile.TemporaryDirectory() as tmp:
                 check(0 < int(float(m["grains"])) <= 400, f"{name}: a thin smoke bed ({m['grains']} grains)")
                 rho = float(m["rho_sup_final"])
                 check(1000 < rho < 4000, f"{name}: rho_sup within the material densities ({rho})")
+                if name == "demo":
+                    pr = float(m["pearson"])
+                    check(pr > 0.5, f"demo: Pearson correlation with a bottom-light profile is high ({pr})")
         p = run([PY, str(SRC / "post/plot_jig.py"), str(tmp / "demo")], tmp)
         check(p.returncode == 0 and (tmp / "demo/composition.png").exists(), "plot_jig.py makes composition.png")
     else:
