@@ -9,9 +9,12 @@
 #include "app/sweep.h"
 #include "core/parallel.h"
 #include "core/runner.h"
+#include "fluid_fem/petsc_system.h"
 
 int main(int argc, char** argv) {
   sortflow::MpiSession mpi(&argc, &argv);
+  // PETSc reads its own options (-fluid_ksp_type gmres, -log_view, ...) from the command line.
+  sortflow::fluid::ensure_petsc_initialized(&argc, &argv);
   sortflow::register_all_cases();
 
   CLI::App app{"sortflow " SORTFLOW_VERSION
@@ -25,6 +28,7 @@ int main(int argc, char** argv) {
       "  sortflow run cases/examples/channel2d.toml\n"
       "  sortflow run cases/examples/channel2d.toml --set fluid.viscosity=2e-3 --out runs/nu2\n"
       "  sortflow run CASE.toml --smoke            (coarse and short: a quick check)\n"
+      "  sortflow run CASE.toml -fluid_ksp_type gmres -fluid_pc_type asm   (PETSc options pass through)\n"
       "  sortflow check CASE.toml                  (validate, print the resolved case)\n"
       "  sortflow check CASE.toml --keys           (every key the case kind accepts)\n"
       "  sortflow sweep CASE.toml --vary boundary.walls.penalty=1,600 --seeds 2 --jobs 2\n"
@@ -42,6 +46,7 @@ int main(int argc, char** argv) {
   run->add_option("--out", opt.out_dir, "output folder (default: output.dir or runs/<case.name>)");
   run->add_flag("--smoke", opt.smoke, "coarse mesh and few steps: a quick end-to-end check");
   run->add_flag("--quiet", opt.quiet, "no progress output");
+  run->allow_extras();  // PETSc options such as -fluid_ksp_type gmres pass through
 
   auto* check = app.add_subcommand("check", "validate a case file and print it with every default filled");
   check->add_option("case", opt.case_file, "case file (TOML)")->required()->check(CLI::ExistingFile);

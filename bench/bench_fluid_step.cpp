@@ -9,6 +9,7 @@
 // --steps n, --warmup n, --newton one_step|converged (default one_step: one linearised
 // solve per step, MigFlow's default), and any -fluid_* PETSc option.
 #include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -31,6 +32,13 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/// CPU time of this process (less sensitive than wall time to other load on the machine).
+double cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
 /// Current resident set size in bytes (/proc/self/statm).
@@ -108,12 +116,14 @@ int main(int argc, char** argv) {
     std::printf("  %5s %10s %10s %10s %8s %8s %11s\n", "step", "step_s", "assembly_s", "solve_s",
                 "newton", "ksp", "residual");
   }
-  std::vector<double> step_s, solve_s, asm_ns;
+  std::vector<double> step_s, solve_s, asm_ns, step_cpu;
   const double dt = 1e-3;
   for (int k = 0; k < warmup + steps; ++k) {
     const long a0 = fluid.n_assemblies();
     const auto s0 = std::chrono::steady_clock::now();
+    const double c0 = cpu_seconds();
     const StepReport r = fluid.step(dt);
+    const double cpu = cpu_seconds() - c0;
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
     const long na = std::max(1L, fluid.n_assemblies() - a0);
@@ -123,8 +133,16 @@ int main(int argc, char** argv) {
                   k < warmup ? "  (warm-up)" : "");
     if (k < warmup) continue;
     step_s.push_back(wall);
+    step_cpu.push_back(cpu);
     solve_s.push_back(r.solve_seconds);
     asm_ns.push_back(r.assembly_seconds / na / static_cast<double>(tets) * 1e9);
+  }
+  // assembly alone, CPU time: 5 Jacobian + residual assemblies at the final state
+  std::vector<double> asm_cpu;
+  for (int k = 0; k < 5; ++k) {
+    const double c0 = cpu_seconds();
+    fluid.residual(dt);
+    asm_cpu.push_back((cpu_seconds() - c0) / static_cast<double>(tets) * 1e9);
   }
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
@@ -136,6 +154,8 @@ int main(int argc, char** argv) {
         "peak RSS %.0f MB, solver memory %.0f B/dof (rank 0)\n",
         steps, median(step_s), median(solve_s), median(asm_ns), ru.ru_maxrss / 1024.0,
         bytes_per_dof);
+    std::printf("  CPU time: step %.4f s, assembly %.0f ns/tet (medians)\n", median(step_cpu),
+                median(asm_cpu));
     std::printf(
         "RESULT fluid_step nodes=%ld tets=%ld dofs=%ld assembly_ns_per_tet=%.0f "
         "solve_s_per_step=%.4f step_s=%.4f\n",

@@ -9,21 +9,6 @@ namespace sortflow {
 
 namespace {
 
-std::vector<std::string> split_path(const std::string& p) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : p) {
-    if (c == '.') {
-      out.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
-
 std::string join_path(const std::vector<std::string>& parts, std::size_t n) {
   std::string s;
   for (std::size_t i = 0; i < n; ++i) s += (i ? "." : "") + parts[i];

@@ -41,7 +41,7 @@ KeyBuilder CaseSchema::add(const std::string& path) {
   return KeyBuilder(keys_.back());
 }
 
-static std::vector<std::string> split(const std::string& p) {
+std::vector<std::string> split_path(const std::string& p) {
   std::vector<std::string> out;
   std::string cur;
   for (char c : p) {
@@ -57,7 +57,7 @@ static std::vector<std::string> split(const std::string& p) {
 }
 
 bool path_matches(const std::string& pattern, const std::string& path) {
-  auto a = split(pattern), b = split(path);
+  auto a = split_path(pattern), b = split_path(path);
   if (a.size() != b.size()) return false;
   for (std::size_t i = 0; i < a.size(); ++i)
     if (a[i] != "*" && a[i] != b[i]) return false;
@@ -80,9 +80,9 @@ const KeySpec* CaseSchema::find(const std::string& path) const {
 }
 
 bool CaseSchema::is_table_prefix(const std::string& path) const {
-  auto b = split(path);
+  auto b = split_path(path);
   for (const auto& k : keys_) {
-    auto a = split(k.path);
+    auto a = split_path(k.path);
     if (a.size() <= b.size()) continue;
     bool ok = true;
     for (std::size_t i = 0; i < b.size() && ok; ++i) ok = (a[i] == "*" || a[i] == b[i]);

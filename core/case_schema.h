@@ -131,6 +131,8 @@ class CaseSchema {
   std::vector<KeySpec> keys_;
 };
 
+/// "a.b.c" -> {"a", "b", "c"}.
+std::vector<std::string> split_path(const std::string& path);
 /// Does the pattern "a.*.c" match the concrete path "a.b.c"?
 bool path_matches(const std::string& pattern, const std::string& path);
 /// Levenshtein edit distance (for "did you mean" suggestions).

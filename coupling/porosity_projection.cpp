@@ -22,8 +22,9 @@ void PorosityProjection::locate(const std::vector<Vec3>& x, const std::vector<In
   }
 }
 
-std::vector<double> PorosityProjection::spread(const std::vector<double>& a) const {
-  std::vector<double> out(mesh_.n_nodes(), 0.0);
+template <class T>
+std::vector<T> PorosityProjection::spread_impl(const std::vector<T>& a, const T& zero) const {
+  std::vector<T> out(mesh_.n_nodes(), zero);
   const int nv = mesh_.dim() + 1;
   for (std::size_t p = 0; p < loc_.size(); ++p) {
     if (!loc_[p].found()) continue;
@@ -35,17 +36,10 @@ std::vector<double> PorosityProjection::spread(const std::vector<double>& a) con
   return out;
 }
 
+std::vector<double> PorosityProjection::spread(const std::vector<double>& a) const { return spread_impl(a, 0.0); }
+
 std::vector<Vec3> PorosityProjection::spread(const std::vector<Vec3>& a) const {
-  std::vector<Vec3> out(mesh_.n_nodes(), Vec3::Zero());
-  const int nv = mesh_.dim() + 1;
-  for (std::size_t p = 0; p < loc_.size(); ++p) {
-    if (!loc_[p].found()) continue;
-    const Index* cn = mesh_.cell(loc_[p].cell);
-    for (int k = 0; k < nv; ++k) out[cn[k]] += a[p] * loc_[p].bary[k];
-  }
-  const auto& vol = mesh_.nodal_volume();
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] /= vol[i];
-  return out;
+  return spread_impl(a, Vec3(Vec3::Zero()));
 }
 
 std::vector<double> PorosityProjection::porosity(const std::vector<double>& volumes) {

@@ -49,6 +49,8 @@ class PorosityProjection {
   double floor() const { return floor_; }
 
  private:
+  template <class T>
+  std::vector<T> spread_impl(const std::vector<T>& a, const T& zero) const;
   const Mesh& mesh_;
   const PointLocator& locator_;
   double floor_;

@@ -73,9 +73,18 @@ void declare_fluid_keys(CaseSchema& s) {
       .when("kind", {"inflow"})
       .unit("m/s")
       .doc("superficial velocity into the domain u_in(x, y, z, t); u.n = -u_in");
-  s.add("boundary.*.normal_velocity_table").string().when("kind", {"inflow"}).doc(
-      "file of (t, u_in) rows, linear interpolation; replaces normal_velocity (a measured pump law)");
-  s.add("boundary.*.table_period").real().non_negative().def(0.0).when("kind", {"inflow"}).unit("s")
+  s.add("boundary.*.normal_velocity_table")
+      .string()
+      .when("kind", {"inflow"})
+      .doc(
+          "file of (t, u_in) rows, linear interpolation; replaces normal_velocity (a measured pump "
+          "law)");
+  s.add("boundary.*.table_period")
+      .real()
+      .non_negative()
+      .def(0.0)
+      .when("kind", {"inflow"})
+      .unit("s")
       .doc("repeat the table with this period (0: hold the end values)");
   s.add("boundary.*.tangential_velocity")
       .expressions()
@@ -204,9 +213,9 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
     if (bc.kind == BoundaryKind::inflow) {
       bc.normal_velocity = c.expression(k + "normal_velocity");
       if (c.has(k + "normal_velocity_table"))
-        bc.normal_velocity_table = TimeTable::load(c.file_path(k + "normal_velocity_table").string(),
-                                                   k + "normal_velocity_table",
-                                                   c.real(k + "table_period"));
+        bc.normal_velocity_table =
+            TimeTable::load(c.file_path(k + "normal_velocity_table").string(),
+                            k + "normal_velocity_table", c.real(k + "table_period"));
       bc.tangential_velocity = vector_expr(c, k + "tangential_velocity");
     }
     if (bc.kind == BoundaryKind::pressure) bc.pressure = c.expression(k + "pressure");

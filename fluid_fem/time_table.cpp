@@ -35,7 +35,8 @@ TimeTable TimeTable::load(const std::string& path, const std::string& key, doubl
       throw InputError(key + ": bad line " + std::to_string(n) + " in time table '" + path + "'");
     }
     if (!t.empty() && !(a > t.back()))
-      throw InputError(key + ": times must increase (line " + std::to_string(n) + " of '" + path + "')");
+      throw InputError(key + ": times must increase (line " + std::to_string(n) + " of '" + path +
+                       "')");
     t.push_back(a);
     v.push_back(b);
   }
@@ -44,7 +45,8 @@ TimeTable TimeTable::load(const std::string& path, const std::string& key, doubl
 }
 
 double TimeTable::operator()(double t) const {
-  if (period_ > 0.0) t = t_.front() + std::fmod(std::fmod(t - t_.front(), period_) + period_, period_);
+  if (period_ > 0.0)
+    t = t_.front() + std::fmod(std::fmod(t - t_.front(), period_) + period_, period_);
   if (t <= t_.front()) return v_.front();
   if (t >= t_.back()) return v_.back();
   const auto it = std::upper_bound(t_.begin(), t_.end(), t);

@@ -212,7 +212,8 @@ void cell_kernel(const CellData<D>& c, const KernelParams& k, ElemSystem<D>& out
         for (int i = 0; i < D; ++i) sum += c.grad(i, a) * Dr[i][j];
         out_row[j] += c1 * Uf[j] + c2 * sum;
       }
-      for (int b = 0; b < NB; ++b) out.pp(a, b) += V / rho * tau * phi * c.grad.col(a).dot(c.grad.col(b));
+      for (int b = 0; b < NB; ++b)
+        out.pp(a, b) += V / rho * tau * phi * c.grad.col(a).dot(c.grad.col(b));
     }
   }
 }

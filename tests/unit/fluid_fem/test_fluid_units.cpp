@@ -170,7 +170,8 @@ TEST_CASE("time tables interpolate, hold or repeat", "[unit][table]") {
 TEST_CASE("an inflow table drives the boundary flux", "[unit][table]") {
   const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {4, 4, 1}, Vec3(1, 1, 0));
   FluidProblem pb;
-  pb.boundaries = {wall("left", 100), wall("right", 100), inflow("bottom", "0"), pressure("top", "0")};
+  pb.boundaries = {wall("left", 100), wall("right", 100), inflow("bottom", "0"),
+                   pressure("top", "0")};
   pb.boundaries[2].normal_velocity_table = TimeTable({0.0, 1.0}, {0.0, 0.2});
   FluidSolver s(mesh, pb);
   s.step(0.5);
