@@ -1,6 +1,7 @@
 #include "app/registration.h"
 
 #include "cases/jig/jig_case.h"
+#include "contact_nscd/grains_case.h"
 #include "coupling/coupled_case.h"
 #include "fluid_fem/fluid_case.h"
 
@@ -11,6 +12,7 @@ void register_all_cases() {
   fluid::register_fluid_case();
   jig::register_jig_case();
   coupling::register_coupled_case();
+  nscd::register_grains_case();
 }
 
 }  // namespace sortflow

@@ -2,7 +2,7 @@
 sortflow_module(contact_nscd
   SOURCES
     contact_law.cpp grains.cpp kinematic_driver.cpp obstacles.cpp contact_detection.cpp
-    queue_solver.cpp grain_system.cpp grain_fill.cpp
+    queue_solver.cpp grain_system.cpp grain_fill.cpp grains_case.cpp
   DEPS
     sortflow_core OpenMP::OpenMP_CXX
 )

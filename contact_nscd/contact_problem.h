@@ -29,19 +29,24 @@
 
 namespace sortflow::nscd {
 
-struct ContactRow {
+/// One contact row. Laid out for the solvers' inner loop: the fields a local solve reads
+/// (bodies, normal, impulse, obstacle velocity, lever arms, inverse Delassus entries, mu, u*)
+/// fill the first two cache lines; the rest (Delassus entries, rolling) the third.
+struct alignas(64) ContactRow {
+  // hot: read and written by every local solve (128 bytes)
   Index a = -1, b = -1;               ///< bodies (b < 0: obstacle)
   Vec3 n = Vec3::UnitY();             ///< unit normal from b to a
-  double ra = 0, rb = 0;              ///< lever arms (m)
-  double w_nn = 0, w_tt = 0;          ///< Delassus block entries (1/kg)
-  double inv_w_nn = 0, inv_w_tt = 0;  ///< their inverses (kg)
-  double inv_w_rr = 0;                ///< 1/(1/I_a + 1/I_b) (kg m^2)
-  double mu = 0;                      ///< Coulomb coefficient
-  double mu_r_len = 0;                ///< mu_r R* (m)
-  double u_target = 0;                ///< u*: normal velocity asked by the law (m/s)
-  Vec3 u_b = Vec3::Zero();            ///< obstacle point velocity (b < 0) (m/s)
   Vec3 P = Vec3::Zero();              ///< impulse on a (N s): warm start in, solution out
-  Vec3 M = Vec3::Zero();              ///< rolling torque impulse on a (N m s)
+  Vec3 u_b = Vec3::Zero();            ///< obstacle point velocity (b < 0) (m/s)
+  double ra = 0, rb = 0;              ///< lever arms (m)
+  double inv_w_nn = 0, inv_w_tt = 0;  ///< inverses of the Delassus entries (kg)
+  double mu = 0;                      ///< Coulomb coefficient
+  double u_target = 0;                ///< u*: normal velocity asked by the law (m/s)
+  // cold
+  double w_nn = 0, w_tt = 0;  ///< Delassus block entries (1/kg)
+  double inv_w_rr = 0;        ///< 1/(1/I_a + 1/I_b) (kg m^2)
+  double mu_r_len = 0;        ///< mu_r R* (m)
+  Vec3 M = Vec3::Zero();      ///< rolling torque impulse on a (N m s)
 };
 
 struct ContactProblem {
@@ -55,6 +60,7 @@ struct ContactProblem {
                       ///< |dU| h > tol requeues the neighbours
   double max_pops_per_contact = 100;  ///< work budget
   bool warm_start = true;             ///< apply the rows' P and M to v, w first
+  bool rolling = true;  ///< false: no row has mu_r_len > 0 (the solvers skip the rolling step)
 };
 
 enum class SolveStatus { converged, budget_exhausted };
@@ -99,10 +105,26 @@ inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w
   }
 }
 
-/// The exact local solve of one contact; updates c.P, c.M and the bodies' velocities.
-/// Returns the squared velocity change max(|dU_n|, |dU_t|)^2 it caused ((m/s)^2).
-[[gnu::always_inline]] inline double solve_contact(ContactRow& c, Vec3* v, Vec3* w,
-                                                   const double* im, const double* ii) {
+/// Apply an impulse change dP of contact c (no rolling torque) to its bodies.
+[[gnu::always_inline]] inline void apply_impulse_no_rolling(const ContactRow& c, const Vec3& dP,
+                                                            Vec3* v, Vec3* w, const double* im,
+                                                            const double* ii) {
+  const Vec3 nxp = c.n.cross(dP);
+  v[c.a] += im[c.a] * dP;
+  w[c.a] -= (ii[c.a] * c.ra) * nxp;
+  if (c.b >= 0) {
+    v[c.b] -= im[c.b] * dP;
+    w[c.b] -= (ii[c.b] * c.rb) * nxp;
+  }
+}
+
+/// The exact local solve of one contact; updates c.P, c.M and the bodies' velocities and
+/// returns dP_n and |dP_t|^2 through dpn, dpt2. `Rolling` = false skips the rolling step
+/// (valid when c.mu_r_len == 0).
+template <bool Rolling>
+[[gnu::always_inline]] inline void solve_contact_impl(ContactRow& c, Vec3* v, Vec3* w,
+                                                      const double* im, const double* ii,
+                                                      double& dpn, double& dpt2) {
   const Vec3 u = relative_velocity(c, v, w);
   const Vec3& n = c.n;
   const double un = u.dot(n);
@@ -116,7 +138,7 @@ inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w
   const Vec3 p1 = pn1 * n + pt1;
   const Vec3 dP = p1 - c.P;
   Vec3 dM = Vec3::Zero();
-  if (c.mu_r_len > 0.0) {
+  if (Rolling && c.mu_r_len > 0.0) {
     // rolling, with the angular velocities after the impulse change
     Vec3 wr = w[c.a] - ii[c.a] * c.ra * n.cross(dP);
     if (c.b >= 0) wr -= w[c.b] - ii[c.b] * c.rb * n.cross(dP);
@@ -129,9 +151,36 @@ inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w
     c.M = m1;
   }
   c.P = p1;
-  apply_impulse(c, dP, dM, v, w, im, ii);
-  const double dun = (pn1 - pn) * c.w_nn;
-  return dun * dun; (void)pt;
+  if (Rolling)
+    apply_impulse(c, dP, dM, v, w, im, ii);
+  else
+    apply_impulse_no_rolling(c, dP, v, w, im, ii);
+  dpn = pn1 - pn;
+  dpt2 = (pt1 - pt).squaredNorm();
+}
+
+/// The exact local solve of one contact; updates c.P, c.M and the bodies' velocities.
+/// Returns the squared velocity change max(|dU_n|, |dU_t|)^2 it caused ((m/s)^2).
+[[gnu::always_inline]] inline double solve_contact(ContactRow& c, Vec3* v, Vec3* w,
+                                                   const double* im, const double* ii) {
+  double dpn, dpt2;
+  solve_contact_impl<true>(c, v, w, im, ii, dpn, dpt2);
+  const double dun = dpn * c.w_nn;
+  return std::max(dun * dun, dpt2 * (c.w_tt * c.w_tt));
+}
+
+/// The same local solve for the queue's inner loop: true when the velocity change it caused
+/// exceeds du_tol (max(|dU_n|, |dU_t|)^2 > du_tol2, evaluated on the impulse change as
+/// dP_n^2 > du_tol2 / W_nn^2, |dP_t|^2 > du_tol2 / W_tt^2, so only the row's first two cache
+/// lines are read).
+template <bool Rolling>
+[[gnu::always_inline]] inline bool solve_contact_exceeds(ContactRow& c, Vec3* v, Vec3* w,
+                                                         const double* im, const double* ii,
+                                                         double du_tol2) {
+  double dpn, dpt2;
+  solve_contact_impl<Rolling>(c, v, w, im, ii, dpn, dpt2);
+  return dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
+         dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt);
 }
 
 }  // namespace sortflow::nscd

@@ -321,6 +321,10 @@ SolveResult GrainSystem::solve(double h, double tol) {
   p.tol = tol;
   p.max_pops_per_contact = settings_.max_pops_per_contact;
   p.warm_start = true;
+  p.rolling = false;
+  for (int a = 0; a < laws_.n_materials() && !p.rolling; ++a)
+    for (int b = 0; b < laws_.n_materials(); ++b)
+      if (laws_.law(a, b).mu_r > 0) p.rolling = true;
   return solver_->solve(p, regions_.n_regions > 1 ? &regions_ : nullptr);
 }
 

@@ -24,7 +24,11 @@
 //   n_min               minimum sub-steps per step (-, 1, >= 1)
 //   sub_step_factor     the 8 of the rule (-, 8, > 0)
 //   tol                 interpenetration tolerance (m, 1e-6, > 0)
-//   max_pops_per_contact work budget per sub-step (-, 100, > 0; GS: sweeps)
+//   max_pops_per_contact work budget per sub-step (-, 400, > 0; GS: sweeps). A deposition in a
+//                       box ~10 grains deep needs 50-150 pops per contact per sub-step while
+//                       layers land (bench_contact_deposit); a split keeps du_tol = tol/h, so
+//                       it rarely rescues such a step and a budget of 100 made the deposition
+//                       ~3x slower (splits and warnings) than 400
 //   max_splits          step splittings before accepting with a warning (-, 3, >= 0)
 //   alert               alert distance of detection (m, 0 = 0.25 r_min, >= 0)
 //   solver              "queue" | "gauss_seidel" (registry contact_solvers())
@@ -51,7 +55,7 @@ struct NscdSettings {
   int n_min = 1;
   double sub_step_factor = 8.0;
   double tol = 1e-6;
-  double max_pops_per_contact = 100.0;
+  double max_pops_per_contact = 400.0;
   int max_splits = 3;
   double alert = 0.0;
   std::string solver = "queue";

@@ -52,6 +52,14 @@ class ContactSolver {
 using ContactSolverFactory = std::function<std::unique_ptr<ContactSolver>()>;
 Registry<ContactSolverFactory>& contact_solvers();
 
+/// Work arrays of the queue solver, kept between solves (no allocation per sub-step).
+struct QueueWork {
+  std::vector<Index> queue;         ///< ring buffer of row indices
+  std::vector<char> queued;         ///< row is in the queue
+  std::vector<char> touched;        ///< body changed by a pop below the tolerance
+  std::vector<Index> touched_list;  ///< those bodies
+};
+
 class QueueSolver : public ContactSolver {
  public:
   SolveResult solve(const ContactProblem& p, const RowRegions* regions) override {
@@ -64,8 +72,7 @@ class QueueSolver : public ContactSolver {
                             int n_regions);
 
  private:
-  std::vector<Index> queue_;
-  std::vector<char> queued_;
+  QueueWork work_;
 };
 
 class GaussSeidelSolver : public ContactSolver {

@@ -16,3 +16,14 @@ set_tests_properties(system_jig_smoke PROPERTIES LABELS system TIMEOUT 900)
 add_test(NAME system_jig_sweep COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_jig.py
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} sweep)
 set_tests_properties(system_jig_sweep PROPERTIES LABELS system TIMEOUT 900)
+# long validation, opt-in: ctest -L long
+add_test(NAME long_jig_quarter_sorts COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_jig_quarter.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR})
+set_tests_properties(long_jig_quarter_sorts PROPERTIES LABELS long TIMEOUT 14400)
+# dry grains runner smoke runs (the real example case files) with physical checks
+foreach(example pile belt)
+  add_test(NAME system_grains_${example}
+           COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_grains.py $<TARGET_FILE:sortflow>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/smoke_grains_${example} ${example})
+  set_tests_properties(system_grains_${example} PROPERTIES LABELS system TIMEOUT 600)
+endforeach()
