@@ -407,23 +407,21 @@ int run_grains(const Case& c, const RunContext& ctx) {
   }
   progress.finish(n_steps, n_steps * dt);
   std::printf("%s", timers.table(progress.elapsed()).c_str());
-  std::printf("grains: %d grains, t = %.4g s, mean velocity (%.4g, %.4g, %.4g) m/s, v_max %.3g m/s, kinetic energy "
-              "%.3e J, lowest / highest point %.4g / %.4g m, %ld contact warnings\n",
-              sys.grains().size(), n_steps * dt, stats.v_mean.x(), stats.v_mean.y(), stats.v_mean.z(), stats.v_max,
-              stats.kinetic, stats.low, stats.high, warnings);
+  std::printf(
+      "grains: %d grains, t = %.4g s, mean velocity (%.4g, %.4g, %.4g) m/s, v_max %.3g m/s, "
+      "kinetic energy %.3e J, lowest / highest point %.4g / %.4g m, %ld contact warnings\n",
+      sys.grains().size(), n_steps * dt, stats.v_mean.x(), stats.v_mean.y(), stats.v_mean.z(),
+      stats.v_max, stats.kinetic, stats.low, stats.high, warnings);
   return 0;
 }
 
 }  // namespace
 
 void register_grains_case() {
-  if (case_runners().contains("grains")) return;
-  CaseRunner r;
-  r.doc = "dry grains and obstacles (NSCD, no fluid): piles, belts, vibrating plates (MODEL.md 2)";
-  r.declare = declare_grains;
-  r.check = check_grains;
-  r.run = run_grains;
-  case_runners().add("grains", std::move(r));
+  add_case_runner(
+      "grains",
+      {"dry grains and obstacles (NSCD, no fluid): piles, belts, vibrating plates (MODEL.md 2)",
+       declare_grains, check_grains, run_grains});
 }
 
 }  // namespace sortflow::nscd

@@ -7,6 +7,10 @@ Registry<CaseRunner>& case_runners() {
   return registry;
 }
 
+void add_case_runner(const std::string& kind, CaseRunner runner) {
+  if (!case_runners().contains(kind)) case_runners().add(kind, std::move(runner));
+}
+
 void declare_common_keys(CaseSchema& s, const std::vector<std::string>& kinds) {
   s.add("case.kind").string().required().choices(kinds).doc("what to run: the case runner");
   s.add("case.name").string().def_str("case").doc("a name for the run (output folder, logs)");

@@ -35,6 +35,10 @@ struct CaseRunner {
 /// The process-wide registry of case runners.
 Registry<CaseRunner>& case_runners();
 
+/// Register the runner of case kind `kind` once (later calls are no-ops), e.g.
+///   add_case_runner("jig", {"water jig: ...", declare_jig, check_jig, run_jig});
+void add_case_runner(const std::string& kind, CaseRunner runner);
+
 /// Keys every case has: [case] kind/name/seed, [output] dir/interval/log_every.
 void declare_common_keys(CaseSchema& schema, const std::vector<std::string>& kinds);
 

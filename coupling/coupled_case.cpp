@@ -309,10 +309,12 @@ int run_coupled(const Case& c, const RunContext& ctx) {
   progress.finish(n_steps, n_steps * dt);
   if (root) {
     std::printf("%s", timers.table(progress.elapsed()).c_str());
-    std::printf("coupled: %zu grains, t = %.4g s, mean velocity (%.4g, %.4g, %.4g) m/s, bed height %.4g m "
-                "(top %.4g m), max |mass balance| %.3e, %ld contact warnings\n",
-                static_cast<std::size_t>(grains.grains().size()), n_steps * dt, stats.v_mean.x(), stats.v_mean.y(),
-                stats.v_mean.z(), stats.height_mean, stats.height_max, worst_mass, warnings);
+    std::printf(
+        "coupled: %zu grains, t = %.4g s, mean velocity (%.4g, %.4g, %.4g) m/s, bed height %.4g m "
+        "(top %.4g m), max |mass balance| %.3e, %ld contact warnings\n",
+        static_cast<std::size_t>(grains.grains().size()), n_steps * dt, stats.v_mean.x(),
+        stats.v_mean.y(), stats.v_mean.z(), stats.height_mean, stats.height_max, worst_mass,
+        warnings);
   }
   return 0;
 }
@@ -320,13 +322,10 @@ int run_coupled(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_coupled_case() {
-  if (case_runners().contains("coupled")) return;
-  CaseRunner r;
-  r.doc = "grains in a fluid: sedimentation, fixed or fluidised beds (two-way coupled, MODEL.md 3)";
-  r.declare = declare_coupled;
-  r.check = check_coupled;
-  r.run = run_coupled;
-  case_runners().add("coupled", std::move(r));
+  add_case_runner(
+      "coupled",
+      {"grains in a fluid: sedimentation, fixed or fluidised beds (two-way coupled, MODEL.md 3)",
+       declare_coupled, check_coupled, run_coupled});
 }
 
 }  // namespace sortflow::coupling

@@ -408,16 +408,12 @@ int run_fluid(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_fluid_case() {
-  if (case_runners().contains("fluid")) return;
-  CaseRunner r;
-  r.doc = "fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)";
-  r.declare = declare_fluid_case;
-  r.check = [](const Case& c) {
+  const auto check = [](const Case& c) {
     const Mesh mesh = load_mesh(mesh_source_from_case(c, false));
     check_fluid_boundaries(c, mesh);
   };
-  r.run = run_fluid;
-  case_runners().add("fluid", std::move(r));
+  add_case_runner("fluid", {"fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)",
+                            declare_fluid_case, check, run_fluid});
 }
 
 }  // namespace sortflow::fluid

@@ -460,13 +460,9 @@ int run_jig(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_jig_case() {
-  if (case_runners().contains("jig")) return;
-  CaseRunner r;
-  r.doc = "water jig: a binary bed in pulsed water stratifying by density (CASES.md 1)";
-  r.declare = declare_jig;
-  r.check = check_jig;
-  r.run = run_jig;
-  case_runners().add("jig", std::move(r));
+  add_case_runner("jig",
+                  {"water jig: a binary bed in pulsed water stratifying by density (CASES.md 1)",
+                   declare_jig, check_jig, run_jig});
 }
 
 }  // namespace sortflow::jig
