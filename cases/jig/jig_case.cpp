@@ -54,6 +54,9 @@ void declare_jig(CaseSchema& s) {
       "tank width in x and z (must match the mesh)");
   s.add("jig.pile_dir").string().def_str("runs/piles").doc("cache of deposited piles (reused by sweeps)");
   s.add("jig.pile_friction").real().range(0, 2).def(0.5).doc("friction during the dry deposition");
+  s.add("jig.pile_tol").real().positive().def(1e-5).unit("m").doc("NSCD tolerance of the deposition");
+  s.add("jig.pile_rest_speed").real().positive().def(0.005).unit("m/s").doc(
+      "the deposition stops when the RMS grain speed falls below");
   s.add("jig.cycles").real().positive().def(21.0).doc("number of pulsation cycles to simulate");
   s.add("jig.stroke").real().positive().def(0.07).unit("m").doc("water elevation per cycle h");
   s.add("jig.period").real().positive().def(0.776).unit("s").doc("pulsation period T");
@@ -120,6 +123,8 @@ PileSpec pile_spec(const Case& c) {
   s.configuration = c.string("jig.configuration");
   s.seed = static_cast<std::uint64_t>(c.integer("case.seed"));
   s.friction = c.real("jig.pile_friction");
+  s.tol = c.real("jig.pile_tol");
+  s.rest_speed = c.real("jig.pile_rest_speed");
   return s;
 }
 
@@ -298,13 +303,16 @@ Pile initial_pile(const Case& c, const RunContext& ctx, const PileSpec& spec, bo
   if (root && !std::filesystem::exists(dir / pile_key(spec)))
     std::printf("jig: depositing the initial pile (%s, seed %llu) into %s\n", spec.configuration.c_str(),
                 static_cast<unsigned long long>(spec.seed), (dir / pile_key(spec)).c_str());
-  Progress deposition(spec.max_time, 10, ctx.quiet || !root);  // a log line every 0.5 s simulated
+  const int every = std::max(1, static_cast<int>(std::lround(0.5 / spec.dt)));  // a line per 0.5 s
+  Progress deposition(spec.max_time, every, ctx.quiet || !root);
   long calls = 0;
+  double t_last = 0.0;
   bool generated = false;
   Pile pile = cached_pile(dir, spec, &generated, [&](double t, double v) {
-    deposition.update(++calls, t, spec.dt, {{"max speed", v}});
+    t_last = t;
+    deposition.update(++calls, t, spec.dt, {{"rms speed", v}});
   });
-  if (generated) deposition.finish(calls, 0.0);
+  if (generated) deposition.finish(calls, t_last);
   return pile;
 }
 

@@ -67,7 +67,7 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
   if (sites.x.size() < n) throw std::runtime_error("pile: the lattice holds fewer grains than the mixture");
 
   nscd::NscdSettings settings;
-  settings.tol = 1e-6;
+  settings.tol = spec.tol;
   if (n < 4000) settings.n_threads = 1;  // small piles: OpenMP regions cost more than they save
   nscd::GrainSystem sys(3, settings);
   const int m_light = sys.laws().add_material({"light", spec.rho_light});
@@ -83,7 +83,7 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
     sys.grains().add(sites.x[k], radius[i], species[i] ? spec.rho_heavy : spec.rho_light, species[i]);
   }
   const Vec3 gravity(0, -9.81, 0);
-  double t = 0, vmax = 1e9;
+  double t = 0, vrms = 1e9;
   long step = 0;
   while (t < spec.max_time) {
     auto& gr = sys.grains();
@@ -94,10 +94,14 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
     sys.step(spec.dt);
     t += spec.dt;
     ++step;
-    vmax = 0;
-    for (Index i = 0; i < gr.size(); ++i) vmax = std::max(vmax, gr.v[i].norm());
-    if (progress && step % 25 == 0) progress(t, vmax);
-    if (t > 0.2 && vmax < spec.rest_speed) break;
+    // At rest on the RMS speed: a few rattlers (grains caged loosely in the packing, top
+    // grains rolling into a hollow) keep the largest speed at 1-5 cm/s for seconds in a pile
+    // of 20,000 while the bulk has long stopped.
+    double v2 = 0;
+    for (Index i = 0; i < gr.size(); ++i) v2 += gr.v[i].squaredNorm();
+    vrms = std::sqrt(v2 / std::max<Index>(1, gr.size()));
+    if (progress) progress(t, vrms);
+    if (t > 0.2 && vrms < spec.rest_speed) break;
   }
   Pile pile;
   const auto& gr = sys.grains();
@@ -114,7 +118,7 @@ std::string pile_key(const PileSpec& s) {
   os.precision(10);
   os << s.width_x << "," << s.width_z << "," << s.d_min << "," << s.d_max << "," << s.rho_light << "," << s.rho_heavy
      << "," << s.mass_light << "," << s.mass_heavy << "," << s.configuration << "," << s.seed << "," << s.friction
-     << "," << s.dt << "," << s.max_time << "," << s.rest_speed;
+     << "," << s.dt << "," << s.max_time << "," << s.rest_speed << ",rms," << s.tol;
   // FNV-1a of the spec text: a stable short name.
   std::uint64_t h = 1469598103934665603ull;
   for (char c : os.str()) {

@@ -30,7 +30,8 @@ struct PileSpec {
   double friction = 0.5;         ///< deposition friction, grains and walls
   double dt = 2e-3;              ///< deposition time step, s
   double max_time = 4.0;         ///< deposition stops at rest or after this time, s
-  double rest_speed = 0.005;     ///< at rest when the largest grain speed is below, m/s
+  double rest_speed = 0.005;     ///< at rest when the RMS grain speed is below, m/s
+  double tol = 1e-5;             ///< NSCD interpenetration tolerance of the deposition, m
 };
 
 struct Pile {
@@ -43,7 +44,7 @@ struct Pile {
 
 /// The radii of each species drawn until its mass is reached (deterministic in the seed).
 void draw_radii(const PileSpec& spec, std::vector<double>& radius, std::vector<int>& species);
-/// Deposit a pile; `progress(t, v_max)` is called every few steps (may be empty).
+/// Deposit a pile; `progress(t, v_rms)` is called after every step (may be empty).
 Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)>& progress = {});
 /// A file name that identifies the spec ("pile_inverse_s1_<hash>.csv").
 std::string pile_key(const PileSpec& spec);
