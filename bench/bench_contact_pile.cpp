@@ -8,13 +8,19 @@
 // (the figures of the timed, settled phase; ns_per_contact_update = solver wall time per local
 // solve, the pops; ns/pop_all in the table = all the step's work per pop). Options: --grains N
 // --settle T --time T
-// --tol m --threads n --solver queue|gauss_seidel.
+// --tol m --threads n --solver queue|gauss_seidel --relax omega (1) --order rows|bottom_up|top_down
+// (rows) --no-regions (serial queue solve with n threads: only detection, rows, free velocity
+// and integration run in parallel). cpu/sim and cpu_ns/pop: process CPU time per simulated second
+// and the solving thread's CPU time per pop (less sensitive than wall time to other jobs on a
+// shared machine).
 #include <omp.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
+#include <limits>
 #include <string>
 
 #include "contact_nscd/grain_fill.h"
@@ -26,22 +32,34 @@ using namespace sortflow::nscd;
 namespace {
 
 struct Phase {
-  long steps = 0, pops = 0, row_solves = 0, contacts = 0, rows = 0, warnings = 0, rebuilds = 0;
-  double wall = 0, sim = 0, max_pen = 0;
-  double t_detect = 0, t_rows = 0, t_solve = 0, t_integrate = 0;
+  long steps = 0, sweeps = 0, substeps = 0, pops = 0, row_solves = 0, contacts = 0, rows = 0,
+       warnings = 0, rebuilds = 0;
+  double wall = 0, cpu = 0, sim = 0, max_pen = 0;
+  double t_detect = 0, t_rows = 0, t_solve = 0, t_integrate = 0, cpu_solve = 0;
 };
+
+/// CPU time of the process, all threads (s): less sensitive than wall time to other jobs on a
+/// shared machine (with 1 thread, cpu ≈ wall on an idle machine).
+double cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 Phase run(GrainSystem& sys, double dt, double duration, bool verbose) {
   Phase ph;
   const Vec3 g(0, -9.81, 0);
   const long n_steps = std::lround(duration / dt);
   auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_seconds();
   for (long k = 0; k < n_steps; ++k) {
     Grains& gr = sys.grains();
     for (Index i = 0; i < gr.size(); ++i) gr.force[i] = gr.mass[i] * g;
     sys.step(dt);
     const auto& d = sys.diagnostics();
     ph.pops += d.pops;
+    ph.sweeps += d.sweeps;
+    ph.substeps += d.n_substeps;
     ph.row_solves += static_cast<long>(d.n_candidates) * d.n_substeps;
     ph.contacts = d.n_contacts;
     ph.rows = d.n_candidates;
@@ -51,6 +69,7 @@ Phase run(GrainSystem& sys, double dt, double duration, bool verbose) {
     ph.t_detect += d.time_detection;
     ph.t_rows += d.time_rows;
     ph.t_solve += d.time_solve;
+    ph.cpu_solve += d.cpu_time_solve;
     ph.t_integrate += d.time_integrate;
     if (verbose && (k + 1) % 100 == 0)
       std::printf(
@@ -59,25 +78,28 @@ Phase run(GrainSystem& sys, double dt, double duration, bool verbose) {
           d.max_interpenetration, sys.grains().kinetic_energy());
   }
   ph.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ph.cpu = cpu_seconds() - c0;
   ph.steps = n_steps;
   ph.sim = duration;
   return ph;
 }
 
 void print(const char* name, const Phase& p) {
-  std::printf("%-10s %7ld %9.3f %10.3f %9ld %9ld %10.2f %10.1f %10.1f %6ld %8ld %10.2e\n", name,
-              p.steps, p.wall, p.wall / p.sim, p.contacts, p.rows,
-              static_cast<double>(p.pops) / std::max(1L, p.row_solves),
-              1e9 * p.t_solve / std::max(1L, p.pops), 1e9 * p.wall / std::max(1L, p.pops),
-              p.warnings, p.rebuilds, p.max_pen);
+  std::printf(
+      "%-10s %7ld %9.3f %10.3f %9.3f %9ld %9ld %10.2f %10.1f %10.1f %10.1f %6ld %8ld %10.2e\n",
+      name, p.steps, p.wall, p.wall / p.sim, p.cpu / p.sim, p.contacts, p.rows,
+      static_cast<double>(p.pops) / std::max(1L, p.row_solves),
+      1e9 * p.t_solve / std::max(1L, p.pops), 1e9 * p.cpu_solve / std::max(1L, p.pops),
+      1e9 * p.wall / std::max(1L, p.pops), p.warnings, p.rebuilds, p.max_pen);
 }
 
 void print_phases(const char* name, const Phase& p) {
   std::printf(
       "%-10s detection %6.1f %%  rows+free velocity %6.1f %%  solve %6.1f %%  "
-      "integrate+diagnostics %6.1f %%  (of %.3f s)\n",
+      "integrate+diagnostics %6.1f %%  (of %.3f s)  sub-steps %ld  sweeps/sub-step %.1f\n",
       name, 100 * p.t_detect / p.wall, 100 * p.t_rows / p.wall, 100 * p.t_solve / p.wall,
-      100 * p.t_integrate / p.wall, p.wall);
+      100 * p.t_integrate / p.wall, p.wall, p.substeps,
+      static_cast<double>(p.sweeps) / std::max(1L, p.substeps));
 }
 
 }  // namespace
@@ -86,8 +108,9 @@ int main(int argc, char** argv) {
   long n_grains = 22000;
   double settle = 1.0, timed = 0.5, tol = 1e-6;
   int threads = 0;
-  std::string solver = "queue";
-  bool verbose = false;
+  std::string solver = "queue", order = "rows";
+  double relax = 1.0;
+  bool verbose = false, no_regions = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     auto next = [&] { return i + 1 < argc ? argv[++i] : (std::exit(2), argv[0]); };
@@ -103,12 +126,19 @@ int main(int argc, char** argv) {
       threads = std::atoi(next());
     else if (a == "--solver")
       solver = next();
+    else if (a == "--relax")
+      relax = std::atof(next());
+    else if (a == "--order")
+      order = next();
+    else if (a == "--no-regions")
+      no_regions = true;
     else if (a == "--verbose")
       verbose = true;
     else {
       std::fprintf(stderr,
                    "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
-                   "[--tol m] [--threads n] [--solver queue|gauss_seidel] [--verbose]\n");
+                   "[--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
+                   "[--order rows|bottom_up|top_down] [--no-regions] [--verbose]\n");
       return 2;
     }
   }
@@ -116,6 +146,9 @@ int main(int argc, char** argv) {
   s.tol = tol;
   s.solver = solver;
   s.n_threads = threads;
+  s.relax = relax;
+  s.queue_order = order;
+  if (no_regions) s.min_rows_parallel = std::numeric_limits<Index>::max();
   if (threads > 0) omp_set_num_threads(threads);
   GrainSystem sys(3, s);
   int glass = sys.laws().add_material({"glass", 2500});
@@ -140,13 +173,14 @@ int main(int argc, char** argv) {
   const double dt = 1e-3;
   std::printf(
       "bench_contact_pile: %d grains, box %.2f x %.2f m, dt %.0e s, tol %.1e m, solver %s, "
-      "%d threads\n",
-      sys.grains().size(), L, L, dt, tol, solver.c_str(), omp_get_max_threads());
+      "relax %.2f, order %s, %d threads\n",
+      sys.grains().size(), L, L, dt, tol, solver.c_str(), relax, order.c_str(),
+      omp_get_max_threads());
   Phase a = run(sys, dt, settle, verbose);
   Phase b = run(sys, dt, timed, verbose);
-  std::printf("\n%-10s %7s %9s %10s %9s %9s %10s %10s %10s %6s %8s %10s\n", "phase", "steps",
-              "wall_s", "wall/sim", "contacts", "rows", "pops/row", "ns/pop", "ns/pop_all", "warn",
-              "rebuild", "max_pen");
+  std::printf("\n%-10s %7s %9s %10s %9s %9s %9s %10s %10s %10s %10s %6s %8s %10s\n", "phase",
+              "steps", "wall_s", "wall/sim", "cpu/sim", "contacts", "rows", "pops/row", "ns/pop",
+              "cpu_ns/pop", "ns/pop_all", "warn", "rebuild", "max_pen");
   print("settling", a);
   print("settled", b);
   std::printf("\n");
@@ -154,8 +188,10 @@ int main(int argc, char** argv) {
   print_phases("settled", b);
   std::printf(
       "\nRESULT contact_pile grains=%d contacts=%ld steps=%ld ns_per_contact_update=%.1f "
-      "wall_s_per_sim_s=%.3f pops_per_contact=%.2f\n",
+      "cpu_ns_per_contact_update=%.1f wall_s_per_sim_s=%.3f cpu_s_per_sim_s=%.3f "
+      "pops_per_contact=%.2f\n",
       sys.grains().size(), b.contacts, b.steps, 1e9 * b.t_solve / std::max(1L, b.pops),
-      b.wall / b.sim, static_cast<double>(b.pops) / std::max(1L, b.row_solves));
+      1e9 * b.cpu_solve / std::max(1L, b.pops), b.wall / b.sim, b.cpu / b.sim,
+      static_cast<double>(b.pops) / std::max(1L, b.row_solves));
   return 0;
 }

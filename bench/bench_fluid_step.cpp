@@ -3,11 +3,20 @@
 // (0.015 m), water (ρ = 1000, μ = 1e-3, g = −9.81 e_y), bottom inflow 0.28 m/s, side walls
 // Nitsche C = 1000, pressure top, Δt = 1e-3 s, backward Euler, 2 warm-up steps then 20 timed.
 // Prints the mesh size, a per-step table, medians, and the line
-//   RESULT fluid_step nodes=… tets=… dofs=… assembly_ns_per_tet=… solve_s_per_step=… step_s=…
+//   RESULT fluid_step nodes=… tets=… dofs=… assembly_ns_per_tet=… assembly_cpu_ns_per_tet=…
+//          solve_s_per_step=… step_s=… bytes_per_dof=…
 // assembly_ns_per_tet: one Jacobian + residual assembly including the insertion into the
-// PETSc matrix, per tetrahedron (median over the timed steps). Options: --size h,
-// --steps n, --warmup n, --newton one_step|converged (default one_step: one linearised
-// solve per step, MigFlow's default), and any -fluid_* PETSc option.
+// PETSc matrix, per tetrahedron (wall clock, median over the timed steps);
+// assembly_cpu_ns_per_tet: the same in process CPU time, median of --assembly-repeats
+// assemblies after the steps (less sensitive to other load on the machine); bytes_per_dof:
+// resident size after the run minus after meshing (both after malloc_trim), over the dofs (matrix, ILU factors,
+// Krylov basis, the solver's arrays). Options: --size h,
+// --steps n, --warmup n, --assembly-repeats n (CPU-timed assemblies at the end, 10),
+// --newton one_step|converged (default one_step: one linearised
+// solve per step, MigFlow's default), --export-mesh PREFIX (write the mesh as PREFIX.xml in
+// dolfin's XML format and its boundary facets as PREFIX_facets.txt, "group n0 n1 n2" a line,
+// for bench/compare_fenics_step.py), and any -fluid_* PETSc option.
+#include <malloc.h>
 #include <sys/resource.h>
 #include <time.h>
 
@@ -15,6 +24,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -51,6 +61,40 @@ double rss_bytes() {
   return static_cast<double>(resident) * 4096.0;
 }
 
+/// The mesh in dolfin's XML format (PREFIX.xml) and its boundary facets by group.
+void export_mesh(const Mesh& mesh, const std::string& prefix) {
+  const int d = mesh.dim();
+  std::FILE* f = std::fopen((prefix + ".xml").c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + prefix + ".xml");
+  std::fprintf(f, "<?xml version=\"1.0\"?>\n<dolfin xmlns:dolfin=\"http://fenicsproject.org\">\n");
+  std::fprintf(f, "  <mesh celltype=\"%s\" dim=\"%d\">\n", d == 3 ? "tetrahedron" : "triangle", d);
+  std::fprintf(f, "    <vertices size=\"%zu\">\n", mesh.n_nodes());
+  for (std::size_t i = 0; i < mesh.n_nodes(); ++i) {
+    const Vec3& x = mesh.node(static_cast<Index>(i));
+    std::fprintf(f, "      <vertex index=\"%zu\" x=\"%.17g\" y=\"%.17g\" z=\"%.17g\"/>\n", i, x[0],
+                 x[1], x[2]);
+  }
+  std::fprintf(f, "    </vertices>\n    <cells size=\"%zu\">\n", mesh.n_cells());
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c) {
+    const Index* cn = mesh.cell(static_cast<Index>(c));
+    std::fprintf(f, "      <%s index=\"%zu\"", d == 3 ? "tetrahedron" : "triangle", c);
+    for (int a = 0; a <= d; ++a) std::fprintf(f, " v%d=\"%ld\"", a, static_cast<long>(cn[a]));
+    std::fprintf(f, "/>\n");
+  }
+  std::fprintf(f, "    </cells>\n  </mesh>\n</dolfin>\n");
+  std::fclose(f);
+  f = std::fopen((prefix + "_facets.txt").c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + prefix + "_facets.txt");
+  for (const auto& g : mesh.boundaries())
+    for (std::size_t k = 0; k < g.n_facets(); ++k) {
+      std::fprintf(f, "%s", g.name.c_str());
+      for (int j = 0; j < d; ++j)
+        std::fprintf(f, " %ld", static_cast<long>(g.facet_nodes[k * d + j]));
+      std::fprintf(f, "\n");
+    }
+  std::fclose(f);
+}
+
 Expression constant(const std::string& text) {
   return Expression(text, "bench", SourcePos{"bench", 0});
 }
@@ -60,8 +104,9 @@ Expression constant(const std::string& text) {
 int main(int argc, char** argv) {
   MpiSession mpi(&argc, &argv);
   double size = 0.015;
-  int steps = 20, warmup = 2;
+  int steps = 20, warmup = 2, repeats = 10;
   bool one_step = true;
+  std::string export_prefix;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--size") && i + 1 < argc)
       size = std::atof(argv[++i]);
@@ -71,6 +116,10 @@ int main(int argc, char** argv) {
       warmup = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--newton") && i + 1 < argc)
       one_step = std::strcmp(argv[++i], "converged") != 0;
+    else if (!std::strcmp(argv[i], "--assembly-repeats") && i + 1 < argc)
+      repeats = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--export-mesh") && i + 1 < argc)
+      export_prefix = argv[++i];
   }
   ensure_petsc_initialized(&argc, &argv);
   const bool root = mpi_rank() == 0;
@@ -82,7 +131,11 @@ int main(int argc, char** argv) {
   const Mesh mesh = load_mesh(src);
   const double t_mesh =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // return the heap gmsh freed to the system first, so that the solver's allocations show up
+  // as new resident pages instead of reusing it (which would hide them)
+  malloc_trim(0);
   const double rss_mesh = rss_bytes();
+  if (!export_prefix.empty() && mpi_rank() == 0) export_mesh(mesh, export_prefix);
 
   FluidProblem pb;
   pb.properties.density = 1000.0;
@@ -102,6 +155,8 @@ int main(int argc, char** argv) {
   pb.boundaries = {bottom, top, walls};
   t0 = std::chrono::steady_clock::now();
   FluidSolver fluid(mesh, pb);
+  malloc_trim(0);
+  const double rss_setup = rss_bytes();  // + matrix (pattern, values), solver arrays
   const double t_setup =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
@@ -113,12 +168,17 @@ int main(int argc, char** argv) {
         "  nodes %ld  tets %ld  dofs %ld  mesh %.2f s  setup %.2f s  solver %s  newton %s\n", nodes,
         tets, fluid.n_dofs(), t_mesh, t_setup, fluid.solver_description().c_str(),
         one_step ? "one_step" : "converged");
-    std::printf("  %5s %10s %10s %10s %8s %8s %11s\n", "step", "step_s", "assembly_s", "solve_s",
+    std::printf("  %5s %10s %10s %10s %8s %8s %13s\n", "step", "step_s", "assembly_s", "solve_s",
                 "newton", "ksp", "residual");
   }
   std::vector<double> step_s, solve_s, asm_ns, step_cpu;
   const double dt = 1e-3;
+  double rss_first = rss_setup;
   for (int k = 0; k < warmup + steps; ++k) {
+    if (k == 1) {
+      malloc_trim(0);
+      rss_first = rss_bytes();  // + preconditioner, Krylov basis, PETSc solver code pages
+    }
     const long a0 = fluid.n_assemblies();
     const auto s0 = std::chrono::steady_clock::now();
     const double c0 = cpu_seconds();
@@ -128,7 +188,7 @@ int main(int argc, char** argv) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
     const long na = std::max(1L, fluid.n_assemblies() - a0);
     if (root)
-      std::printf("  %5d %10.4f %10.4f %10.4f %8d %8d %11.3e%s\n", k + 1, wall, r.assembly_seconds,
+      std::printf("  %5d %10.4f %10.4f %10.4f %8d %8d %13.6e%s\n", k + 1, wall, r.assembly_seconds,
                   r.solve_seconds, r.newton_iterations, r.ksp_iterations, r.residual0,
                   k < warmup ? "  (warm-up)" : "");
     if (k < warmup) continue;
@@ -137,9 +197,9 @@ int main(int argc, char** argv) {
     solve_s.push_back(r.solve_seconds);
     asm_ns.push_back(r.assembly_seconds / na / static_cast<double>(tets) * 1e9);
   }
-  // assembly alone, CPU time: 5 Jacobian + residual assemblies at the final state
+  // assembly alone, CPU time: `repeats` Jacobian + residual assemblies at the final state
   std::vector<double> asm_cpu;
-  for (int k = 0; k < 5; ++k) {
+  for (int k = 0; k < repeats; ++k) {
     const double c0 = cpu_seconds();
     fluid.residual(dt);
     asm_cpu.push_back((cpu_seconds() - c0) / static_cast<double>(tets) * 1e9);
@@ -147,19 +207,29 @@ int main(int argc, char** argv) {
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
   // the solver's memory: resident size now minus the size after meshing (gmsh, the mesh)
+  malloc_trim(0);
   const double bytes_per_dof = (rss_bytes() - rss_mesh) / static_cast<double>(fluid.n_dofs());
   if (root) {
+    const double nd = static_cast<double>(fluid.n_dofs());
+    std::printf(
+        "  memory (resident, B/dof over the after-meshing size): after set-up %.0f, after the "
+        "first step %.0f, at the end %.0f\n",
+        (rss_setup - rss_mesh) / nd, (rss_first - rss_mesh) / nd, bytes_per_dof);
     std::printf(
         "  medians over %d steps: step %.4f s, solve %.4f s, assembly %.0f ns/tet; "
         "peak RSS %.0f MB, solver memory %.0f B/dof (rank 0)\n",
         steps, median(step_s), median(solve_s), median(asm_ns), ru.ru_maxrss / 1024.0,
         bytes_per_dof);
-    std::printf("  CPU time: step %.4f s, assembly %.0f ns/tet (medians)\n", median(step_cpu),
-                median(asm_cpu));
+    std::printf(
+        "  CPU time: step %.4f s (median), assembly %.0f ns/tet (median of %d at the final "
+        "state, min %.0f)\n",
+        median(step_cpu), median(asm_cpu), repeats,
+        *std::min_element(asm_cpu.begin(), asm_cpu.end()));
     std::printf(
         "RESULT fluid_step nodes=%ld tets=%ld dofs=%ld assembly_ns_per_tet=%.0f "
-        "solve_s_per_step=%.4f step_s=%.4f\n",
-        nodes, tets, fluid.n_dofs(), median(asm_ns), median(solve_s), median(step_s));
+        "assembly_cpu_ns_per_tet=%.0f solve_s_per_step=%.4f step_s=%.4f bytes_per_dof=%.0f\n",
+        nodes, tets, fluid.n_dofs(), median(asm_ns), median(asm_cpu), median(solve_s),
+        median(step_s), bytes_per_dof);
   }
   return 0;
 }

@@ -92,7 +92,9 @@ void ContactDetection::build(Grains& g, const Obstacles& obs, double alert, bool
       }
   // Grain pairs, in parallel over contiguous chunks (deterministic concatenation).
   const int n_threads = omp_get_max_threads();
-  std::vector<std::vector<Candidate>> local(n_threads);
+  std::vector<std::vector<Candidate>>& local = local_;
+  if (static_cast<int>(local.size()) < n_threads) local.resize(n_threads);
+  for (auto& l : local) l.clear();
 #pragma omp parallel num_threads(n_threads) if (n > 2048)
   {
     auto& mine = local[omp_get_thread_num()];

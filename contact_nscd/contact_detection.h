@@ -49,6 +49,7 @@ class ContactDetection {
   double cell_ = 0.0;
   long n_builds_ = 0;
   std::vector<Index> cell_of_, start_, order_;
+  std::vector<std::vector<Candidate>> local_;  ///< per-thread candidate lists (kept)
 };
 
 }  // namespace sortflow::nscd

@@ -61,6 +61,16 @@ struct ContactProblem {
   double max_pops_per_contact = 100;  ///< work budget
   bool warm_start = true;             ///< apply the rows' P and M to v, w first
   bool rolling = true;  ///< false: no row has mu_r_len > 0 (the solvers skip the rolling step)
+  /// Over-relaxation of the normal impulse (-, 1, [1, 2)): the normal update is
+  /// P_n = max(0, P_n + omega (u* - U_n)/W_nn). The fixed point (and so the converged
+  /// answer) is the same for any omega; omega > 1 damps the slow, long-wavelength error of
+  /// Gauss–Seidel in deep piles. With friction, convergence for omega > 1 is not guaranteed
+  /// for every visiting order: only the serial queue solver applies it (the region-parallel
+  /// queue and GaussSeidelSolver use omega = 1).
+  double relax = 1.0;
+  /// Initial queue order of the queue solver (row indices, a permutation of all rows); empty:
+  /// row order.
+  std::span<const Index> order;
 };
 
 enum class SolveStatus { converged, budget_exhausted };
@@ -124,13 +134,14 @@ inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w
 template <bool Rolling>
 [[gnu::always_inline]] inline void solve_contact_impl(ContactRow& c, Vec3* v, Vec3* w,
                                                       const double* im, const double* ii,
-                                                      double& dpn, double& dpt2) {
+                                                      double& dpn, double& dpt2,
+                                                      double relax = 1.0) {
   const Vec3 u = relative_velocity(c, v, w);
   const Vec3& n = c.n;
   const double un = u.dot(n);
   const double pn = c.P.dot(n);
   const Vec3 pt = c.P - pn * n;
-  const double pn1 = std::max(0.0, pn + (c.u_target - un) * c.inv_w_nn);
+  const double pn1 = std::max(0.0, pn + relax * (c.u_target - un) * c.inv_w_nn);
   Vec3 pt1 = pt - (u - un * n) * c.inv_w_tt;
   const double lim = c.mu * pn1;
   const double s2 = pt1.squaredNorm();
@@ -169,6 +180,96 @@ template <bool Rolling>
   return std::max(dun * dun, dpt2 * (c.w_tt * c.w_tt));
 }
 
+/// One body's solver state packed in one cache line (the queue solver's working copy of v, w,
+/// 1/m, 1/I): a local solve touches two lines of bodies instead of eight.
+struct alignas(64) BodyState {
+  Vec3 v, w;
+  double im, ii;
+};
+
+/// Relative velocity U of contact c on packed bodies.
+[[gnu::always_inline]] inline Vec3 relative_velocity(const ContactRow& c, const BodyState* bs) {
+  const BodyState& A = bs[c.a];
+  Vec3 u = A.v - c.ra * A.w.cross(c.n);
+  if (c.b >= 0) {
+    const BodyState& B = bs[c.b];
+    u -= B.v + c.rb * B.w.cross(c.n);
+  } else {
+    u -= c.u_b;
+  }
+  return u;
+}
+
+/// normal_violation on packed bodies.
+inline double normal_violation(const ContactRow& c, const BodyState* bs) {
+  const double un = relative_velocity(c, bs).dot(c.n);
+  const double d = c.u_target - un;
+  if (d > 0) return d;
+  return c.P.dot(c.n) > 0 ? -d : 0.0;
+}
+
+/// solve_contact_impl on packed bodies (the same arithmetic, in the same order).
+template <bool Rolling>
+[[gnu::always_inline]] inline void solve_contact_packed(ContactRow& c, BodyState* bs, double& dpn,
+                                                        double& dpt2, double relax) {
+  BodyState& A = bs[c.a];
+  BodyState* B = c.b >= 0 ? bs + c.b : nullptr;
+  const Vec3& n = c.n;
+  Vec3 u = A.v - c.ra * A.w.cross(n);
+  if (B)
+    u -= B->v + c.rb * B->w.cross(n);
+  else
+    u -= c.u_b;
+  const double un = u.dot(n);
+  const double pn = c.P.dot(n);
+  const Vec3 pt = c.P - pn * n;
+  const double pn1 = std::max(0.0, pn + relax * (c.u_target - un) * c.inv_w_nn);
+  Vec3 pt1 = pt - (u - un * n) * c.inv_w_tt;
+  const double lim = c.mu * pn1;
+  const double s2 = pt1.squaredNorm();
+  if (s2 > lim * lim) pt1 *= lim / std::sqrt(s2);
+  const Vec3 p1 = pn1 * n + pt1;
+  const Vec3 dP = p1 - c.P;
+  const Vec3 nxp = n.cross(dP);
+  if (Rolling && c.mu_r_len > 0.0) {
+    Vec3 wr = A.w - A.ii * c.ra * nxp;
+    if (B) wr -= B->w - B->ii * c.rb * nxp;
+    wr -= wr.dot(n) * n;
+    Vec3 m1 = c.M - wr * c.inv_w_rr;
+    const double lr = c.mu_r_len * pn1;
+    const double r2 = m1.squaredNorm();
+    if (r2 > lr * lr) m1 *= lr / std::sqrt(r2);
+    const Vec3 dM = m1 - c.M;
+    c.M = m1;
+    A.v += A.im * dP;
+    A.w += A.ii * (dM - c.ra * nxp);
+    if (B) {
+      B->v -= B->im * dP;
+      B->w -= B->ii * (dM + c.rb * nxp);
+    }
+  } else {
+    A.v += A.im * dP;
+    A.w -= (A.ii * c.ra) * nxp;
+    if (B) {
+      B->v -= B->im * dP;
+      B->w -= (B->ii * c.rb) * nxp;
+    }
+  }
+  c.P = p1;
+  dpn = pn1 - pn;
+  dpt2 = (pt1 - pt).squaredNorm();
+}
+
+/// solve_contact_exceeds on packed bodies.
+template <bool Rolling>
+[[gnu::always_inline]] inline bool solve_contact_exceeds(ContactRow& c, BodyState* bs,
+                                                         double du_tol2, double relax) {
+  double dpn, dpt2;
+  solve_contact_packed<Rolling>(c, bs, dpn, dpt2, relax);
+  return dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
+         dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt);
+}
+
 /// The same local solve for the queue's inner loop: true when the velocity change it caused
 /// exceeds du_tol (max(|dU_n|, |dU_t|)^2 > du_tol2, evaluated on the impulse change as
 /// dP_n^2 > du_tol2 / W_nn^2, |dP_t|^2 > du_tol2 / W_tt^2, so only the row's first two cache
@@ -176,9 +277,9 @@ template <bool Rolling>
 template <bool Rolling>
 [[gnu::always_inline]] inline bool solve_contact_exceeds(ContactRow& c, Vec3* v, Vec3* w,
                                                          const double* im, const double* ii,
-                                                         double du_tol2) {
+                                                         double du_tol2, double relax = 1.0) {
   double dpn, dpt2;
-  solve_contact_impl<Rolling>(c, v, w, im, ii, dpn, dpt2);
+  solve_contact_impl<Rolling>(c, v, w, im, ii, dpn, dpt2, relax);
   return dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
          dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt);
 }

@@ -5,10 +5,17 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 
 namespace sortflow::nscd {
 
 namespace {
+
+double thread_cpu_now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -99,10 +106,13 @@ void GrainSystem::substep(double h, double tol, int depth) {
   update_rows(h);
   double t2 = now();
   diag_.time_rows += t2 - t1;
+  const double c2 = thread_cpu_now();
   SolveResult res = solve(h, tol);
+  diag_.cpu_time_solve += thread_cpu_now() - c2;
   double t3 = now();
   diag_.time_solve += t3 - t2;
   diag_.pops += res.pops;
+  diag_.sweeps += res.sweeps;
   if (res.status == SolveStatus::budget_exhausted && can_split) {
     ++diag_.n_splits;
     std::copy(v0_.begin(), v0_.end(), grains_.v.begin());
@@ -125,18 +135,41 @@ void GrainSystem::substep(double h, double tol, int depth) {
 }
 
 void GrainSystem::rebuild() {
-  // Save the impulses by key for the warm start.
-  std::vector<std::pair<std::uint64_t, Index>> old(refs_.size());
-  for (std::size_t r = 0; r < refs_.size(); ++r) old[r] = {refs_[r].key, static_cast<Index>(r)};
-  std::sort(old.begin(), old.end());
-  std::vector<ContactRow> old_rows;
-  old_rows.swap(rows_);
+  // Keep the previous rows, keys and adjacency (by the grains' old indices) for the warm
+  // start: a new row finds its old row among the old rows of its grain a (a handful), by key.
+  // The buffers are swapped, not reallocated (no page faults on every rebuild).
+  old_rows_.swap(rows_);
+  old_refs_.swap(refs_);
+  old_offsets_.swap(body_offsets_);
+  old_body_rows_.swap(body_rows_);
+  const Index n_old = static_cast<Index>(old_offsets_.empty() ? 0 : old_offsets_.size() - 1);
+  // old index of each grain id (ids present before the build)
+  Index max_id = -1;
+  for (Index i = 0; i < n_old && i < grains_.size(); ++i) max_id = std::max(max_id, grains_.id[i]);
+  const bool same_grains = grains_.revision() == revision_seen_ && n_old == grains_.size();
+  old_index_of_id_.assign(same_grains ? max_id + 1 : 0, -1);
+  if (same_grains)
+    for (Index i = 0; i < n_old; ++i) old_index_of_id_[grains_.id[i]] = i;
 
   detection_.build(grains_, obstacles_, alert_, settings_.sort_by_cell, candidates_);
-  revision_seen_ = grains_.revision();
   const Index n_rows = static_cast<Index>(candidates_.size());
+  // grow with headroom: the row count creeps up while a pile compacts, and an exact-size
+  // reallocation at every rebuild costs page faults on fresh memory
+  if (rows_.capacity() < static_cast<std::size_t>(n_rows)) rows_.reserve(n_rows + n_rows / 4);
+  if (refs_.capacity() < static_cast<std::size_t>(n_rows)) refs_.reserve(n_rows + n_rows / 4);
   rows_.assign(n_rows, ContactRow{});
   refs_.resize(n_rows);
+  // Fallback matching by sorted keys when grains were inserted or removed since the last build.
+  std::vector<std::pair<std::uint64_t, Index>> sorted_old;
+  if (!same_grains) {
+    sorted_old.resize(old_refs_.size());
+    for (std::size_t r = 0; r < old_refs_.size(); ++r)
+      sorted_old[r] = {old_refs_[r].key, static_cast<Index>(r)};
+    std::sort(sorted_old.begin(), sorted_old.end());
+  }
+  const Index* old_off = old_offsets_.data();
+  const Index* old_adj = old_body_rows_.data();
+#pragma omp parallel for schedule(static) if (n_rows > 4096)
   for (Index r = 0; r < n_rows; ++r) {
     const Candidate& c = candidates_[r];
     ContactRow& row = rows_[r];
@@ -154,12 +187,27 @@ void GrainSystem::rebuild() {
                   : c.kind == ContactKind::triangle ? obstacles_.triangles()[c.prim].group
                                                     : obstacles_.segments()[c.prim].group;
     }
-    auto it = std::lower_bound(old.begin(), old.end(), std::make_pair(ref.key, Index(-1)));
-    if (it != old.end() && it->first == ref.key) {
-      row.P = old_rows[it->second].P;
-      row.M = old_rows[it->second].M;
+    Index found = -1;
+    if (same_grains) {
+      const Index ida = grains_.id[c.a];
+      const Index oa = ida <= max_id ? old_index_of_id_[ida] : -1;
+      if (oa >= 0)
+        for (Index k = old_off[oa], e = old_off[oa + 1]; k < e; ++k)
+          if (old_refs_[old_adj[k]].key == ref.key) {
+            found = old_adj[k];
+            break;
+          }
+    } else {
+      auto it = std::lower_bound(sorted_old.begin(), sorted_old.end(),
+                                 std::make_pair(ref.key, Index(-1)));
+      if (it != sorted_old.end() && it->first == ref.key) found = it->second;
+    }
+    if (found >= 0) {
+      row.P = old_rows_[found].P;
+      row.M = old_rows_[found].M;
     }
   }
+  revision_seen_ = grains_.revision();
   // Body -> rows adjacency (CSR).
   const Index n = grains_.size();
   body_offsets_.assign(n + 1, 0);
@@ -176,6 +224,7 @@ void GrainSystem::rebuild() {
       if (rows_[r].b >= 0) body_rows_[fill[rows_[r].b]++] = r;
     }
   }
+  compute_queue_order();
   // Spatial regions for the parallel queue: slabs along the longest extent.
   const int n_threads = omp_get_max_threads();
   regions_.n_regions = 1;
@@ -186,9 +235,12 @@ void GrainSystem::rebuild() {
       lo = lo.cwiseMin(grains_.x[i]);
       hi = hi.cwiseMax(grains_.x[i]);
     }
-    int axis = 0;
-    for (int k = 1; k < dim_; ++k)
-      if (hi[k] - lo[k] > hi[axis] - lo[axis]) axis = k;
+    // the longest extent; within 10 % of it, the last axis (the slowest in the detection's
+    // cell order, so each region's grains and rows are contiguous in memory and the threads
+    // do not share cache lines)
+    int axis = dim_ - 1;
+    for (int k = 0; k < dim_; ++k)
+      if (hi[k] - lo[k] > 1.1 * (hi[axis] - lo[axis])) axis = k;
     std::vector<double> coord(n);
     for (Index i = 0; i < n; ++i) coord[i] = grains_.x[i][axis];
     std::vector<double> sorted = coord;
@@ -211,6 +263,29 @@ void GrainSystem::rebuild() {
       regions_.region_of_row[r] = rows_[r].b < 0 || region[rows_[r].b] == ra ? ra : -1;
     }
   }
+}
+
+void GrainSystem::compute_queue_order() {
+  queue_order_.clear();
+  const std::string& mode = settings_.queue_order;
+  if (mode != "bottom_up" && mode != "top_down") return;  // "rows": row (cell) order
+  if (rows_.empty()) return;
+  // direction of the mean external force (gravity + fluid): "down"
+  Vec3 f = Vec3::Zero();
+  for (Index i = 0; i < grains_.size(); ++i) f += grains_.force[i];
+  if (f.norm() == 0.0) return;
+  f.normalize();
+  const Index n_rows = static_cast<Index>(rows_.size());
+  std::vector<std::pair<double, Index>> key(n_rows);
+  for (Index r = 0; r < n_rows; ++r) {
+    const ContactRow& c = rows_[r];
+    double depth = grains_.x[c.a].dot(f);
+    if (c.b >= 0) depth = 0.5 * (depth + grains_.x[c.b].dot(f));
+    key[r] = {mode == "top_down" ? depth : -depth, r};  // bottom_up: deepest first
+  }
+  std::sort(key.begin(), key.end());
+  queue_order_.resize(n_rows);
+  for (Index r = 0; r < n_rows; ++r) queue_order_[r] = key[r].second;
 }
 
 void GrainSystem::free_velocity(double h) {
@@ -321,6 +396,8 @@ SolveResult GrainSystem::solve(double h, double tol) {
   p.tol = tol;
   p.max_pops_per_contact = settings_.max_pops_per_contact;
   p.warm_start = true;
+  p.relax = settings_.relax;
+  if (!queue_order_.empty()) p.order = queue_order_;
   p.rolling = false;
   for (int a = 0; a < laws_.n_materials() && !p.rolling; ++a)
     for (int b = 0; b < laws_.n_materials(); ++b)

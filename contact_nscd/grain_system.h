@@ -35,6 +35,14 @@
 //   sort_by_cell        reorder grains by cell at each rebuild (true)
 //   n_threads           OpenMP threads (0: OpenMP default); the queue solver uses spatial
 //                       regions when n_threads >= 2 and there are >= min_rows_parallel rows
+//   relax               over-relaxation omega of the normal impulse in the serial queue solver
+//                       (-, 1, [1, 2); the region-parallel queue uses 1); same fixed point, fewer
+//                       pops at tight tolerances (test_contact_pile: -45 % at tol 1e-13; the
+//                       22,000-grain bench at 1e-6 with bottom_up: -9 % to -21 %, at 1e-5: +-10 %).
+//                       With friction, convergence for omega > 1 is not guaranteed: opt-in
+//   queue_order         initial queue order: "rows" (cell order, default), "bottom_up" (deepest
+//                       rows along the mean external force first), "top_down"; computed at each
+//                       rebuild
 #pragma once
 
 #include <cstdint>
@@ -62,14 +70,18 @@ struct NscdSettings {
   bool sort_by_cell = true;
   int n_threads = 0;
   Index min_rows_parallel = 4000;
+  double relax = 1.0;
+  std::string queue_order = "rows";
 };
 
 /// Per-step diagnostics (accumulated over the sub-steps of the last step()).
 struct StepDiagnostics {
   Index n_grains = 0;
-  Index n_candidates = 0;                       ///< rows of the last sub-step
-  Index n_contacts = 0;                         ///< rows with P_n > 0 at the last sub-step
-  long pops = 0;                                ///< local solves, all sub-steps
+  Index n_candidates = 0;  ///< rows of the last sub-step
+  Index n_contacts = 0;    ///< rows with P_n > 0 at the last sub-step
+  long pops = 0;           ///< local solves, all sub-steps
+  long sweeps = 0;         ///< solver sweeps, all sub-steps (GS sweeps; queue: check passes, or
+                           ///< rounds of parallel region phase + serial interface phase)
   double pops_per_contact = 0.0;                ///< pops / (rows * solves)
   double max_interpenetration = 0;              ///< max over rows of -(g + h U_n) at step end (m)
   int n_substeps = 0;                           ///< accepted sub-steps (after splitting)
@@ -80,6 +92,9 @@ struct StepDiagnostics {
   std::vector<Vec3> group_force;                ///< mean contact force on each obstacle group (N)
   // wall time of the phases during the step (s)
   double time_detection = 0, time_rows = 0, time_solve = 0, time_integrate = 0;
+  /// CPU time of the calling thread in the solve phase (s): with one thread, the solve's cost
+  /// without the time the thread spent descheduled on a loaded machine
+  double cpu_time_solve = 0;
 };
 
 /// One contact for output (the contact network).
@@ -128,6 +143,7 @@ class GrainSystem {
   void prepare();
   void substep(double h, double tol, int depth);
   void rebuild();
+  void compute_queue_order();
   void free_velocity(double h);
   void update_rows(double h);
   SolveResult solve(double h, double tol);
@@ -149,8 +165,13 @@ class GrainSystem {
   std::vector<ContactRow> rows_;
   std::vector<RowRef> refs_;
   std::vector<Index> body_offsets_, body_rows_;
+  // previous build's rows, refs and adjacency (warm-start matching), and grain id -> old index
+  std::vector<ContactRow> old_rows_;
+  std::vector<RowRef> old_refs_;
+  std::vector<Index> old_offsets_, old_body_rows_, old_index_of_id_;
   RowRegions regions_;
-  std::vector<Vec3> v0_, w0_;  ///< velocities at the start of the sub-step
+  std::vector<Index> queue_order_;  ///< initial queue order (empty: row order)
+  std::vector<Vec3> v0_, w0_;       ///< velocities at the start of the sub-step
   std::vector<Vec3> p_save_, m_save_;
   StepDiagnostics diag_;
   double step_dt_ = 0.0;

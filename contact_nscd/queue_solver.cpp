@@ -26,6 +26,34 @@ void apply_warm_start(const ContactProblem& p) {
 
 namespace {
 
+/// Copy v, w, 1/m, 1/I into the packed body states (and back).
+void pack_bodies(const ContactProblem& p, std::vector<BodyState>& bs) {
+  const Index n = static_cast<Index>(p.v.size());
+  bs.resize(n);
+  for (Index i = 0; i < n; ++i) bs[i] = BodyState{p.v[i], p.w[i], p.inv_mass[i], p.inv_inertia[i]};
+}
+void unpack_bodies(const ContactProblem& p, const std::vector<BodyState>& bs) {
+  const Index n = static_cast<Index>(p.v.size());
+  for (Index i = 0; i < n; ++i) {
+    p.v[i] = bs[i].v;
+    p.w[i] = bs[i].w;
+  }
+}
+/// apply_warm_start on packed bodies.
+void warm_start_packed(const ContactProblem& p, BodyState* bs) {
+  for (const ContactRow& c : p.rows) {
+    BodyState& A = bs[c.a];
+    const Vec3 nxp = c.n.cross(c.P);
+    A.v += A.im * c.P;
+    A.w += A.ii * (c.M - c.ra * nxp);
+    if (c.b >= 0) {
+      BodyState& B = bs[c.b];
+      B.v -= B.im * c.P;
+      B.w -= B.ii * (c.M + c.rb * nxp);
+    }
+  }
+}
+
 /// A FIFO of row indices with capacity n (each row is in it at most once).
 struct Fifo {
   std::vector<Index> buf;
@@ -35,17 +63,39 @@ struct Fifo {
     head = count = 0;
   }
   void push(Index r) {
-    buf[(head + count) % buf.size()] = r;
+    std::size_t tail = head + count;
+    if (tail >= buf.size()) tail -= buf.size();
+    buf[tail] = r;
     ++count;
   }
   Index pop() {
     Index r = buf[head];
-    head = (head + 1) % buf.size();
+    if (++head == buf.size()) head = 0;
     --count;
     return r;
   }
+  /// The row k places behind the head (k < count).
+  Index peek(std::size_t k) const {
+    std::size_t i = head + k;
+    if (i >= buf.size()) i -= buf.size();
+    return buf[i];
+  }
   bool empty() const { return count == 0; }
 };
+
+/// Prefetch the row four pops ahead and the bodies of the row two pops ahead.
+inline void prefetch_ahead(const Fifo& f, const ContactRow* rows, const BodyState* bs) {
+  if (f.count > 4) {
+    const ContactRow* r2 = rows + f.peek(4);
+    __builtin_prefetch(r2, 1);
+    __builtin_prefetch(reinterpret_cast<const char*>(r2) + 64, 1);
+  }
+  if (f.count > 2) {
+    const ContactRow& r1 = rows[f.peek(2)];
+    __builtin_prefetch(bs + r1.a, 1);
+    if (r1.b >= 0) __builtin_prefetch(bs + r1.b, 1);
+  }
+}
 
 }  // namespace
 
@@ -64,10 +114,7 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   SolveResult res;
   const Index n = static_cast<Index>(p.rows.size());
   const Index n_bodies = static_cast<Index>(p.v.size());
-  Vec3* v = p.v.data();
-  Vec3* w = p.w.data();
-  const double* im = p.inv_mass.data();
-  const double* ii = p.inv_inertia.data();
+  BodyState* bs = work.bodies.data();
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
@@ -79,7 +126,11 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   char* in_q = work.queued.data();
   char* touched = work.touched.data();
   std::vector<Index>& touched_list = work.touched_list;
-  for (Index r = 0; r < n; ++r) q[r] = r;
+  if (p.order.size() == static_cast<std::size_t>(n))
+    std::copy(p.order.begin(), p.order.end(), q);
+  else
+    for (Index r = 0; r < n; ++r) q[r] = r;
+  const double relax = p.relax;
   std::size_t head = 0, count = n;
   const std::size_t cap = static_cast<std::size_t>(n);
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
@@ -107,7 +158,7 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
         touched[body] = 0;
         for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
           const Index s = adj[k];
-          if (!in_q[s] && normal_violation(rows[s], v, w) > du_tol) push(s);
+          if (!in_q[s] && normal_violation(rows[s], bs) > du_tol) push(s);
         }
       }
       touched_list.clear();
@@ -120,11 +171,27 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     const Index r = q[head];
     head = head + 1 == cap ? 0 : head + 1;
     --count;
-    if (count > 0) __builtin_prefetch(rows + q[head], 1);
+    // prefetch a few pops ahead: the row kRowAhead pops ahead, and the bodies of the row
+    // kBodyAhead pops ahead (its line was prefetched kRowAhead - kBodyAhead pops ago)
+    constexpr std::size_t kRowAhead = 4, kBodyAhead = 2;
+    if (count > kRowAhead) {
+      std::size_t k2 = head + kRowAhead;
+      if (k2 >= cap) k2 -= cap;
+      const ContactRow* r2 = rows + q[k2];
+      __builtin_prefetch(r2, 1);
+      __builtin_prefetch(reinterpret_cast<const char*>(r2) + 64, 1);
+    }
+    if (count > kBodyAhead) {
+      std::size_t k1 = head + kBodyAhead;
+      if (k1 >= cap) k1 -= cap;
+      const ContactRow& r1 = rows[q[k1]];
+      __builtin_prefetch(bs + r1.a, 1);
+      if (r1.b >= 0) __builtin_prefetch(bs + r1.b, 1);
+    }
     ++res.pops;
     ContactRow& c = rows[r];
     // r stays marked while its neighbours are pushed, so it is not pushed again itself
-    if (solve_contact_exceeds<Rolling>(c, v, w, im, ii, du_tol2)) {
+    if (solve_contact_exceeds<Rolling>(c, bs, du_tol2, relax)) {
       for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k)
         if (!in_q[adj[k]]) push(adj[k]);
       if (c.b >= 0)
@@ -142,9 +209,15 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
 }  // namespace
 
 SolveResult QueueSolver::solve(const ContactProblem& p) {
-  if (p.warm_start) apply_warm_start(p);
-  if (p.rows.empty()) return SolveResult{};
-  return p.rolling ? drain_queue<true>(p, work_) : drain_queue<false>(p, work_);
+  if (p.rows.empty()) {
+    if (p.warm_start) apply_warm_start(p);
+    return SolveResult{};
+  }
+  pack_bodies(p, work_.bodies);
+  if (p.warm_start) warm_start_packed(p, work_.bodies.data());
+  SolveResult res = p.rolling ? drain_queue<true>(p, work_) : drain_queue<false>(p, work_);
+  unpack_bodies(p, work_.bodies);
+  return res;
 }
 
 SolveResult QueueSolver::solve_regions(const ContactProblem& p,
@@ -152,11 +225,9 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   const Index n = static_cast<Index>(p.rows.size());
   if (n_regions <= 1 || n == 0) return solve(p);
   SolveResult res;
-  if (p.warm_start) apply_warm_start(p);
-  Vec3* v = p.v.data();
-  Vec3* w = p.w.data();
-  const double* im = p.inv_mass.data();
-  const double* ii = p.inv_inertia.data();
+  pack_bodies(p, work_.bodies);
+  BodyState* bs = work_.bodies.data();
+  if (p.warm_start) warm_start_packed(p, bs);
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
@@ -169,7 +240,15 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   for (Index r = 0; r < n; ++r) ++size_of[reg[r] < 0 ? n_regions : reg[r]];
   for (int k = 0; k <= n_regions; ++k) q[k].reset(size_of[k]);
   work_.queued.assign(n, 1);
-  for (Index r = 0; r < n; ++r) q[reg[r] < 0 ? n_regions : reg[r]].push(r);
+  const bool ordered = p.order.size() == static_cast<std::size_t>(n);
+  for (Index k = 0; k < n; ++k) {
+    const Index r = ordered ? p.order[k] : k;
+    q[reg[r] < 0 ? n_regions : reg[r]].push(r);
+  }
+  // No over-relaxation here: with friction the relaxed iteration is not guaranteed to converge
+  // for every visiting order, and with omega = 1.5 this interleaving of regions and interface
+  // did not converge within the budget at tol 1e-13 (test_contact_pile); omega = 1 did.
+  const double relax = 1.0;
   std::vector<std::vector<Index>> pending(n_regions);  // interface rows touched by a region
   std::vector<long> pops(n_regions + 1, 0);
   std::vector<long> budget(n_regions + 1);
@@ -198,17 +277,20 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
     }
   };
   while (!exhausted) {
+    // rounds of (parallel region phase, serial interface phase)
+    ++res.sweeps;
     // Parallel phase: each region drains its own queue.
 #pragma omp parallel for schedule(static, 1) num_threads(std::min(n_regions, omp_get_max_threads()))
     for (int k = 0; k < n_regions; ++k) {
       Fifo& f = q[k];
       while (!f.empty() && pops[k] < budget[k]) {
+        prefetch_ahead(f, rows, bs);
         Index r = f.pop();
         work_.queued[r] = 0;
         ++pops[k];
         ContactRow& c = rows[r];
-        if (p.rolling ? solve_contact_exceeds<true>(c, v, w, im, ii, du_tol2)
-                      : solve_contact_exceeds<false>(c, v, w, im, ii, du_tol2))
+        if (p.rolling ? solve_contact_exceeds<true>(c, bs, du_tol2, relax)
+                      : solve_contact_exceeds<false>(c, bs, du_tol2, relax))
           push_neighbours(r, c, f, k, &pending[k]);
       }
     }
@@ -221,26 +303,46 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
         }
       pending[k].clear();
     }
-    // Serial phase: the interface rows.
-    Fifo& f = q[n_regions];
-    while (!f.empty() && !exhausted) {
-      if (pops[n_regions] >= budget[n_regions]) {
+    // Serial phase: the interface rows, and also the regions' rows while the regions hold
+    // too little work to pay for a parallel phase (the tail of a solve is many short waves
+    // across the interface: a fork/join per wave cost more than the wave itself).
+    constexpr std::size_t kMinParallelWork = 2048;  // queued region rows
+    auto region_work = [&] {
+      std::size_t w = 0;
+      for (int k = 0; k < n_regions; ++k) w += q[k].count;
+      return w;
+    };
+    std::size_t work_left = region_work();
+    int next_region = 0;
+    while (!exhausted) {
+      int src = n_regions;
+      if (q[n_regions].empty()) {
+        if (work_left == 0 || work_left >= kMinParallelWork) break;
+        while (q[next_region].empty()) next_region = (next_region + 1) % n_regions;
+        src = next_region;
+      }
+      Fifo& f = q[src];
+      if (pops[src] >= budget[src]) {
         exhausted = true;
         break;
       }
+      prefetch_ahead(f, rows, bs);
       Index r = f.pop();
+      if (src < n_regions) --work_left;
       work_.queued[r] = 0;
-      ++pops[n_regions];
+      ++pops[src];
       ContactRow& c = rows[r];
-      if (p.rolling ? solve_contact_exceeds<true>(c, v, w, im, ii, du_tol2)
-                    : solve_contact_exceeds<false>(c, v, w, im, ii, du_tol2))
-        push_neighbours(r, c, f, -1, nullptr);
+      if (p.rolling ? solve_contact_exceeds<true>(c, bs, du_tol2, relax)
+                    : solve_contact_exceeds<false>(c, bs, du_tol2, relax)) {
+        push_neighbours(r, c, q[n_regions], -1, nullptr);
+        work_left = region_work();
+      }
     }
     bool any = false;
     for (int k = 0; k <= n_regions; ++k) any = any || !q[k].empty();
     if (!any) {
       for (Index r = 0; r < n; ++r)
-        if (normal_violation(rows[r], v, w) > du_tol) {
+        if (normal_violation(rows[r], bs) > du_tol) {
           work_.queued[r] = 1;
           q[reg[r] < 0 ? n_regions : reg[r]].push(r);
           any = true;
@@ -248,6 +350,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
       if (!any) break;
     }
   }
+  unpack_bodies(p, work_.bodies);
   for (long x : pops) res.pops += x;
   if (exhausted) res.status = SolveStatus::budget_exhausted;
   return res;

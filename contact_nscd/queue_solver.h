@@ -19,6 +19,12 @@
 // with the latest velocities of its bodies, so the fixed point is the same as the serial
 // solver's (rows are just visited in another order).
 //
+// Implementation: the solve works on a packed copy of the bodies (BodyState: v, w, 1/m, 1/I
+// in one cache line, copied in and out once per solve) and prefetches the row four pops ahead
+// and the bodies of the row two pops ahead, so the inner loop waits on memory less. Options
+// (ContactProblem): `relax` over-relaxes the normal impulse (same fixed point), `order` gives
+// the initial queue order (GrainSystem: "bottom_up" along the mean external force).
+//
 // GaussSeidelSolver: sweep all rows in order until a sweep's largest |dU| h <= tol or the
 // budget (sweeps <= max_pops_per_contact) is exhausted.
 //
@@ -58,6 +64,7 @@ struct QueueWork {
   std::vector<char> queued;         ///< row is in the queue
   std::vector<char> touched;        ///< body changed by a pop below the tolerance
   std::vector<Index> touched_list;  ///< those bodies
+  std::vector<BodyState> bodies;    ///< packed v, w, 1/m, 1/I (copied in and out per solve)
 };
 
 class QueueSolver : public ContactSolver {

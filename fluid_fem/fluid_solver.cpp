@@ -1,9 +1,13 @@
 #include "fluid_fem/fluid_solver.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <set>
+#include <stdexcept>
 
 #include "core/input_error.h"
 #include "fluid_fem/petsc_system.h"
@@ -38,11 +42,24 @@ Vec3 eval3(const VectorExpression& e, const Vec3& x, double t) {
 }  // namespace
 
 struct FluidSolver::Geometry {
-  std::vector<double> grad;         ///< per cell: D×(D+1), column a = ∇N_a
+  /// per cell, computed once per mesh: ∇N_a, |K|, h (one of the two is used, by dimension)
+  std::vector<CellGeometry<2>> cells2;
+  std::vector<CellGeometry<3>> cells3;
   std::vector<Index> my_cells;      ///< cells assembled on this rank
-  std::vector<long> pos;            ///< per my cell: (D+1)² block offsets
+  /// per my cell: (D+1)² block offsets into the value array (32 bits: half the memory and
+  /// the traffic of 64-bit offsets; the constructor checks that they fit)
+  std::vector<std::int32_t> pos;
   std::vector<Index> my_cell_slot;  ///< cell -> index in my_cells (-1: other rank)
-  std::vector<double> h;            ///< element length of τ (Stabilisation::element_size)
+  template <int D>
+  const std::vector<CellGeometry<D>>& cells() const {
+    if constexpr (D == 2)
+      return cells2;
+    else
+      return cells3;
+  }
+  /// ∇N_a of cell c at [a·d + i]; |K|; h
+  const double* grad(Index c, int d) const { return d == 2 ? cells2[c].grad : cells3[c].grad; }
+  double volume(Index c, int d) const { return d == 2 ? cells2[c].volume : cells3[c].volume; }
   struct Facet {
     Index cell = 0;
     std::array<int, 3> local{};
@@ -112,8 +129,10 @@ void FluidSolver::build_geometry() {
   Geometry& g = *geo_;
   const int D = dim_, NB = D + 1;
   const std::size_t nc = mesh_.n_cells();
-  g.grad.resize(nc * D * NB);
-  g.h.resize(nc);
+  if (D == 2)
+    g.cells2.resize(nc);
+  else
+    g.cells3.resize(nc);
   g.my_cell_slot.assign(nc, -1);
   std::vector<char> touched(mesh_.n_nodes(), 0);
   for (std::size_t c = 0; c < nc; ++c) {
@@ -123,7 +142,7 @@ void FluidSolver::build_geometry() {
       J.col(a - 1).head(D) = (mesh_.node(cn[a]) - mesh_.node(cn[0])).head(D);
     Eigen::MatrixXd Jd = J.topLeftCorner(D, D);
     Eigen::MatrixXd Gt = Jd.inverse().transpose();  // columns: ∇N_1..∇N_D
-    double* gr = &g.grad[c * D * NB];
+    double* gr = D == 2 ? g.cells2[c].grad : g.cells3[c].grad;
     for (int i = 0; i < D; ++i) {
       double s = 0.0;
       for (int a = 1; a < NB; ++a) {
@@ -133,17 +152,32 @@ void FluidSolver::build_geometry() {
       gr[i] = -s;
     }
     const double vol = mesh_.cell_volume(static_cast<Index>(c));
-    g.h[c] = problem_.stabilisation.element_size == ElementSize::longest_edge
-                 ? mesh_.cell_diameter(static_cast<Index>(c))
-                 : (D == 2 ? std::sqrt(4.0 * vol / M_PI) : std::cbrt(6.0 * vol / M_PI));
+    const double h = problem_.stabilisation.element_size == ElementSize::longest_edge
+                         ? mesh_.cell_diameter(static_cast<Index>(c))
+                         : (D == 2 ? std::sqrt(4.0 * vol / M_PI) : std::cbrt(6.0 * vol / M_PI));
+    if (D == 2) {
+      g.cells2[c].volume = vol;
+      g.cells2[c].h = h;
+    } else {
+      g.cells3[c].volume = vol;
+      g.cells3[c].h = h;
+    }
     Index lowest = cn[0];
     for (int a = 1; a < NB; ++a) lowest = std::min(lowest, cn[a]);
     if (sys_->owner(lowest) != sys_->rank()) continue;
-    g.my_cell_slot[c] = static_cast<Index>(g.my_cells.size());
     g.my_cells.push_back(static_cast<Index>(c));
+  }
+  if (sys_->n_nonzeros() > std::numeric_limits<std::int32_t>::max())
+    throw std::runtime_error("fluid: more than 2^31 matrix entries on one rank; use more ranks");
+  g.pos.reserve(g.my_cells.size() * NB * NB);
+  for (std::size_t s = 0; s < g.my_cells.size(); ++s) {
+    const Index c = g.my_cells[s];
+    const Index* cn = mesh_.cell(c);
+    g.my_cell_slot[c] = static_cast<Index>(s);
     for (int a = 0; a < NB; ++a) {
       touched[cn[a]] = 1;
-      for (int b = 0; b < NB; ++b) g.pos.push_back(sys_->block_offset(cn[a], cn[b]));
+      for (int b = 0; b < NB; ++b)
+        g.pos.push_back(static_cast<std::int32_t>(sys_->block_offset(cn[a], cn[b])));
     }
   }
   sys_->set_touched_rows(touched);
@@ -250,8 +284,9 @@ double FluidSolver::assemble(bool jacobian) {
 
 template <int D>
 double FluidSolver::assemble_impl(bool jacobian) {
-  constexpr int NB = D + 1, BS = D + 1;
+  constexpr int NB = D + 1, BS = D + 1, NE = NB * BS;
   const Geometry& g = *geo_;
+  const std::vector<CellGeometry<D>>& cgeo = g.cells<D>();
   const auto& props = problem_.properties;
   KernelParams kp;
   kp.rho = props.density;
@@ -263,16 +298,21 @@ double FluidSolver::assemble_impl(bool jacobian) {
   kp.stab = problem_.stabilisation;
   if (problem_.momentum_source) kp.momentum_source = &problem_.momentum_source;
   if (problem_.mass_source) kp.mass_source = &problem_.mass_source;
+  // Cells with uniform φ and γ = 0 at their nodes take cell_kernel_uniform when there is
+  // no analytic source; the others the quadrature kernel.
+  const bool uniform_allowed = !(kp.momentum_source || kp.mass_source);
 
   sys_->begin(jacobian);
   double* vals = sys_->values();
   double* res = sys_->residual();
   CellData<D> cd;
   ElemSystem<D> E;
+  UniformCellState<D> us;
+  ElemBlock<D> eb;
 
   auto gather = [&](Index c) {
     const Index* cn = mesh_.cell(c);
-    const double* gr = &g.grad[static_cast<std::size_t>(c) * D * NB];
+    const double* gr = cgeo[c].grad;
     for (int a = 0; a < NB; ++a) {
       const Index n = cn[a];
       const double* xs = &x_[static_cast<std::size_t>(n) * BS];
@@ -288,41 +328,79 @@ double FluidSolver::assemble_impl(bool jacobian) {
       cd.gamma[a] = gamma_[n];
       cd.x[a] = mesh_.node(n);
     }
-    cd.volume = mesh_.cell_volume(c);
-    cd.h = g.h[c];
+    cd.volume = cgeo[c].volume;
+    cd.h = cgeo[c].h;
   };
-  auto scatter = [&](Index c, Index slot) {
-    const Index* cn = mesh_.cell(c);
+  // the state of cell c for cell_kernel_uniform; false if φ is not uniform or γ ≠ 0 on it
+  auto gather_uniform = [&](const Index* cn) {
+    const double phi0 = phi_[cn[0]];
+    for (int a = 0; a < NB; ++a)
+      if (phi_[cn[a]] != phi0 || gamma_[cn[a]] != 0.0) return false;
+    us.phi = phi0;
     for (int a = 0; a < NB; ++a) {
+      const std::size_t n = static_cast<std::size_t>(cn[a]);
+      const double* xs = &x_[n * BS];
+      const double* hs = &hist_[n * D];
+      const Vec3& f = force_[n];
+      for (int i = 0; i < D; ++i) {
+        us.u[a][i] = xs[i];
+        us.hist[a][i] = hs[i];
+        us.f[a][i] = f[i];
+      }
+      us.p[a] = xs[D];
+      us.phidot[a] = phidot_[n];
+    }
+    return true;
+  };
+  // add eb into the residual and (rows `rows` of) the matrix at the precomputed positions
+  auto scatter = [&](const Index* cn, Index slot, const int* rows, int n_rows) {
+    for (int ra = 0; ra < n_rows; ++ra) {
+      const int a = rows[ra];
       double* r = res + static_cast<std::size_t>(cn[a]) * BS;
-      for (int i = 0; i < D; ++i) r[i] += E.ru[a * D + i];
-      r[D] += E.rp[a];
+      for (int i = 0; i < BS; ++i) r[i] += eb.r[a * BS + i];
     }
     if (!jacobian) return;
-    const long* pos = &g.pos[static_cast<std::size_t>(slot) * NB * NB];
+    const std::int32_t* pos = &g.pos[static_cast<std::size_t>(slot) * NB * NB];
+    for (int ra = 0; ra < n_rows; ++ra) {
+      const int a = rows[ra];
+      const long stride = sys_->row_stride(cn[a]);
+      for (int i = 0; i < BS; ++i) {
+        const double* src = &eb.K[(a * BS + i) * NE];
+        for (int b = 0; b < NB; ++b) {
+          double* d = vals + pos[a * NB + b] + i * stride;
+          for (int k = 0; k < BS; ++k) d[k] += src[b * BS + k];
+        }
+      }
+    }
+  };
+  static constexpr int all_rows[4] = {0, 1, 2, 3};
+
+  // The matrix rows a cell adds into are mostly not in cache (the value array is far larger
+  // than the cache, and a cell's nodes lie hundreds of rows apart): prefetch the next
+  // cell's row segments while this cell's kernel runs.
+  auto prefetch_rows = [&](std::size_t slot) {
+    if (!jacobian || slot >= g.my_cells.size()) return;
+    const Index* cn = mesh_.cell(g.my_cells[slot]);
+    const std::int32_t* pos = &g.pos[slot * NB * NB];
     for (int a = 0; a < NB; ++a) {
       const long stride = sys_->row_stride(cn[a]);
-      for (int b = 0; b < NB; ++b) {
-        double* dst = vals + pos[a * NB + b];
-        for (int i = 0; i < D; ++i) {
-          double* d = dst + i * stride;
-          const double* src = &E.uu(a * D + i, b * D);
-          for (int k = 0; k < D; ++k) d[k] += src[k];
-          d[D] += E.up(a * D + i, b);
-        }
-        double* d = dst + D * stride;
-        const double* src = &E.pu(a, b * D);
-        for (int k = 0; k < D; ++k) d[k] += src[k];
-        d[D] += E.pp(a, b);
-      }
+      for (int b = 0; b < NB; ++b)
+        for (int i = 0; i < BS; ++i) __builtin_prefetch(vals + pos[a * NB + b] + i * stride, 1, 3);
     }
   };
 
   for (std::size_t s = 0; s < g.my_cells.size(); ++s) {
     const Index c = g.my_cells[s];
-    gather(c);
-    cell_kernel<D>(cd, kp, E, jacobian);
-    scatter(c, static_cast<Index>(s));
+    const Index* cn = mesh_.cell(c);
+    prefetch_rows(s + 1);
+    if (uniform_allowed && gather_uniform(cn)) {
+      cell_kernel_uniform<D>(cgeo[c], us, kp, eb, jacobian);
+    } else {
+      gather(c);
+      cell_kernel<D>(cd, kp, E, jacobian);
+      interlace<D>(E, eb, jacobian);
+    }
+    scatter(cn, static_cast<Index>(s), all_rows, NB);
   }
 
   const auto& qpts = facet_points(D);
@@ -333,6 +411,7 @@ double FluidSolver::assemble_impl(bool jacobian) {
     fc.c_t = bc.penalty;
     fc.c_n = bc.normal_penalty < 0 ? bc.penalty : bc.normal_penalty;
     fc.symmetric = bc.symmetric;
+    const bool rows_facet_only = !(bc.symmetric && bc.kind != BoundaryKind::slip);
     for (const auto& f : grp.facets) {
       fc.normal = f.normal;
       fc.h_n = f.h_n;
@@ -367,7 +446,13 @@ double FluidSolver::assemble_impl(bool jacobian) {
       gather(f.cell);
       E.zero(jacobian);
       facet_kernel<D>(cd, fd, fc, kp, E, jacobian);
-      scatter(f.cell, g.my_cell_slot[f.cell]);
+      interlace<D>(E, eb, jacobian);
+      // only the facet's nodes carry facet terms, except with the symmetric Nitsche term
+      // (−∫(u − u_Γ)·2μD(w)n tests with ∇w of every node of the cell)
+      if (rows_facet_only)
+        scatter(mesh_.cell(f.cell), g.my_cell_slot[f.cell], fd.local.data(), D);
+      else
+        scatter(mesh_.cell(f.cell), g.my_cell_slot[f.cell], all_rows, NB);
     }
   }
   return sys_->end(jacobian, pinned_);
@@ -539,7 +624,7 @@ PointSample FluidSolver::sample(Index cell, const std::array<double, 4>& bary) c
   PointSample s;
   s.phi = 0.0;
   const Index* cn = mesh_.cell(cell);
-  const double* gr = &geo_->grad[static_cast<std::size_t>(cell) * dim_ * (dim_ + 1)];
+  const double* gr = geo_->grad(cell, dim_);
   for (int a = 0; a <= dim_; ++a) {
     const double l = bary[a];
     s.u += l * velocity(cn[a]);
@@ -563,7 +648,7 @@ void FluidSolver::fluxes_impl(std::vector<BoundaryFlux>& out) const {
     for (const auto& f : grp.facets) {
       CellData<D> cd;
       const Index* cn = mesh_.cell(f.cell);
-      const double* gr = &g.grad[static_cast<std::size_t>(f.cell) * D * NB];
+      const double* gr = g.cells<D>()[f.cell].grad;
       for (int a = 0; a < NB; ++a) {
         for (int i = 0; i < D; ++i) {
           cd.grad(i, a) = gr[a * D + i];
@@ -634,14 +719,14 @@ double FluidSolver::divergence_l2() const {
   const int NB = dim_ + 1;
   for (Index c : geo_->my_cells) {
     const Index* cn = mesh_.cell(c);
-    const double* gr = &geo_->grad[static_cast<std::size_t>(c) * dim_ * NB];
+    const double* gr = geo_->grad(c, dim_);
     double div = 0.0, pd = 0.0;
     for (int a = 0; a < NB; ++a) {
       for (int i = 0; i < dim_; ++i)
         div += x_[static_cast<std::size_t>(cn[a]) * bs_ + i] * gr[a * dim_ + i];
       pd += phidot_[cn[a]] / NB;
     }
-    s += mesh_.cell_volume(c) * (div + pd) * (div + pd);
+    s += geo_->volume(c, dim_) * (div + pd) * (div + pd);
   }
   MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_SUM, comm_);
   return std::sqrt(s);

@@ -219,6 +219,190 @@ void cell_kernel(const CellData<D>& c, const KernelParams& k, ElemSystem<D>& out
 }
 
 // -------------------------------------------------------------------------------------
+// Cell kernel, uniform φ on the cell, γ = 0, no analytic sources (see the header)
+// -------------------------------------------------------------------------------------
+template <int D>
+void cell_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>& c,
+                         const KernelParams& k, ElemBlock<D>& out, bool jacobian) {
+  constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
+  const double rho = k.rho, mu = k.mu, V = geo.volume, hh = geo.h, nu = mu / rho;
+  const double phi = c.phi, iphi = 1.0 / phi, cb = 1.0 / NB;
+  const double c0 = V / ((D + 1) * (D + 2));  // ∫N_aN_b = c0 (1 + δ_ab)
+  const double* gr = geo.grad;                // ∇N_a = gr[a·D .. a·D + D)
+  auto grad = [gr](int i, int a) { return gr[a * D + i]; };
+
+  // nodal sums and centroid values
+  double S[D] = {}, hsum[D] = {}, fsum[D] = {}, G[D][D] = {}, gp[D] = {}, phidot_sum = 0.0;
+  for (int a = 0; a < NB; ++a) {
+    for (int i = 0; i < D; ++i) {
+      S[i] += c.u[a][i];
+      hsum[i] += c.hist[a][i];
+      fsum[i] += c.f[a][i];
+      gp[i] += c.p[a] * grad(i, a);
+      for (int j = 0; j < D; ++j) G[i][j] += c.u[a][i] * grad(j, a);  // ∂_j u_i
+    }
+    phidot_sum += c.phidot[a];
+  }
+  double divu = 0.0;
+  for (int i = 0; i < D; ++i) divu += G[i][i];
+  double uc[D], uf[D], speed2 = 0.0;
+  for (int i = 0; i < D; ++i) {
+    uc[i] = cb * S[i];
+    uf[i] = uc[i] * iphi;
+    speed2 += uf[i] * uf[i];
+  }
+
+  // ---- Galerkin residual ----
+  // pointwise momentum integrand at node b (linear in x): ρ(αu − b) + φ∇p − φρg − f
+  double pw[NB][D], pwsum[D] = {};
+  for (int b = 0; b < NB; ++b)
+    for (int i = 0; i < D; ++i) {
+      pw[b][i] = rho * (k.alpha * c.u[b][i] - c.hist[b][i]) + phi * gp[i] -
+                 phi * rho * k.gravity[i] - c.f[b][i];
+      pwsum[i] += pw[b][i];
+    }
+  // F = 2μ|K| sym(G) − ρ ∫u⊗u/φ,  ∫u⊗u = c0 (S Sᵀ + Σ_b u_b u_bᵀ)
+  double F[D][D];
+  for (int i = 0; i < D; ++i)
+    for (int j = 0; j < D; ++j) {
+      double uu = S[i] * S[j];
+      for (int b = 0; b < NB; ++b) uu += c.u[b][i] * c.u[b][j];
+      F[i][j] = mu * V * (G[i][j] + G[j][i]) - rho * c0 * iphi * uu;
+    }
+  for (int a = 0; a < NB; ++a) {
+    for (int i = 0; i < D; ++i) {
+      double v = c0 * (pwsum[i] + pw[a][i]);
+      for (int j = 0; j < D; ++j) v += F[i][j] * grad(j, a);
+      out.r[a * BS + i] = v;
+    }
+    double gu = 0.0;
+    for (int i = 0; i < D; ++i) gu += grad(i, a) * uc[i];
+    out.r[a * BS + D] = c0 * (phidot_sum + c.phidot[a]) - V * gu;
+  }
+
+  // ---- stabilisation residual at the centroid (as in cell_kernel, with ∇φ = 0, γ = 0) ----
+  const Stabilisation& st = k.stab;
+  const double speed = std::sqrt(speed2);
+  double r[D];
+  for (int i = 0; i < D; ++i) {
+    double Gu = 0.0;
+    for (int j = 0; j < D; ++j) Gu += G[i][j] * uf[j];
+    r[i] = rho * (k.alpha * uc[i] - cb * hsum[i]) + rho * (Gu + uf[i] * divu) + phi * gp[i] -
+           phi * rho * k.gravity[i] - cb * fsum[i];
+  }
+  double Ssum = 4.0 * speed2 / (hh * hh) + (4.0 * nu / (hh * hh)) * (4.0 * nu / (hh * hh));
+  if (k.inv_dt > 0.0) Ssum += 4.0 * k.inv_dt * k.inv_dt;
+  const double tau = 1.0 / std::sqrt(Ssum);
+  const double re_h = speed * hh / (2.0 * nu);
+  const double tau_c = re_h < 3.0 ? hh * hh * speed2 / (12.0 * nu) : 0.5 * hh * speed;
+  const double e = divu + cb * phidot_sum;
+  const double t_supg = st.supg ? tau : 0.0, t_lsic = st.lsic ? tau_c : 0.0;
+  const double t_pspg = st.pspg ? tau : 0.0;
+  double ufg[NB], gr_r[NB];  // u_f·∇N_a, ∇N_a·r
+  for (int a = 0; a < NB; ++a) {
+    ufg[a] = 0.0;
+    gr_r[a] = 0.0;
+    for (int i = 0; i < D; ++i) {
+      ufg[a] += grad(i, a) * uf[i];
+      gr_r[a] += grad(i, a) * r[i];
+    }
+  }
+  for (int a = 0; a < NB; ++a) {
+    for (int i = 0; i < D; ++i)
+      out.r[a * BS + i] += V * (t_supg * ufg[a] * r[i] + rho * t_lsic * e * grad(i, a));
+    out.r[a * BS + D] += (V * t_pspg / rho) * gr_r[a];
+  }
+  if (!jacobian) return;
+
+  // ---- Jacobian: Galerkin + stabilisation in one pass ----
+  // Galerkin: h_b = μ|K|∇N_b − ρ ∫N_b u/φ,  K(a,i; b,k) = δ_ik (M_ab + ∇N_a·h_b) + h_b,i ∂_kN_a,
+  // K(a,i; b,p) = ∫φN_a ∂_iN_b, K(a,p; b,k) = −|K|/(D+1) ∂_kN_a.
+  // Stabilisation (cell_kernel's terms, regrouped): dr_i/du_{b,k} = Dr_ik(b) with
+  //   Dr_ik(b) = β G_ik + ρ u_f,i ∂_kN_b + δ_ik (d0 + ρ ufg_b),  β = ρ/((D+1)φ),
+  // dτ/du_{b,k} = −4τ³/h² u_f,k /((D+1)φ), and the SUPG + LSIC velocity block
+  //   V[(dτ Sr + ρ e dτ_c Dv)_ai u_f,k + ρ τ_c ∂_iN_a ∂_kN_b + τ ufg_a Dr_ik(b)
+  //     + τ r_i ∂_kN_a/((D+1)φ)]
+  // becomes T(a,i,k) + C(a,i) ∂_kN_b + s4_i ∂_kN_a + δ_ik s3_a (d0 + ρ ufg_b).
+  const double beta = rho * cb * iphi;
+  const double dtau_coef = -4.0 * tau * tau * tau / (hh * hh) * cb * iphi;
+  const double dtauc_coef = re_h < 3.0 ? hh * hh / (6.0 * nu) * cb * iphi
+                                       : (speed > 0 ? 0.5 * hh * cb * iphi / speed : 0.0);
+  const double d0 = cb * (rho * k.alpha + rho * iphi * divu);
+  const double cl_s = st.supg ? V * dtau_coef : 0.0;
+  const double cl_l = st.lsic ? V * rho * e * dtauc_coef : 0.0;
+  const double cd = V * rho * t_lsic;
+  const double c2 = st.pspg ? V / rho * tau : 0.0;
+  const double m_a = phi * V * cb;  // ∫ φ N_a
+  // hs_b,i = h_b,i + s4_i (both multiply ∂_kN_a)
+  double h[NB][D], hs[NB][D], s4[D];
+  for (int i = 0; i < D; ++i) s4[i] = V * t_supg * cb * iphi * r[i];
+  for (int b = 0; b < NB; ++b)
+    for (int i = 0; i < D; ++i) {
+      h[b][i] = mu * V * grad(i, b) - rho * c0 * iphi * (S[i] + c.u[b][i]);
+      hs[b][i] = h[b][i] + s4[i];
+    }
+  double dgb[NB];  // d0 + ρ ufg_b
+  for (int b = 0; b < NB; ++b) dgb[b] = d0 + rho * ufg[b];
+  for (int a = 0; a < NB; ++a) {
+    const double s3 = V * t_supg * ufg[a];
+    double T[D][D], C[D];
+    for (int i = 0; i < D; ++i) {
+      const double s1 = cl_s * ufg[a] * r[i] + cl_l * grad(i, a);
+      C[i] = cd * grad(i, a) + s3 * rho * uf[i];
+      for (int kk = 0; kk < D; ++kk) T[i][kk] = s1 * uf[kk] + s3 * beta * G[i][kk];
+    }
+    const double mp = m_a + s3 * phi;  // velocity–pressure coupling
+    // pressure rows: PSPG, P(a,k) + q_a ∂_kN_b + e_b ∂_kN_a
+    const double c1 = st.pspg ? V / rho * dtau_coef * gr_r[a] : 0.0, q = c2 * rho * ufg[a];
+    double P[D];
+    for (int kk = 0; kk < D; ++kk) {
+      double gG = 0.0;
+      for (int i = 0; i < D; ++i) gG += grad(i, a) * G[i][kk];
+      P[kk] = -V * cb * grad(kk, a) + c1 * uf[kk] + c2 * (beta * gG + d0 * grad(kk, a));
+    }
+    for (int b = 0; b < NB; ++b) {
+      double hg = rho * k.alpha * c0 * (a == b ? 2.0 : 1.0), gg = 0.0;
+      for (int j = 0; j < D; ++j) {
+        hg += grad(j, a) * h[b][j];
+        gg += grad(j, a) * grad(j, b);
+      }
+      const double diag = hg + s3 * dgb[b];
+      for (int i = 0; i < D; ++i) {
+        double* row = &out.K[(a * BS + i) * N + b * BS];
+        for (int kk = 0; kk < D; ++kk)
+          row[kk] = T[i][kk] + C[i] * grad(kk, b) + hs[b][i] * grad(kk, a) + (i == kk ? diag : 0.0);
+        row[D] = mp * grad(i, b);
+      }
+      double* row = &out.K[(a * BS + D) * N + b * BS];
+      const double eb = c2 * rho * ufg[b];
+      for (int kk = 0; kk < D; ++kk) row[kk] = P[kk] + q * grad(kk, b) + eb * grad(kk, a);
+      row[D] = c2 * phi * gg;
+    }
+  }
+}
+
+template <int D>
+void interlace(const ElemSystem<D>& in, ElemBlock<D>& out, bool jacobian) {
+  constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
+  for (int a = 0; a < NB; ++a) {
+    for (int i = 0; i < D; ++i) out.r[a * BS + i] = in.ru[a * D + i];
+    out.r[a * BS + D] = in.rp[a];
+  }
+  if (!jacobian) return;
+  for (int a = 0; a < NB; ++a)
+    for (int b = 0; b < NB; ++b) {
+      for (int i = 0; i < D; ++i) {
+        double* row = &out.K[(a * BS + i) * N + b * BS];
+        for (int kk = 0; kk < D; ++kk) row[kk] = in.uu(a * D + i, b * D + kk);
+        row[D] = in.up(a * D + i, b);
+      }
+      double* row = &out.K[(a * BS + D) * N + b * BS];
+      for (int kk = 0; kk < D; ++kk) row[kk] = in.pu(a, b * D + kk);
+      row[D] = in.pp(a, b);
+    }
+}
+
+// -------------------------------------------------------------------------------------
 // Facet kernel
 // -------------------------------------------------------------------------------------
 template <int D>
@@ -285,7 +469,9 @@ void facet_kernel(const CellData<D>& c, const FacetData<D>& f, const FacetCondit
     const double upos = inflow && ugn > 0 ? ugn : 0.0, uneg = inflow && ugn < 0 ? ugn : 0.0;
     Eigen::Matrix<double, D, NB> gb;
     for (int b2 = 0; b2 < NB; ++b2) gb.col(b2) = c.grad.col(b2) * iphi - N[b2] * gphi * iphi * iphi;
+    const bool all_rows = bc.symmetric && !is_slip;  // −∫(u − u_Γ)·2μD(w)n tests every node
     for (int a = 0; a < NB; ++a) {
+      if (N[a] == 0.0 && !all_rows) continue;  // every other term carries N_a
       const VecD ga = c.grad.col(a);
       const double gan = ga.dot(n);
       for (int i = 0; i < D; ++i) {
@@ -339,6 +525,12 @@ void facet_traction(const CellData<D>& c, const FacetData<D>& f, const Vec3& nor
 
 template void cell_kernel<2>(const CellData<2>&, const KernelParams&, ElemSystem<2>&, bool);
 template void cell_kernel<3>(const CellData<3>&, const KernelParams&, ElemSystem<3>&, bool);
+template void cell_kernel_uniform<2>(const CellGeometry<2>&, const UniformCellState<2>&,
+                                     const KernelParams&, ElemBlock<2>&, bool);
+template void cell_kernel_uniform<3>(const CellGeometry<3>&, const UniformCellState<3>&,
+                                     const KernelParams&, ElemBlock<3>&, bool);
+template void interlace<2>(const ElemSystem<2>&, ElemBlock<2>&, bool);
+template void interlace<3>(const ElemSystem<3>&, ElemBlock<3>&, bool);
 template void facet_kernel<2>(const CellData<2>&, const FacetData<2>&, const FacetCondition&,
                               const KernelParams&, ElemSystem<2>&, bool);
 template void facet_kernel<3>(const CellData<3>&, const FacetData<3>&, const FacetCondition&,

@@ -5,7 +5,9 @@
 // node, [u_0..u_{D-1}, p] (block size D+1). Test functions (w, q) = (N_a e_i, N_a).
 // With P1, every Galerkin term reduces to a few quadrature sums per cell (∫N_aN_b(ρα + γ/φ),
 // ∫N_b/φ, ∫N_b u/φ, ∫φN_a), then to outer products with the constant gradients; the
-// stabilisation Jacobian is a sum of rank-one updates. That keeps a tetrahedron near 1 µs.
+// stabilisation Jacobian is a sum of rank-one updates. Cells with uniform φ, no drag and no
+// analytic sources (the water above and beside a grain bed, every cell of a fluid-only case)
+// take cell_kernel_uniform: closed-form integrals, output in the interlaced global order.
 //
 // Cell terms (degree-2 quadrature unless stated):
 //   momentum  ∫ ρ ū_t·w − ∫ ρ (u⊗u/φ):∇w + ∫ 2μφ D(u/φ):∇w + ∫ φ ∇p·w + ∫ γ u/φ·w
@@ -96,6 +98,46 @@ struct ElemSystem {
 /// Residual (and Jacobian if `jacobian`) of the cell terms; `out` is overwritten.
 template <int D>
 void cell_kernel(const CellData<D>& c, const KernelParams& k, ElemSystem<D>& out, bool jacobian);
+
+/// Per-cell geometry, computed once per mesh: ∇N_a (constant on the cell) at grad[a·D + i],
+/// then |K| (m³, m² in 2D) and h (m, Stabilisation::element_size).
+template <int D>
+struct CellGeometry {
+  static constexpr int NB = D + 1;
+  double grad[D * NB];
+  double volume, h;
+};
+
+/// Nodal data of one cell for the uniform-porosity kernel (φ the same at every node of the
+/// cell, no drag γ, no analytic sources). u, hist (BDF history b), f: [a][i].
+template <int D>
+struct UniformCellState {
+  static constexpr int NB = D + 1;
+  double u[NB][D], hist[NB][D], f[NB][D];
+  double p[NB], phidot[NB];
+  double phi;
+};
+
+/// An element residual and Jacobian in the interlaced (block) order of the global system:
+/// local dof a·(D+1) + c, c = D the pressure; K row-major.
+template <int D>
+struct ElemBlock {
+  static constexpr int BS = D + 1, N = (D + 1) * (D + 1);
+  double r[N];
+  double K[N * N];
+};
+
+/// Cell terms for a cell with uniform φ, no γ and no analytic sources: the same residual and
+/// exact Jacobian as cell_kernel (the Galerkin integrands are then polynomials of degree ≤ 2,
+/// integrated in closed form, ∫N_aN_b = |K|(1 + δ_ab)/((D+1)(D+2)), which is what the
+/// degree-2 rule gives up to round-off), written directly in the interlaced order.
+template <int D>
+void cell_kernel_uniform(const CellGeometry<D>& g, const UniformCellState<D>& c,
+                         const KernelParams& k, ElemBlock<D>& out, bool jacobian);
+
+/// Copy an ElemSystem into the interlaced order (the general path and the facets).
+template <int D>
+void interlace(const ElemSystem<D>& in, ElemBlock<D>& out, bool jacobian);
 
 /// What a boundary facet imposes, resolved to numbers by the caller.
 struct FacetCondition {

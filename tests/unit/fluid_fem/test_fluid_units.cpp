@@ -1,10 +1,12 @@
 // Unit tests of fluid_fem: the PETSc wrapper (options prefix, block layout, direct write),
-// input checks of FluidSolver, point sampling, and element-kernel identities.
+// input checks of FluidSolver, point sampling, element-kernel identities, and the closed-form
+// uniform-φ kernel against the quadrature kernel.
 #include <petscsys.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include "core/input_error.h"
 #include "fluid_fem/petsc_system.h"
@@ -149,6 +151,98 @@ TEST_CASE("cell kernel: a uniform flow is conserved element-wise", "[unit][kerne
   for (int a = 0; a < 4; ++a) x.segment<3>(a * 3) = c.u.col(a);
   const Eigen::Vector4d Kx = E.pu * x;
   for (int a = 0; a < 4; ++a) CHECK(Kx[a] == Approx(E.rp[a]).margin(1e-12));
+}
+
+namespace {
+
+// cell_kernel_uniform against the quadrature kernel cell_kernel on one random cell with
+// uniform φ (both τ_c branches, steady and transient, each stabilisation switched off once).
+template <int D>
+void compare_uniform_kernel(double mu, double alpha, bool pspg, bool supg, bool lsic) {
+  constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
+  std::mt19937 gen(11 + D);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  // a random, positively oriented simplex
+  Eigen::Matrix<double, D, NB> x;
+  x.setZero();
+  for (int i = 0; i < D; ++i) x(i, i + 1) = 1.0;
+  for (int a = 0; a < NB; ++a)
+    for (int i = 0; i < D; ++i) x(i, a) += 0.2 * U(gen);
+  Eigen::Matrix<double, D, D> J;
+  for (int a = 1; a < NB; ++a) J.col(a - 1) = x.col(a) - x.col(0);
+  const Eigen::Matrix<double, D, D> Gt = J.inverse().transpose();
+  CellGeometry<D> geo;
+  CellData<D> c;
+  for (int i = 0; i < D; ++i) {
+    double sum = 0.0;
+    for (int a = 1; a < NB; ++a) {
+      geo.grad[a * D + i] = c.grad(i, a) = Gt(i, a - 1);
+      sum += Gt(i, a - 1);
+    }
+    geo.grad[i] = c.grad(i, 0) = -sum;
+  }
+  geo.volume = c.volume = std::abs(J.determinant()) / (D == 2 ? 2.0 : 6.0);
+  geo.h = c.h = 0.9;
+  UniformCellState<D> us;
+  us.phi = 0.8;
+  for (int a = 0; a < NB; ++a) {
+    for (int i = 0; i < D; ++i) {
+      us.u[a][i] = c.u(i, a) = (i == 0 ? 1.5 : 0.0) + 0.5 * U(gen);
+      us.hist[a][i] = c.hist(i, a) = 10.0 * U(gen);
+      us.f[a][i] = c.f(i, a) = 3.0 * U(gen);
+    }
+    us.p[a] = c.p[a] = U(gen);
+    us.phidot[a] = c.phidot[a] = 0.1 * U(gen);
+    c.phi[a] = us.phi;
+    c.gamma[a] = 0.0;
+    c.x[a] = Vec3::Zero();
+  }
+  KernelParams k;
+  k.rho = 1.3;
+  k.mu = mu;
+  k.gravity = Vec3(0.3, -9.81, D == 3 ? 0.2 : 0.0);
+  k.alpha = alpha;
+  k.inv_dt = alpha;
+  k.stab.pspg = pspg;
+  k.stab.supg = supg;
+  k.stab.lsic = lsic;
+  ElemSystem<D> E;
+  ElemBlock<D> ref, fast;
+  cell_kernel<D>(c, k, E, true);
+  interlace<D>(E, ref, true);
+  cell_kernel_uniform<D>(geo, us, k, fast, true);
+  double rmax = 0.0, kmax = 0.0, rerr = 0.0, kerr = 0.0;
+  for (int i = 0; i < N; ++i) {
+    rmax = std::max(rmax, std::abs(ref.r[i]));
+    rerr = std::max(rerr, std::abs(ref.r[i] - fast.r[i]));
+  }
+  for (int i = 0; i < N * N; ++i) {
+    kmax = std::max(kmax, std::abs(ref.K[i]));
+    kerr = std::max(kerr, std::abs(ref.K[i] - fast.K[i]));
+  }
+  INFO("D = " << D << ", mu = " << mu << ", alpha = " << alpha << ": residual " << rerr << " / "
+              << rmax << ", Jacobian " << kerr << " / " << kmax);
+  CHECK(rerr <= 1e-13 * rmax);
+  CHECK(kerr <= 1e-13 * kmax);
+  // the residual-only call gives the same residual
+  ElemBlock<D> res_only;
+  cell_kernel_uniform<D>(geo, us, k, res_only, false);
+  for (int i = 0; i < N; ++i) CHECK(res_only.r[i] == fast.r[i]);
+}
+
+}  // namespace
+
+TEST_CASE("uniform-porosity cell kernel equals the quadrature kernel", "[unit][kernel]") {
+  for (double mu : {0.5, 1e-4})      // low and high cell Reynolds number (τ_c branches)
+    for (double alpha : {0.0, 50.0})  // steady, transient
+    {
+      compare_uniform_kernel<2>(mu, alpha, true, true, true);
+      compare_uniform_kernel<3>(mu, alpha, true, true, true);
+    }
+  compare_uniform_kernel<3>(1e-3, 50.0, false, true, true);
+  compare_uniform_kernel<3>(1e-3, 50.0, true, false, true);
+  compare_uniform_kernel<3>(1e-3, 50.0, true, true, false);
+  compare_uniform_kernel<2>(1e-3, 50.0, false, false, false);
 }
 
 TEST_CASE("time tables interpolate, hold or repeat", "[unit][table]") {

@@ -158,3 +158,109 @@ TEST_CASE("queue solver and plain Gauss–Seidel converge to the same impulses",
     CHECK(q.sys->diagnostics().pops < gs.sys->diagnostics().pops);
   }
 }
+
+TEST_CASE("warm starts survive detection rebuilds: a settled pile rebuilt every sub-step",
+          "[verification][pile]") {
+  // Settle a pile, then keep stepping with an alert distance so small that the Verlet rule
+  // rebuilds the contact list at every sub-step (4 v_max h >= alert with v_max >= g h). The
+  // impulses are re-matched by grain ids at each rebuild, so the settled pile stays as cheap
+  // as without rebuilds (a lost warm start would cost tens of pops per contact and more) and
+  // still carries its weight.
+  const double tol = 1e-6;
+  auto settled_ppc = [&](double alert, long& rebuilds, long& substeps, double& floor_ratio) {
+    Pile p = make_pile(3, 0.5, "queue", 100, tol);
+    GrainSystem& sys = *p.sys;
+    const double weight = sys.grains().total_mass() * 9.81;
+    for (int k = 0; k < 1000; ++k) {
+      apply_gravity(sys.grains());
+      sys.step(1e-3);
+    }
+    sys.settings().alert = alert;
+    double ppc = 0;
+    Vec3 floor_force = Vec3::Zero();
+    rebuilds = substeps = 0;
+    const int n_avg = 50;
+    for (int k = 0; k < n_avg; ++k) {
+      apply_gravity(sys.grains());
+      sys.step(1e-3);
+      const auto& d = sys.diagnostics();
+      ppc += d.pops_per_contact / n_avg;
+      rebuilds += d.n_rebuilds;
+      substeps += d.n_substeps;
+      floor_force += d.group_force[p.floor_group] / n_avg;
+      CHECK(d.n_warnings == 0);
+    }
+    floor_ratio = -floor_force.y() / weight;
+    return ppc;
+  };
+  long rb_a = 0, ss_a = 0, rb_b = 0, ss_b = 0;
+  double fr_a = 0, fr_b = 0;
+  const double ppc_default = settled_ppc(0.0, rb_a, ss_a, fr_a);
+  const double ppc_rebuilt = settled_ppc(2e-5, rb_b, ss_b, fr_b);
+  WARN("settled pile: pops/contact " << ppc_default << " (" << rb_a << " rebuilds in " << ss_a
+                                     << " sub-steps), rebuilt every sub-step " << ppc_rebuilt
+                                     << " (" << rb_b << " rebuilds in " << ss_b << ")");
+  CHECK(rb_b >= ss_b);
+  CHECK(ppc_rebuilt <= 1.5 * ppc_default + 0.5);
+  CHECK(fr_b == Approx(1.0).epsilon(1e-3));
+}
+
+TEST_CASE(
+    "over-relaxed queue in every initial order, serial or by regions, converges to the "
+    "Gauss–Seidel impulses",
+    "[verification][pile]") {
+  // relax and queue_order change the order and size of the updates, not the fixed point.
+  Pile a = make_pile(3, 0.5, "queue", 100);
+  for (int k = 0; k < 200; ++k) {
+    apply_gravity(a.sys->grains());
+    a.sys->step(1e-3);
+  }
+  auto clone = [&](const std::string& solver, double relax, const std::string& order,
+                   bool regions = false) {
+    Pile b = make_pile(3, 0.5, solver, 0, 1e-13);
+    Grains& gb = b.sys->grains();
+    gb.remove_if([](Index) { return true; });
+    const Grains& ga = a.sys->grains();
+    for (Index i = 0; i < ga.size(); ++i)
+      gb.add_with_mass(ga.x[i], ga.radius[i], ga.mass[i], 1.0 / ga.inv_inertia[i], ga.material[i],
+                       ga.v[i], ga.w[i]);
+    b.sys->settings().max_pops_per_contact = 1e5;
+    b.sys->settings().max_splits = 0;
+    b.sys->settings().relax = relax;
+    b.sys->settings().queue_order = order;
+    if (regions) {  // the region-parallel queue (two spatial regions and interface rows)
+      b.sys->settings().n_threads = 2;
+      b.sys->settings().min_rows_parallel = 1;
+    }
+    apply_gravity(gb);
+    b.sys->step(1e-3);
+    return b;
+  };
+  Pile gs = clone("gauss_seidel", 1.0, "rows");
+  for (bool regions : {false, true})
+    for (double relax : {1.0, 1.5})
+      for (const char* order : {"rows", "bottom_up", "top_down"}) {
+        INFO("relax " << relax << " order " << order << " regions " << regions);
+        Pile q = clone("queue", relax, order, regions);
+        const auto& rq = q.sys->rows();
+        const auto& rg = gs.sys->rows();
+        REQUIRE(rq.size() == rg.size());
+        CHECK(q.sys->diagnostics().n_warnings == 0);
+        double pmax = 0, dmax = 0, vmax = 0, dv = 0;
+        for (std::size_t r = 0; r < rq.size(); ++r) {
+          REQUIRE(rq[r].a == rg[r].a);
+          pmax = std::max(pmax, rq[r].P.norm());
+          dmax = std::max(dmax, (rq[r].P - rg[r].P).norm());
+        }
+        for (Index i = 0; i < q.sys->grains().size(); ++i) {
+          vmax = std::max(vmax, q.sys->grains().v[i].norm());
+          dv = std::max(dv, (q.sys->grains().v[i] - gs.sys->grains().v[i]).norm());
+        }
+        WARN("relax " << relax << " order " << order << " regions " << regions << ": pops "
+                      << q.sys->diagnostics().pops << " (GS " << gs.sys->diagnostics().pops
+                      << "), max |dP| / max |P| " << dmax / pmax);
+        CHECK(dmax <= 1e-6 * pmax);
+        CHECK(dv <= 1e-6 * vmax);
+        if (!regions) CHECK(q.sys->diagnostics().pops < gs.sys->diagnostics().pops);
+      }
+}

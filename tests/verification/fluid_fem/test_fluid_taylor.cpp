@@ -3,7 +3,8 @@
 // so the observed slope log e(ε)/log ε must be 2 (± 0.1). Done on the assembled global
 // system (cells + every boundary kind: wall with wall velocity and the symmetric term,
 // slip, inflow, pressure), with non-uniform φ and ∂φ/∂t, a drag field γ (also in τ) and a
-// volume force, in the low-cell-Reynolds branch of τ_c (ν large) and the high one.
+// volume force, in the low-cell-Reynolds branch of τ_c (ν large) and the high one; and with
+// uniform φ and no drag, where the cells take the closed-form kernel cell_kernel_uniform.
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -15,7 +16,7 @@ using sortflow::Vec3;
 
 namespace {
 
-double taylor_slope(int dim, double mu, bool drag, const char* label) {
+double taylor_slope(int dim, double mu, bool drag, const char* label, bool uniform_phi = false) {
   const sortflow::Mesh mesh =
       sortflow::make_box_mesh(dim, {5, 4, dim == 3 ? 3 : 1}, Vec3(1.0, 0.8, 0.6));
   FluidProblem pb;
@@ -43,7 +44,7 @@ double taylor_slope(int dim, double mu, bool drag, const char* label) {
   std::vector<Vec3> f(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3& x = mesh.node(static_cast<sortflow::Index>(i));
-    phi[i] = 0.7 + 0.2 * std::sin(3 * x[0] + 2 * x[1]) + 0.05 * U(gen);
+    phi[i] = uniform_phi ? 0.8 : 0.7 + 0.2 * std::sin(3 * x[0] + 2 * x[1]) + 0.05 * U(gen);
     phi_old[i] = phi[i] + 0.02 * U(gen);
     gamma[i] = drag ? 50.0 * (1.0 + 0.5 * U(gen)) : 0.0;
     f[i] = Vec3(U(gen), U(gen), dim == 3 ? U(gen) : 0.0);
@@ -78,8 +79,9 @@ double taylor_slope(int dim, double mu, bool drag, const char* label) {
     err.push_back(std::sqrt(sum));
   }
   if (rank() == 0) {
-    std::printf("Taylor test %dD %s (mu = %g, drag %s)\n  %10s %12s %6s\n", dim, label, mu,
-                drag ? "on, in tau" : "off", "eps", "error", "slope");
+    std::printf("Taylor test %dD %s (mu = %g, drag %s, phi %s)\n  %10s %12s %6s\n", dim, label,
+                mu, drag ? "on, in tau" : "off", uniform_phi ? "uniform" : "non-uniform", "eps",
+                "error", "slope");
     for (std::size_t i = 0; i < eps.size(); ++i) {
       if (i == 0)
         std::printf("  %10.3e %12.4e %6s\n", eps[i], err[i], "-");
@@ -105,4 +107,12 @@ TEST_CASE("Taylor test 3D", "[verification][taylor]") {
   CHECK(std::abs(taylor_slope(3, 0.5, false, "low Re_h") - 2.0) <= 0.1);
   CHECK(std::abs(taylor_slope(3, 0.5, true, "low Re_h") - 2.0) <= 0.1);
   CHECK(std::abs(taylor_slope(3, 1e-4, true, "high Re_h") - 2.0) <= 0.1);
+}
+
+// Uniform φ and no drag: the cells take the closed-form kernel (cell_kernel_uniform).
+TEST_CASE("Taylor test uniform phi", "[verification][taylor]") {
+  for (int dim : {2, 3}) {
+    CHECK(std::abs(taylor_slope(dim, 0.5, false, "low Re_h", true) - 2.0) <= 0.1);
+    CHECK(std::abs(taylor_slope(dim, 1e-4, false, "high Re_h", true) - 2.0) <= 0.1);
+  }
 }
