@@ -57,8 +57,6 @@ void declare_jig(CaseSchema& s) {
   s.add("jig.pile_tol").real().positive().def(1e-5).unit("m").doc("NSCD tolerance of the deposition");
   s.add("jig.pile_rest_speed").real().positive().def(0.005).unit("m/s").doc(
       "the deposition stops when the RMS grain speed falls below");
-  s.add("jig.pile_rest_drop").real().positive().def(1e-4).unit("m").doc(
-      "... or when the mean grain height falls by less than this in 0.25 s");
   s.add("jig.cycles").real().positive().def(21.0).doc("number of pulsation cycles to simulate");
   s.add("jig.stroke").real().positive().def(0.07).unit("m").doc("water elevation per cycle h");
   s.add("jig.period").real().positive().def(0.776).unit("s").doc("pulsation period T");
@@ -127,7 +125,6 @@ PileSpec pile_spec(const Case& c) {
   s.friction = c.real("jig.pile_friction");
   s.tol = c.real("jig.pile_tol");
   s.rest_speed = c.real("jig.pile_rest_speed");
-  s.rest_drop = c.real("jig.pile_rest_drop");
   return s;
 }
 

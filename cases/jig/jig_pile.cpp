@@ -83,9 +83,8 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
     sys.grains().add(sites.x[k], radius[i], species[i] ? spec.rho_heavy : spec.rho_light, species[i]);
   }
   const Vec3 gravity(0, -9.81, 0);
-  double t = 0, vrms = 1e9, y_window = 1e9;
+  double t = 0, vrms = 1e9;
   long step = 0;
-  const long window = std::max(1L, std::lround(spec.rest_window / spec.dt));
   while (t < spec.max_time) {
     auto& gr = sys.grains();
     for (Index i = 0; i < gr.size(); ++i) {
@@ -98,23 +97,11 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
     // At rest on the RMS speed: a few rattlers (grains caged loosely in the packing, top
     // grains rolling into a hollow) keep the largest speed at 1-5 cm/s for seconds in a pile
     // of 20,000 while the bulk has long stopped.
-    double v2 = 0, y = 0;
-    for (Index i = 0; i < gr.size(); ++i) {
-      v2 += gr.v[i].squaredNorm();
-      y += gr.x[i].y();
-    }
-    const double n_grains = static_cast<double>(std::max<Index>(1, gr.size()));
-    vrms = std::sqrt(v2 / n_grains);
+    double v2 = 0;
+    for (Index i = 0; i < gr.size(); ++i) v2 += gr.v[i].squaredNorm();
+    vrms = std::sqrt(v2 / std::max<Index>(1, gr.size()));
     if (progress) progress(t, vrms);
     if (t > 0.2 && vrms < spec.rest_speed) break;
-    // ... or settled: a deep pile (20 layers) at tol 1e-5 m keeps a jitter of v_rms ~ 1-2 cm/s
-    // (docs/PERFORMANCE.md, contact_pile) but no longer compacts: its mean height has dropped
-    // by less than rest_drop over the last window.
-    if (step % window == 0) {
-      y /= n_grains;
-      if (t > 0.5 && y_window - y < spec.rest_drop) break;
-      y_window = y;
-    }
   }
   Pile pile;
   const auto& gr = sys.grains();
@@ -131,8 +118,7 @@ std::string pile_key(const PileSpec& s) {
   os.precision(10);
   os << s.width_x << "," << s.width_z << "," << s.d_min << "," << s.d_max << "," << s.rho_light << "," << s.rho_heavy
      << "," << s.mass_light << "," << s.mass_heavy << "," << s.configuration << "," << s.seed << "," << s.friction
-     << "," << s.dt << "," << s.max_time << "," << s.rest_speed << ",rms," << s.tol << ",drop," << s.rest_drop
-     << "," << s.rest_window;
+     << "," << s.dt << "," << s.max_time << "," << s.rest_speed << ",rms," << s.tol;
   // FNV-1a of the spec text: a stable short name.
   std::uint64_t h = 1469598103934665603ull;
   for (char c : os.str()) {

@@ -31,8 +31,6 @@ struct PileSpec {
   double dt = 2e-3;              ///< deposition time step, s
   double max_time = 4.0;         ///< deposition stops at rest or after this time, s
   double rest_speed = 0.005;     ///< at rest when the RMS grain speed is below, m/s
-  double rest_drop = 1e-4;       ///< ... or when the mean grain height fell by less over, m
-  double rest_window = 0.25;     ///< ... this window, s
   double tol = 1e-5;             ///< NSCD interpenetration tolerance of the deposition, m
 };
 
