@@ -1,5 +1,6 @@
 #include "cases/jig/jig_case.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -413,9 +414,11 @@ class JigRun {
                        {"rho_sup", out.rho_sup()}});
     }
     progress.finish(n_steps, n_steps * dt);
-    out.finish(c_, progress.elapsed(), cycles, pile_.size());
+    // the whole run, meshing and the pile (deposited or read) included
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    out.finish(c_, wall, cycles, pile_.size());
     if (root_) {
-      std::printf("%s", timers_.table(progress.elapsed()).c_str());
+      std::printf("%s", timers_.table(wall).c_str());
       std::printf("jig: %zu grains, %.3g cycles, r = %.4f, final rho_sup = %.1f kg/m^3, %ld contact warnings\n",
                   pile_.size(), cycles, out.ratio_mean(), out.rho_sup(), warnings);
     }
@@ -450,6 +453,8 @@ class JigRun {
   const RunContext& ctx_;
   bool root_;
   PhaseTimers timers_;
+  /// The run's start (before meshing and the pile): the timing table's 100 %.
+  const std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
   Mesh mesh_;
   fluid::FluidProblem problem_;
   PileSpec spec_;
