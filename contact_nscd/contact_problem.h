@@ -128,6 +128,28 @@ inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w
   }
 }
 
+/// The local normal projection and Coulomb cone of one contact at the relative velocity u
+/// (MODEL.md 2.2): old and new normal impulse, tangential impulse, and the new impulse.
+struct LocalProjection {
+  double pn, pn1;
+  Vec3 pt, pt1, p1;
+};
+[[gnu::always_inline]] inline LocalProjection project_contact(const ContactRow& c, const Vec3& u,
+                                                             double relax) {
+  const Vec3& n = c.n;
+  LocalProjection r;
+  const double un = u.dot(n);
+  r.pn = c.P.dot(n);
+  r.pt = c.P - r.pn * n;
+  r.pn1 = std::max(0.0, r.pn + relax * (c.u_target - un) * c.inv_w_nn);
+  r.pt1 = r.pt - (u - un * n) * c.inv_w_tt;
+  const double lim = c.mu * r.pn1;
+  const double s2 = r.pt1.squaredNorm();
+  if (s2 > lim * lim) r.pt1 *= lim / std::sqrt(s2);
+  r.p1 = r.pn1 * n + r.pt1;
+  return r;
+}
+
 /// The exact local solve of one contact; updates c.P, c.M and the bodies' velocities and
 /// returns dP_n and |dP_t|^2 through dpn, dpt2. `Rolling` = false skips the rolling step
 /// (valid when c.mu_r_len == 0).
@@ -138,15 +160,9 @@ template <bool Rolling>
                                                       double relax = 1.0) {
   const Vec3 u = relative_velocity(c, v, w);
   const Vec3& n = c.n;
-  const double un = u.dot(n);
-  const double pn = c.P.dot(n);
-  const Vec3 pt = c.P - pn * n;
-  const double pn1 = std::max(0.0, pn + relax * (c.u_target - un) * c.inv_w_nn);
-  Vec3 pt1 = pt - (u - un * n) * c.inv_w_tt;
-  const double lim = c.mu * pn1;
-  const double s2 = pt1.squaredNorm();
-  if (s2 > lim * lim) pt1 *= lim / std::sqrt(s2);
-  const Vec3 p1 = pn1 * n + pt1;
+  const LocalProjection lp = project_contact(c, u, relax);
+  const double pn = lp.pn, pn1 = lp.pn1;
+  const Vec3 &pt = lp.pt, &pt1 = lp.pt1, &p1 = lp.p1;
   const Vec3 dP = p1 - c.P;
   Vec3 dM = Vec3::Zero();
   if (Rolling && c.mu_r_len > 0.0) {
@@ -220,15 +236,9 @@ template <bool Rolling>
     u -= B->v + c.rb * B->w.cross(n);
   else
     u -= c.u_b;
-  const double un = u.dot(n);
-  const double pn = c.P.dot(n);
-  const Vec3 pt = c.P - pn * n;
-  const double pn1 = std::max(0.0, pn + relax * (c.u_target - un) * c.inv_w_nn);
-  Vec3 pt1 = pt - (u - un * n) * c.inv_w_tt;
-  const double lim = c.mu * pn1;
-  const double s2 = pt1.squaredNorm();
-  if (s2 > lim * lim) pt1 *= lim / std::sqrt(s2);
-  const Vec3 p1 = pn1 * n + pt1;
+  const LocalProjection lp = project_contact(c, u, relax);
+  const double pn = lp.pn, pn1 = lp.pn1;
+  const Vec3 &pt = lp.pt, &pt1 = lp.pt1, &p1 = lp.p1;
   const Vec3 dP = p1 - c.P;
   const Vec3 nxp = n.cross(dP);
   if (Rolling && c.mu_r_len > 0.0) {
