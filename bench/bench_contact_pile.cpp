@@ -7,7 +7,8 @@
 //          wall_s_per_sim_s=… pops_per_contact=…
 // (the figures of the timed, settled phase; ns_per_contact_update = solver wall time per local
 // solve, the pops; ns/pop_all in the table = all the step's work per pop). Options: --grains N
-// --settle T --time T
+// --settle T --time T --base L (box side, m, 0.33; a narrower box gives a deep pile of fewer
+// grains) --slop s --requeue r (NscdSettings)
 // --tol m --threads n --solver queue|gauss_seidel --relax omega (1) --order rows|bottom_up|top_down
 // (rows) --no-regions (serial queue solve with n threads: only detection, rows, free velocity
 // and integration run in parallel). cpu/sim and cpu_ns/pop: process CPU time per simulated second
@@ -109,8 +110,9 @@ int main(int argc, char** argv) {
   double settle = 1.0, timed = 0.5, tol = 1e-6;
   int threads = 0;
   std::string solver = "queue", order = "rows";
-  double relax = 1.0;
+  double relax = 1.0, requeue = 1.0, slop = 0.0;
   bool verbose = false, no_regions = false;
+  double L = 0.33;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     auto next = [&] { return i + 1 < argc ? argv[++i] : (std::exit(2), argv[0]); };
@@ -130,15 +132,23 @@ int main(int argc, char** argv) {
       relax = std::atof(next());
     else if (a == "--order")
       order = next();
+    else if (a == "--requeue")
+      requeue = std::atof(next());
+    else if (a == "--slop")
+      slop = std::atof(next());
+    else if (a == "--base")
+      L = std::atof(next());
     else if (a == "--no-regions")
       no_regions = true;
     else if (a == "--verbose")
       verbose = true;
     else {
-      std::fprintf(stderr,
-                   "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
-                   "[--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
-                   "[--order rows|bottom_up|top_down] [--no-regions] [--verbose]\n");
+      std::fprintf(
+          stderr,
+          "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
+          "[--base m] [--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
+          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--no-regions] "
+          "[--verbose]\n");
       return 2;
     }
   }
@@ -147,6 +157,8 @@ int main(int argc, char** argv) {
   s.solver = solver;
   s.n_threads = threads;
   s.relax = relax;
+  s.requeue = requeue;
+  s.slop = slop;
   s.queue_order = order;
   if (no_regions) s.min_rows_parallel = std::numeric_limits<Index>::max();
   if (threads > 0) omp_set_num_threads(threads);
@@ -155,7 +167,7 @@ int main(int argc, char** argv) {
   int wall = sys.laws().add_material({"wall", 0});
   sys.laws().set_default(PairLaw{0.0, 0.5, 0.0});
   (void)glass;
-  const double L = 0.33, d = 0.01;
+  const double d = 0.01;
   Vec3 lo(0, 0, 0), hi(L, 10.0, L);
   sys.obstacles().add_box_container(lo, hi, {"-x", "+x", "-y", "-z", "+z"},
                                     sys.obstacles().add_group("box", wall));
@@ -173,8 +185,8 @@ int main(int argc, char** argv) {
   const double dt = 1e-3;
   std::printf(
       "bench_contact_pile: %d grains, box %.2f x %.2f m, dt %.0e s, tol %.1e m, solver %s, "
-      "relax %.2f, order %s, %d threads\n",
-      sys.grains().size(), L, L, dt, tol, solver.c_str(), relax, order.c_str(),
+      "relax %.2f, requeue %.2f, slop %.2f, order %s, %d threads\n",
+      sys.grains().size(), L, L, dt, tol, solver.c_str(), relax, requeue, slop, order.c_str(),
       omp_get_max_threads());
   Phase a = run(sys, dt, settle, verbose);
   Phase b = run(sys, dt, timed, verbose);

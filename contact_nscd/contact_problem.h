@@ -68,6 +68,9 @@ struct ContactProblem {
   /// for every visiting order: only the serial queue solver applies it (the region-parallel
   /// queue and GaussSeidelSolver use omega = 1).
   double relax = 1.0;
+  /// Requeue threshold as a fraction of tol (-, 1, (0, 1]): a pop whose |dU| h exceeds
+  /// requeue * tol requeues its neighbours; the acceptance (check pass) stays at tol.
+  double requeue = 1.0;
   /// Initial queue order of the queue solver (row indices, a permutation of all rows); empty:
   /// row order.
   std::span<const Index> order;

@@ -103,7 +103,7 @@ void GrainSystem::substep(double h, double tol, int depth) {
     }
   }
   free_velocity(h);
-  update_rows(h);
+  update_rows(h, tol);
   double t2 = now();
   diag_.time_rows += t2 - t1;
   const double c2 = thread_cpu_now();
@@ -299,12 +299,13 @@ void GrainSystem::free_velocity(double h) {
   }
 }
 
-void GrainSystem::update_rows(double h) {
+void GrainSystem::update_rows(double h, double tol) {
   const Index n_rows = static_cast<Index>(rows_.size());
   const double scale = h_prev_ > 0 ? h / h_prev_ : 1.0;
   const Grains& g = grains_;
   const Vec3* v0 = v0_.data();
   const Vec3* w0 = w0_.data();
+  const double slop = settings_.slop * tol;
 #pragma omp parallel for schedule(static) if (n_rows > 2048)
   for (Index r = 0; r < n_rows; ++r) {
     ContactRow& c = rows_[r];
@@ -370,7 +371,8 @@ void GrainSystem::update_rows(double h) {
     c.mu = law.mu;
     const double ra = g.radius[a], rb = c.b >= 0 ? g.radius[c.b] : 0.0;
     c.mu_r_len = law.mu_r > 0 ? law.mu_r * (c.b >= 0 ? ra * rb / (ra + rb) : ra) : 0.0;
-    c.u_target = -gap / h;
+    // overlaps up to the slop are held (u* = 0), deeper ones pushed back to the slop
+    c.u_target = gap >= 0.0 ? -gap / h : std::max(0.0, -gap - slop) / h;
     if (law.e > 0.0) {
       const double un_free = relative_velocity(c, g.v.data(), g.w.data()).dot(c.n);
       if (gap + h * un_free <= 0.0) {
@@ -393,10 +395,11 @@ SolveResult GrainSystem::solve(double h, double tol) {
   p.body_offsets = body_offsets_;
   p.body_rows = body_rows_;
   p.h = h;
-  p.tol = tol;
+  p.tol = (1.0 - settings_.slop) * tol;  // held overlaps (<= slop tol) + tolerance <= tol
   p.max_pops_per_contact = settings_.max_pops_per_contact;
   p.warm_start = true;
   p.relax = settings_.relax;
+  p.requeue = settings_.requeue;
   if (!queue_order_.empty()) p.order = queue_order_;
   p.rolling = false;
   for (int a = 0; a < laws_.n_materials() && !p.rolling; ++a)

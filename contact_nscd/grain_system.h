@@ -40,6 +40,18 @@
 //                       pops at tight tolerances (test_contact_pile: -45 % at tol 1e-13; the
 //                       22,000-grain bench at 1e-6 with bottom_up: -9 % to -21 %, at 1e-5: +-10 %).
 //                       With friction, convergence for omega > 1 is not guaranteed: opt-in
+//   slop                held overlap as a fraction s of tol (-, 0, [0, 0.9]): an overlap below
+//                       s tol is held (u* = 0) instead of pushed out at gap/h, a deeper one is
+//                       pushed back to s tol, and the solve's tolerance is (1 - s) tol, so the
+//                       end-of-step interpenetration stays <= tol. Removes the push-out kicks
+//                       that keep a resting pile busy (the velocity-level push-out stays in
+//                       the grains as kinetic energy)
+//   requeue             requeue threshold as a fraction of the solve's tolerance (-, 1,
+//                       [0.05, 1]); the acceptance (check pass) stays at the tolerance. With
+//                       slop 0.5 and requeue 0.6, a 20-layer column of 2,400 grains in an 11 cm
+//                       box comes to rest at tol 1e-5 (KE 1e-3 -> 1e-7 J) and its settled steps
+//                       cost 1.0 pop per row instead of 9.9; a 22,000-grain pile in a 33 cm box
+//                       still jitters (KE / 4, pops x 1.6): docs/PERFORMANCE.md contact_pile
 //   queue_order         initial queue order: "rows" (cell order, default), "bottom_up" (deepest
 //                       rows along the mean external force first), "top_down"; computed at each
 //                       rebuild
@@ -71,6 +83,8 @@ struct NscdSettings {
   int n_threads = 0;
   Index min_rows_parallel = 4000;
   double relax = 1.0;
+  double requeue = 1.0;
+  double slop = 0.0;
   std::string queue_order = "rows";
 };
 
@@ -145,7 +159,7 @@ class GrainSystem {
   void rebuild();
   void compute_queue_order();
   void free_velocity(double h);
-  void update_rows(double h);
+  void update_rows(double h, double tol);
   SolveResult solve(double h, double tol);
   void finish_substep(double h);
   void integrate(double h);

@@ -109,6 +109,16 @@ namespace {
 /// bodies `touched`. So when the queue empties only the rows of touched bodies can violate
 /// the normal law, and only they are checked (the same violators as a full pass, at the cost
 /// of the rows near the moving part of the pile instead of all rows).
+///
+/// And only those whose violation can exceed the tolerance: the normal relative velocity of a
+/// sphere contact does not depend on the spins (r (w x n) . n = 0), so a pop changing a body's
+/// velocity by |dv| = |dP|/m changes the normal law of its other rows by at most |dv|. Each
+/// body accumulates the |dv| of the pops below the tolerance (`drift`, over the whole solve);
+/// each row keeps the drift of its two bodies at the moment its violation was last known
+/// (`stamp`: after its own solve, violation 0; after a check that found v <= tol, the stamp is
+/// lowered by v). drift_a + drift_b - stamp bounds the row's violation, and a row whose bound
+/// is within the tolerance is not evaluated. In a settled pile the pops change almost nothing
+/// and the check pass costs almost nothing.
 template <bool Rolling>
 SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   SolveResult res;
@@ -122,6 +132,10 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   work.queued.assign(n, 1);
   work.touched.assign(n_bodies, 0);
   work.touched_list.clear();
+  work.drift.assign(n_bodies, 0.0);
+  work.stamp.assign(n, 0.0);
+  double* drift = work.drift.data();
+  double* stamp = work.stamp.data();
   Index* q = work.queue.data();
   char* in_q = work.queued.data();
   char* touched = work.touched.data();
@@ -131,11 +145,12 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   else
     for (Index r = 0; r < n; ++r) q[r] = r;
   const double relax = p.relax;
+  const double relax_residual = (relax - 1.0) / relax;
   std::size_t head = 0, count = n;
   const std::size_t cap = static_cast<std::size_t>(n);
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
   const double du_tol = p.tol / p.h;
-  const double du_tol2 = du_tol * du_tol;
+  const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
   auto push = [&](Index s) {
     in_q[s] = 1;
     std::size_t tail = head + count;
@@ -158,7 +173,15 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
         touched[body] = 0;
         for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
           const Index s = adj[k];
-          if (!in_q[s] && normal_violation(rows[s], bs) > du_tol) push(s);
+          if (in_q[s]) continue;
+          const ContactRow& cs = rows[s];
+          const double ds = drift[cs.a] + (cs.b >= 0 ? drift[cs.b] : 0.0);
+          if (ds - stamp[s] <= du_tol) continue;  // cannot violate by more than du_tol
+          const double viol = normal_violation(cs, bs);
+          if (viol > du_tol)
+            push(s);
+          else
+            stamp[s] = ds - viol;
         }
       }
       touched_list.clear();
@@ -191,15 +214,29 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     ++res.pops;
     ContactRow& c = rows[r];
     // r stays marked while its neighbours are pushed, so it is not pushed again itself
-    if (solve_contact_exceeds<Rolling>(c, bs, du_tol2, relax)) {
+    double dpn, dpt2;
+    solve_contact_packed<Rolling>(c, bs, dpn, dpt2, relax);
+    if (dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
+        dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt)) {
       for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k)
         if (!in_q[adj[k]]) push(adj[k]);
       if (c.b >= 0)
         for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k)
           if (!in_q[adj[k]]) push(adj[k]);
+      stamp[r] = drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0) -
+                 relax_residual * std::abs(dpn) / c.inv_w_nn;  // exact now (see below)
     } else {
+      // the other rows of a and b see the velocity change |dP|/m (bound of their drift)
+      const double dp = std::sqrt(dpn * dpn + dpt2);
+      double ds = (drift[c.a] += bs[c.a].im * dp);
       touch(c.a);
-      if (c.b >= 0) touch(c.b);
+      if (c.b >= 0) {
+        ds += (drift[c.b] += bs[c.b].im * dp);
+        touch(c.b);
+      }
+      // exact now; over-relaxed (omega > 1), the row is left with the violation
+      // (omega - 1)/omega |dU_n| (dU_n = dP_n W_nn), or none when P_n was clamped to 0
+      stamp[r] = ds - relax_residual * std::abs(dpn) / c.inv_w_nn;
     }
     in_q[r] = 0;
   }
@@ -232,7 +269,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
   const double du_tol = p.tol / p.h;
-  const double du_tol2 = du_tol * du_tol;
+  const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
   const int* reg = region_of_row.data();
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows

@@ -64,6 +64,8 @@ struct QueueWork {
   std::vector<char> queued;         ///< row is in the queue
   std::vector<char> touched;        ///< body changed by a pop below the tolerance
   std::vector<Index> touched_list;  ///< those bodies
+  std::vector<double> drift;        ///< per body: sum of |dv| of the pops below the tolerance
+  std::vector<double> stamp;        ///< per row: drift of its bodies when it was last exact
   std::vector<BodyState> bodies;    ///< packed v, w, 1/m, 1/I (copied in and out per solve)
 };
 

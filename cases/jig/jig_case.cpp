@@ -82,6 +82,8 @@ void declare_jig(CaseSchema& s) {
   s.add("coupling.beta").real().range(0, 10).def(1.8).doc("dallavalle porosity exponent");
   s.add("coupling.porosity_floor").real().range(0.05, 0.95).def(0.3).doc("lowest porosity");
   s.add("grains.tol").real().positive().def(1e-5).unit("m").doc("NSCD interpenetration tolerance");
+  s.add("grains.slop").real().range(0, 0.9).def(0.0).doc("held overlap, fraction of tol (0: push every overlap out)");
+  s.add("grains.requeue").real().range(0.05, 1).def(1.0).doc("requeue threshold, fraction of the tolerance");
   s.add("grains.n_min").integer().min(1).def_int(1).doc("minimum grain sub-steps per fluid step");
   s.add("grains.solver").string().choices({"queue", "gauss_seidel"}).def_str("queue").doc("contact solver");
   s.add("grains.max_pops_per_contact").real().positive().def(100.0).doc("work budget per sub-step");
@@ -330,6 +332,8 @@ void hydrostatic_start(const Mesh& mesh, const fluid::FluidProblem& problem, flu
 nscd::NscdSettings nscd_settings(const Case& c) {
   nscd::NscdSettings ns;
   ns.tol = c.real("grains.tol");
+  ns.slop = c.real("grains.slop");
+  ns.requeue = c.real("grains.requeue");
   ns.n_min = static_cast<int>(c.integer("grains.n_min"));
   ns.solver = c.string("grains.solver");
   ns.max_pops_per_contact = c.real("grains.max_pops_per_contact");

@@ -66,11 +66,16 @@ void apply_gravity(Grains& g) {
 }  // namespace
 
 TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verification][pile]") {
-  {
+  // default, and with held overlaps (slop) and a tighter requeue threshold: the end-of-step
+  // interpenetration must stay within tol either way
+  for (auto [slop, requeue] : {std::pair{0.0, 1.0}, std::pair{0.5, 0.6}}) {
+    INFO("slop " << slop << " requeue " << requeue);
     const int dim = 3;
     const double tol = 1e-7;
     Pile p = make_pile(dim, 0.5, "queue", 150, tol);
     GrainSystem& sys = *p.sys;
+    sys.settings().slop = slop;
+    sys.settings().requeue = requeue;
     const double dt = 1e-3;
     const double weight = sys.grains().total_mass() * 9.81;
     int warnings = 0;
@@ -99,7 +104,7 @@ TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verif
     CHECK(ke_trans < 1e-6 * weight * 0.01);  // mean speed < ~1e-3 m/s
     CHECK(warnings == 0);
     CHECK(sys.diagnostics().n_contacts > sys.grains().size());
-    WARN("dim " << dim << ": mean floor force / weight - 1 = " << (-floor_force.y() / weight - 1)
+    WARN("slop " << slop << " requeue " << requeue << ", dim " << dim << ": mean floor force / weight - 1 = " << (-floor_force.y() / weight - 1)
                 << ", max interpenetration " << pen << " m, pops/contact " << ppc << ", contacts "
                 << sys.diagnostics().n_contacts << ", KE " << ke_trans);
   }
@@ -209,14 +214,15 @@ TEST_CASE(
     "over-relaxed queue in every initial order, serial or by regions, converges to the "
     "Gauss–Seidel impulses",
     "[verification][pile]") {
-  // relax and queue_order change the order and size of the updates, not the fixed point.
+  // relax, queue_order and requeue change the order and size of the updates, not the fixed
+  // point.
   Pile a = make_pile(3, 0.5, "queue", 100);
   for (int k = 0; k < 200; ++k) {
     apply_gravity(a.sys->grains());
     a.sys->step(1e-3);
   }
   auto clone = [&](const std::string& solver, double relax, const std::string& order,
-                   bool regions = false) {
+                   bool regions = false, double requeue = 1.0) {
     Pile b = make_pile(3, 0.5, solver, 0, 1e-13);
     Grains& gb = b.sys->grains();
     gb.remove_if([](Index) { return true; });
@@ -228,6 +234,7 @@ TEST_CASE(
     b.sys->settings().max_splits = 0;
     b.sys->settings().relax = relax;
     b.sys->settings().queue_order = order;
+    b.sys->settings().requeue = requeue;
     if (regions) {  // the region-parallel queue (two spatial regions and interface rows)
       b.sys->settings().n_threads = 2;
       b.sys->settings().min_rows_parallel = 1;
@@ -239,28 +246,32 @@ TEST_CASE(
   Pile gs = clone("gauss_seidel", 1.0, "rows");
   for (bool regions : {false, true})
     for (double relax : {1.0, 1.5})
-      for (const char* order : {"rows", "bottom_up", "top_down"}) {
-        INFO("relax " << relax << " order " << order << " regions " << regions);
-        Pile q = clone("queue", relax, order, regions);
-        const auto& rq = q.sys->rows();
-        const auto& rg = gs.sys->rows();
-        REQUIRE(rq.size() == rg.size());
-        CHECK(q.sys->diagnostics().n_warnings == 0);
-        double pmax = 0, dmax = 0, vmax = 0, dv = 0;
-        for (std::size_t r = 0; r < rq.size(); ++r) {
-          REQUIRE(rq[r].a == rg[r].a);
-          pmax = std::max(pmax, rq[r].P.norm());
-          dmax = std::max(dmax, (rq[r].P - rg[r].P).norm());
+      for (const char* order : {"rows", "bottom_up", "top_down"})
+        for (double requeue : {1.0, 0.5}) {
+          // (the region-parallel queue needs ~20x the serial pops at tol 1e-13 already)
+          if (requeue < 1.0 && (regions || std::string(order) != "rows")) continue;
+          INFO("relax " << relax << " order " << order << " regions " << regions << " requeue "
+                        << requeue);
+          Pile q = clone("queue", relax, order, regions, requeue);
+          const auto& rq = q.sys->rows();
+          const auto& rg = gs.sys->rows();
+          REQUIRE(rq.size() == rg.size());
+          CHECK(q.sys->diagnostics().n_warnings == 0);
+          double pmax = 0, dmax = 0, vmax = 0, dv = 0;
+          for (std::size_t r = 0; r < rq.size(); ++r) {
+            REQUIRE(rq[r].a == rg[r].a);
+            pmax = std::max(pmax, rq[r].P.norm());
+            dmax = std::max(dmax, (rq[r].P - rg[r].P).norm());
+          }
+          for (Index i = 0; i < q.sys->grains().size(); ++i) {
+            vmax = std::max(vmax, q.sys->grains().v[i].norm());
+            dv = std::max(dv, (q.sys->grains().v[i] - gs.sys->grains().v[i]).norm());
+          }
+          WARN("relax " << relax << " order " << order << " regions " << regions << " requeue "
+                        << requeue << ": pops " << q.sys->diagnostics().pops << " (GS "
+                        << gs.sys->diagnostics().pops << "), max |dP| / max |P| " << dmax / pmax);
+          CHECK(dmax <= 1e-6 * pmax);
+          CHECK(dv <= 1e-6 * vmax);
+          if (!regions) CHECK(q.sys->diagnostics().pops < gs.sys->diagnostics().pops);
         }
-        for (Index i = 0; i < q.sys->grains().size(); ++i) {
-          vmax = std::max(vmax, q.sys->grains().v[i].norm());
-          dv = std::max(dv, (q.sys->grains().v[i] - gs.sys->grains().v[i]).norm());
-        }
-        WARN("relax " << relax << " order " << order << " regions " << regions << ": pops "
-                      << q.sys->diagnostics().pops << " (GS " << gs.sys->diagnostics().pops
-                      << "), max |dP| / max |P| " << dmax / pmax);
-        CHECK(dmax <= 1e-6 * pmax);
-        CHECK(dv <= 1e-6 * vmax);
-        if (!regions) CHECK(q.sys->diagnostics().pops < gs.sys->diagnostics().pops);
-      }
 }
