@@ -273,28 +273,4 @@ template <bool Rolling>
   dpt2 = (pt1 - pt).squaredNorm();
 }
 
-/// solve_contact_exceeds on packed bodies.
-template <bool Rolling>
-[[gnu::always_inline]] inline bool solve_contact_exceeds(ContactRow& c, BodyState* bs,
-                                                         double du_tol2, double relax) {
-  double dpn, dpt2;
-  solve_contact_packed<Rolling>(c, bs, dpn, dpt2, relax);
-  return dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
-         dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt);
-}
-
-/// The same local solve for the queue's inner loop: true when the velocity change it caused
-/// exceeds du_tol (max(|dU_n|, |dU_t|)^2 > du_tol2, evaluated on the impulse change as
-/// dP_n^2 > du_tol2 / W_nn^2, |dP_t|^2 > du_tol2 / W_tt^2, so only the row's first two cache
-/// lines are read).
-template <bool Rolling>
-[[gnu::always_inline]] inline bool solve_contact_exceeds(ContactRow& c, Vec3* v, Vec3* w,
-                                                         const double* im, const double* ii,
-                                                         double du_tol2, double relax = 1.0) {
-  double dpn, dpt2;
-  solve_contact_impl<Rolling>(c, v, w, im, ii, dpn, dpt2, relax);
-  return dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
-         dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt);
-}
-
 }  // namespace sortflow::nscd

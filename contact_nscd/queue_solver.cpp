@@ -101,6 +101,72 @@ inline void prefetch_ahead(const Fifo& f, const ContactRow* rows, const BodyStat
 
 namespace {
 
+/// The drift bookkeeping of the check pass (see drain_queue): per body the summed |dv| of the
+/// pops below the requeue threshold, per row the drift of its bodies when its violation was
+/// last known, and the bodies touched since the last check.
+struct DriftBook {
+  double* drift;
+  double* stamp;
+  char* touched;
+  double relax_residual;  ///< (omega - 1)/omega: a row's violation left by its own pop
+
+  [[gnu::always_inline]] double drift_of(const ContactRow& c) const {
+    return drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0);
+  }
+  /// After row r's pop that exceeded the threshold (its neighbours are all requeued).
+  [[gnu::always_inline]] void exceeded(Index r, const ContactRow& c, double dpn) {
+    stamp[r] = drift_of(c) - relax_residual * std::abs(dpn) / c.inv_w_nn;
+  }
+  /// After row r's pop below the threshold: the other rows of a and b see the velocity
+  /// change |dP|/m. Over-relaxed (omega > 1), r is left with a violation of at most
+  /// (omega - 1)/omega |dU_n| (dU_n = dP_n W_nn; also when P_n was clamped to 0).
+  [[gnu::always_inline]] void below(Index r, const ContactRow& c, const BodyState* bs, double dpn,
+                                    double dpt2, std::vector<Index>& touched_list) {
+    const double dp = std::sqrt(dpn * dpn + dpt2);
+    double ds = (drift[c.a] += bs[c.a].im * dp);
+    if (!touched[c.a]) touched[c.a] = 1, touched_list.push_back(c.a);
+    if (c.b >= 0) {
+      ds += (drift[c.b] += bs[c.b].im * dp);
+      if (!touched[c.b]) touched[c.b] = 1, touched_list.push_back(c.b);
+    }
+    stamp[r] = ds - relax_residual * std::abs(dpn) / c.inv_w_nn;
+  }
+  /// The check pass over the rows of the touched bodies: calls push(s) for every row s not
+  /// queued whose normal violation may exceed (bound) and does exceed du_tol.
+  template <class InQueue, class Push>
+  void check(std::vector<Index>& touched_list, const ContactRow* rows, const BodyState* bs,
+             const Index* off, const Index* adj, double du_tol, InQueue in_q, Push push) {
+    for (Index body : touched_list) {
+      touched[body] = 0;
+      for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
+        const Index s = adj[k];
+        if (in_q(s)) continue;
+        const ContactRow& cs = rows[s];
+        const double ds = drift_of(cs);
+        if (ds - stamp[s] <= du_tol) continue;  // cannot violate by more than du_tol
+        const double viol = normal_violation(cs, bs);
+        if (viol > du_tol)
+          push(s);
+        else
+          stamp[s] = ds - viol;
+      }
+    }
+    touched_list.clear();
+  }
+};
+
+/// solve_contact_packed, and whether the velocity change it caused exceeds the requeue
+/// threshold (max(|dU_n|, |dU_t|)^2 > du_tol2, evaluated on the impulse change as
+/// dP_n^2 > du_tol2 / W_nn^2, |dP_t|^2 > du_tol2 / W_tt^2, so only the row's first two cache
+/// lines are read).
+template <bool Rolling>
+[[gnu::always_inline]] inline bool solve_exceeds(ContactRow& c, BodyState* bs, double du_tol2,
+                                                 double relax, double& dpn, double& dpt2) {
+  solve_contact_packed<Rolling>(c, bs, dpn, dpt2, relax);
+  return dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
+         dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt);
+}
+
 /// The serial queue (see queue_solver.h); `Rolling` = false when no row has rolling resistance.
 ///
 /// The check pass is incremental: a row is exact right after its local solve, and its normal
@@ -134,18 +200,16 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   work.touched_list.clear();
   work.drift.assign(n_bodies, 0.0);
   work.stamp.assign(n, 0.0);
-  double* drift = work.drift.data();
-  double* stamp = work.stamp.data();
   Index* q = work.queue.data();
   char* in_q = work.queued.data();
-  char* touched = work.touched.data();
   std::vector<Index>& touched_list = work.touched_list;
   if (p.order.size() == static_cast<std::size_t>(n))
     std::copy(p.order.begin(), p.order.end(), q);
   else
     for (Index r = 0; r < n; ++r) q[r] = r;
   const double relax = p.relax;
-  const double relax_residual = (relax - 1.0) / relax;
+  DriftBook book{work.drift.data(), work.stamp.data(), work.touched.data(),
+                 (relax - 1.0) / relax};
   std::size_t head = 0, count = n;
   const std::size_t cap = static_cast<std::size_t>(n);
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
@@ -158,33 +222,13 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     q[tail] = s;
     ++count;
   };
-  auto touch = [&](Index body) {
-    if (!touched[body]) {
-      touched[body] = 1;
-      touched_list.push_back(body);
-    }
-  };
   for (;;) {
     if (count == 0) {
       // Empty queue: small changes of several neighbours may add up to an overlap beyond tol;
       // requeue the violators among the rows of the touched bodies.
       ++res.sweeps;
-      for (Index body : touched_list) {
-        touched[body] = 0;
-        for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
-          const Index s = adj[k];
-          if (in_q[s]) continue;
-          const ContactRow& cs = rows[s];
-          const double ds = drift[cs.a] + (cs.b >= 0 ? drift[cs.b] : 0.0);
-          if (ds - stamp[s] <= du_tol) continue;  // cannot violate by more than du_tol
-          const double viol = normal_violation(cs, bs);
-          if (viol > du_tol)
-            push(s);
-          else
-            stamp[s] = ds - viol;
-        }
-      }
-      touched_list.clear();
+      book.check(touched_list, rows, bs, off, adj, du_tol, [&](Index s) { return in_q[s] != 0; },
+                 push);
       if (count == 0) break;
     }
     if (res.pops >= budget) {
@@ -215,28 +259,15 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     ContactRow& c = rows[r];
     // r stays marked while its neighbours are pushed, so it is not pushed again itself
     double dpn, dpt2;
-    solve_contact_packed<Rolling>(c, bs, dpn, dpt2, relax);
-    if (dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
-        dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt)) {
+    if (solve_exceeds<Rolling>(c, bs, du_tol2, relax, dpn, dpt2)) {
       for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k)
         if (!in_q[adj[k]]) push(adj[k]);
       if (c.b >= 0)
         for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k)
           if (!in_q[adj[k]]) push(adj[k]);
-      stamp[r] = drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0) -
-                 relax_residual * std::abs(dpn) / c.inv_w_nn;  // exact now (see below)
+      book.exceeded(r, c, dpn);
     } else {
-      // the other rows of a and b see the velocity change |dP|/m (bound of their drift)
-      const double dp = std::sqrt(dpn * dpn + dpt2);
-      double ds = (drift[c.a] += bs[c.a].im * dp);
-      touch(c.a);
-      if (c.b >= 0) {
-        ds += (drift[c.b] += bs[c.b].im * dp);
-        touch(c.b);
-      }
-      // exact now; over-relaxed (omega > 1), the row is left with the violation
-      // (omega - 1)/omega |dU_n| (dU_n = dP_n W_nn), or none when P_n was clamped to 0
-      stamp[r] = ds - relax_residual * std::abs(dpn) / c.inv_w_nn;
+      book.below(r, c, bs, dpn, dpt2, touched_list);
     }
     in_q[r] = 0;
   }
@@ -271,6 +302,14 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   const double du_tol = p.tol / p.h;
   const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
   const int* reg = region_of_row.data();
+  const Index n_bodies = static_cast<Index>(p.v.size());
+  // the check pass of drain_queue, with a touched list per region (a region's rows only move
+  // its own grains, so the parallel phase writes drift and touched flags without races)
+  work_.touched.assign(n_bodies, 0);
+  work_.drift.assign(n_bodies, 0.0);
+  work_.stamp.assign(n, 0.0);
+  DriftBook book{work_.drift.data(), work_.stamp.data(), work_.touched.data(), 0.0};
+  std::vector<std::vector<Index>> touched_lists(n_regions + 1);
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows
   std::vector<Index> size_of(n_regions + 1, 0);
@@ -326,9 +365,14 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
         work_.queued[r] = 0;
         ++pops[k];
         ContactRow& c = rows[r];
-        if (p.rolling ? solve_contact_exceeds<true>(c, bs, du_tol2, relax)
-                      : solve_contact_exceeds<false>(c, bs, du_tol2, relax))
+        double dpn, dpt2;
+        if (p.rolling ? solve_exceeds<true>(c, bs, du_tol2, relax, dpn, dpt2)
+                      : solve_exceeds<false>(c, bs, du_tol2, relax, dpn, dpt2)) {
           push_neighbours(r, c, f, k, &pending[k]);
+          book.exceeded(r, c, dpn);
+        } else {
+          book.below(r, c, bs, dpn, dpt2, touched_lists[k]);
+        }
       }
     }
     for (int k = 0; k < n_regions; ++k) {
@@ -369,21 +413,27 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
       work_.queued[r] = 0;
       ++pops[src];
       ContactRow& c = rows[r];
-      if (p.rolling ? solve_contact_exceeds<true>(c, bs, du_tol2, relax)
-                    : solve_contact_exceeds<false>(c, bs, du_tol2, relax)) {
+      double dpn, dpt2;
+      if (p.rolling ? solve_exceeds<true>(c, bs, du_tol2, relax, dpn, dpt2)
+                    : solve_exceeds<false>(c, bs, du_tol2, relax, dpn, dpt2)) {
         push_neighbours(r, c, q[n_regions], -1, nullptr);
         work_left = region_work();
+        book.exceeded(r, c, dpn);
+      } else {
+        book.below(r, c, bs, dpn, dpt2, touched_lists[n_regions]);
       }
     }
     bool any = false;
     for (int k = 0; k <= n_regions; ++k) any = any || !q[k].empty();
     if (!any) {
-      for (Index r = 0; r < n; ++r)
-        if (normal_violation(rows[r], bs) > du_tol) {
-          work_.queued[r] = 1;
-          q[reg[r] < 0 ? n_regions : reg[r]].push(r);
-          any = true;
-        }
+      for (auto& tl : touched_lists)
+        book.check(
+            tl, rows, bs, off, adj, du_tol, [&](Index s) { return work_.queued[s] != 0; },
+            [&](Index s) {
+              work_.queued[s] = 1;
+              q[reg[s] < 0 ? n_regions : reg[s]].push(s);
+              any = true;
+            });
       if (!any) break;
     }
   }
