@@ -72,6 +72,10 @@ struct FluidSolver::Geometry {
     std::vector<Facet> facets;  ///< this rank's facets
   };
   std::vector<Group> groups;
+  /// per my cell (slot s): its boundary facets, as (group, facet) indices
+  /// cell_facets[cell_facet_off[s] .. cell_facet_off[s + 1])
+  std::vector<Index> cell_facet_off;
+  std::vector<std::pair<int, Index>> cell_facets;
 };
 
 FluidSolver::FluidSolver(const Mesh& mesh, FluidProblem problem, MPI_Comm comm)
@@ -212,6 +216,17 @@ void FluidSolver::build_geometry() {
     }
     g.groups.push_back(std::move(grp));
   }
+  // the facets of each cell, so that assembly adds them to the cell's element system
+  std::vector<Index> count(g.my_cells.size() + 1, 0);
+  for (const auto& grp : g.groups)
+    for (const auto& f : grp.facets) ++count[g.my_cell_slot[f.cell] + 1];
+  for (std::size_t s = 0; s < g.my_cells.size(); ++s) count[s + 1] += count[s];
+  g.cell_facet_off = count;
+  g.cell_facets.resize(count.back());
+  for (int gi = 0; gi < static_cast<int>(g.groups.size()); ++gi)
+    for (std::size_t fi = 0; fi < g.groups[gi].facets.size(); ++fi)
+      g.cell_facets[count[g.my_cell_slot[g.groups[gi].facets[fi].cell]]++] = {
+          gi, static_cast<Index>(fi)};
 }
 
 // ---------------------------------------------------------------------------------------
@@ -284,7 +299,7 @@ double FluidSolver::assemble(bool jacobian) {
 
 template <int D>
 double FluidSolver::assemble_impl(bool jacobian) {
-  constexpr int NB = D + 1, BS = D + 1, NE = NB * BS;
+  constexpr int NB = D + 1, BS = D + 1;
   const Geometry& g = *geo_;
   const std::vector<CellGeometry<D>>& cgeo = g.cells<D>();
   const auto& props = problem_.properties;
@@ -302,7 +317,11 @@ double FluidSolver::assemble_impl(bool jacobian) {
   // no analytic source; the others the quadrature kernel.
   const bool uniform_allowed = !(kp.momentum_source || kp.mass_source);
 
-  sys_->begin(jacobian);
+  // The value array is zeroed block row by block row, when a cell first adds into it
+  // (instead of one pass over the whole array before: the row is then written while in cache).
+  sys_->begin(jacobian, false);
+  std::vector<char>& row_zeroed = row_zeroed_;
+  if (jacobian) row_zeroed.assign(mesh_.n_nodes(), 0);
   double* vals = sys_->values();
   double* res = sys_->residual();
   CellData<D> cd;
@@ -352,109 +371,144 @@ double FluidSolver::assemble_impl(bool jacobian) {
     }
     return true;
   };
-  // add eb into the residual and (rows `rows` of) the matrix at the precomputed positions
-  auto scatter = [&](const Index* cn, Index slot, const int* rows, int n_rows) {
-    for (int ra = 0; ra < n_rows; ++ra) {
-      const int a = rows[ra];
+  // add eb into the residual and the matrix at the precomputed positions
+  const bool blocked = sys_->blocked();
+  auto scatter = [&](const Index* cn, Index slot) {
+    for (int a = 0; a < NB; ++a) {
       double* r = res + static_cast<std::size_t>(cn[a]) * BS;
       for (int i = 0; i < BS; ++i) r[i] += eb.r[a * BS + i];
     }
     if (!jacobian) return;
+    for (int a = 0; a < NB; ++a)
+      if (!row_zeroed[cn[a]]) {
+        sys_->zero_block_row(cn[a]);
+        row_zeroed[cn[a]] = 1;
+      }
     const std::int32_t* pos = &g.pos[static_cast<std::size_t>(slot) * NB * NB];
-    for (int ra = 0; ra < n_rows; ++ra) {
-      const int a = rows[ra];
-      const long stride = sys_->row_stride(cn[a]);
-      for (int i = 0; i < BS; ++i) {
-        const double* src = &eb.K[(a * BS + i) * NE];
+    if (blocked) {  // BAIJ: the value array's blocks have eb's layout (column-major)
+      for (int a = 0; a < NB; ++a) {
         for (int b = 0; b < NB; ++b) {
+          double* __restrict d = vals + pos[a * NB + b];
+          const double* __restrict src = eb.block(a, b);
+          for (int l = 0; l < BS * BS; ++l) d[l] += src[l];
+        }
+      }
+      return;
+    }
+    for (int a = 0; a < NB; ++a) {  // AIJ: BS row segments per block
+      const long stride = sys_->row_step(cn[a]);
+      for (int b = 0; b < NB; ++b) {
+        const double* src = eb.block(a, b);
+        for (int i = 0; i < BS; ++i) {
           double* d = vals + pos[a * NB + b] + i * stride;
-          for (int k = 0; k < BS; ++k) d[k] += src[b * BS + k];
+          for (int k = 0; k < BS; ++k) d[k] += src[k * BS + i];
         }
       }
     }
   };
-  static constexpr int all_rows[4] = {0, 1, 2, 3};
 
   // The matrix rows a cell adds into are mostly not in cache (the value array is far larger
   // than the cache, and a cell's nodes lie hundreds of rows apart): prefetch the next
-  // cell's row segments while this cell's kernel runs.
+  // cell's blocks (BAIJ: BS² contiguous doubles; AIJ: BS row segments) while this cell's
+  // kernel runs.
   auto prefetch_rows = [&](std::size_t slot) {
     if (!jacobian || slot >= g.my_cells.size()) return;
-    const Index* cn = mesh_.cell(g.my_cells[slot]);
     const std::int32_t* pos = &g.pos[slot * NB * NB];
+    if (blocked) {  // a block spans 2-3 cache lines (PETSc aligns its array to 16 B only)
+      for (int ab = 0; ab < NB * NB; ++ab) {
+        const double* blk = vals + pos[ab];
+        for (int l = 0; l < BS * BS; l += 8) __builtin_prefetch(blk + l, 1, 3);
+        __builtin_prefetch(blk + BS * BS - 1, 1, 3);
+      }
+      return;
+    }
+    const Index* cn = mesh_.cell(g.my_cells[slot]);
     for (int a = 0; a < NB; ++a) {
-      const long stride = sys_->row_stride(cn[a]);
+      const long stride = sys_->row_step(cn[a]);
       for (int b = 0; b < NB; ++b)
         for (int i = 0; i < BS; ++i) __builtin_prefetch(vals + pos[a * NB + b] + i * stride, 1, 3);
     }
+  };
+
+  // The boundary facets of a cell are added to its element system before the scatter (the
+  // matrix blocks are then written once, while in cache). facet_condition: what facet f of
+  // group grp imposes at the current time.
+  const auto& qpts = facet_points(D);
+  auto facet_condition = [&](const Geometry::Group& grp, const Geometry::Facet& f,
+                             FacetCondition& fc) {
+    const BoundaryCondition& bc = *grp.bc;
+    fc.kind = bc.kind;
+    fc.c_t = bc.penalty;
+    fc.c_n = bc.normal_penalty < 0 ? bc.penalty : bc.normal_penalty;
+    fc.symmetric = bc.symmetric;
+    fc.normal = f.normal;
+    fc.h_n = f.h_n;
+    for (std::size_t q = 0; q < qpts.size(); ++q) {
+      const Vec3& x = f.qp[q];
+      switch (bc.kind) {
+        case BoundaryKind::wall:
+          fc.value[q] = eval3(bc.wall_velocity, x, time_);
+          break;
+        case BoundaryKind::inflow:
+          if (bc.velocity_function) {
+            fc.value[q] = bc.velocity_function(x, time_);
+          } else {
+            const Vec3 vt = eval3(bc.tangential_velocity, x, time_);
+            const Vec3& n = f.normal;
+            const double un = bc.normal_velocity_table.empty()
+                                  ? bc.normal_velocity(x[0], x[1], x[2], time_)
+                                  : bc.normal_velocity_table(time_);
+            fc.value[q] = -un * n + (vt - vt.dot(n) * n);
+          }
+          break;
+        case BoundaryKind::pressure:
+          fc.p_ref[q] = bc.pressure(x[0], x[1], x[2], time_);
+          break;
+        case BoundaryKind::slip:
+          break;
+      }
+    }
+  };
+  ElemBlock<D> ef;
+  FacetCondition fc;
+  // add the terms of the facets of cell c (slot s) to eb; `gathered`: cd holds cell c
+  auto add_facets = [&](Index c, std::size_t s, bool gathered) {
+    if (!gathered) gather(c);
+    E.zero(jacobian);
+    for (Index k = g.cell_facet_off[s]; k < g.cell_facet_off[s + 1]; ++k) {
+      const auto& grp = g.groups[g.cell_facets[k].first];
+      const auto& f = grp.facets[g.cell_facets[k].second];
+      facet_condition(grp, f, fc);
+      FacetData<D> fd;
+      for (int j = 0; j < D; ++j) fd.local[j] = f.local[j];
+      fd.measure = f.measure;
+      facet_kernel<D>(cd, fd, fc, kp, E, jacobian);
+    }
+    interlace<D>(E, ef, jacobian);
+    for (int l = 0; l < NB * BS; ++l) eb.r[l] += ef.r[l];
+    if (jacobian)
+      for (int l = 0; l < NB * BS * NB * BS; ++l) eb.K[l] += ef.K[l];
   };
 
   for (std::size_t s = 0; s < g.my_cells.size(); ++s) {
     const Index c = g.my_cells[s];
     const Index* cn = mesh_.cell(c);
     prefetch_rows(s + 1);
+    bool gathered = false;
     if (uniform_allowed && gather_uniform(cn)) {
       cell_kernel_uniform<D>(cgeo[c], us, kp, eb, jacobian);
     } else {
       gather(c);
+      gathered = true;
       cell_kernel<D>(cd, kp, E, jacobian);
       interlace<D>(E, eb, jacobian);
     }
-    scatter(cn, static_cast<Index>(s), all_rows, NB);
+    if (g.cell_facet_off[s + 1] > g.cell_facet_off[s]) add_facets(c, s, gathered);
+    scatter(cn, static_cast<Index>(s));
   }
-
-  const auto& qpts = facet_points(D);
-  for (const auto& grp : g.groups) {
-    const BoundaryCondition& bc = *grp.bc;
-    FacetCondition fc;
-    fc.kind = bc.kind;
-    fc.c_t = bc.penalty;
-    fc.c_n = bc.normal_penalty < 0 ? bc.penalty : bc.normal_penalty;
-    fc.symmetric = bc.symmetric;
-    const bool rows_facet_only = !(bc.symmetric && bc.kind != BoundaryKind::slip);
-    for (const auto& f : grp.facets) {
-      fc.normal = f.normal;
-      fc.h_n = f.h_n;
-      for (std::size_t q = 0; q < qpts.size(); ++q) {
-        const Vec3& x = f.qp[q];
-        switch (bc.kind) {
-          case BoundaryKind::wall:
-            fc.value[q] = eval3(bc.wall_velocity, x, time_);
-            break;
-          case BoundaryKind::inflow:
-            if (bc.velocity_function) {
-              fc.value[q] = bc.velocity_function(x, time_);
-            } else {
-              const Vec3 vt = eval3(bc.tangential_velocity, x, time_);
-              const Vec3& n = f.normal;
-              const double un = bc.normal_velocity_table.empty()
-                                    ? bc.normal_velocity(x[0], x[1], x[2], time_)
-                                    : bc.normal_velocity_table(time_);
-              fc.value[q] = -un * n + (vt - vt.dot(n) * n);
-            }
-            break;
-          case BoundaryKind::pressure:
-            fc.p_ref[q] = bc.pressure(x[0], x[1], x[2], time_);
-            break;
-          case BoundaryKind::slip:
-            break;
-        }
-      }
-      FacetData<D> fd;
-      for (int j = 0; j < D; ++j) fd.local[j] = f.local[j];
-      fd.measure = f.measure;
-      gather(f.cell);
-      E.zero(jacobian);
-      facet_kernel<D>(cd, fd, fc, kp, E, jacobian);
-      interlace<D>(E, eb, jacobian);
-      // only the facet's nodes carry facet terms, except with the symmetric Nitsche term
-      // (−∫(u − u_Γ)·2μD(w)n tests with ∇w of every node of the cell)
-      if (rows_facet_only)
-        scatter(mesh_.cell(f.cell), g.my_cell_slot[f.cell], fd.local.data(), D);
-      else
-        scatter(mesh_.cell(f.cell), g.my_cell_slot[f.cell], all_rows, NB);
-    }
-  }
+  if (jacobian)  // rows no cell of this rank adds into (other ranks' rows, lone nodes)
+    for (Index i = 0; i < static_cast<Index>(row_zeroed.size()); ++i)
+      if (!row_zeroed[i]) sys_->zero_block_row(i);
   return sys_->end(jacobian, pinned_);
 }
 

@@ -131,6 +131,7 @@ class FluidSolver {
   int dim_, bs_;
   std::unique_ptr<Geometry> geo_;
   std::unique_ptr<PetscSystem> sys_;
+  std::vector<char> row_zeroed_;              ///< assembly scratch: matrix block rows zeroed yet
   std::vector<double> x_, x_n_, x_nm1_;       ///< state, previous, the one before
   std::vector<double> phi_, phi_n_, phidot_;  ///< φⁿ⁺¹, φⁿ, ∂φ/∂t of the current step
   std::vector<double> hist_;                  ///< BDF history b (n_nodes·d)

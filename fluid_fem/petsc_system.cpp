@@ -18,6 +18,31 @@ void check(PetscErrorCode ierr, const char* what) {
   if (ierr) throw std::runtime_error(std::string("PETSc error in ") + what);
 }
 
+/// The string value of option -fluid_<name>, or "" if not set.
+std::string fluid_option(const char* name) {
+  char buf[256] = {};
+  PetscBool set = PETSC_FALSE;
+  check(PetscOptionsGetString(nullptr, "fluid_", name, buf, sizeof buf, &set),
+        "PetscOptionsGetString");
+  return set ? std::string(buf) : std::string();
+}
+
+/// See MatrixFormat: the explicit request, else -fluid_mat_type, else by preconditioner.
+MatrixFormat resolve_format(MatrixFormat requested, bool direct_default) {
+  if (requested != MatrixFormat::automatic) return requested;
+  const std::string mt = fluid_option("-mat_type");
+  if (mt == "aij") return MatrixFormat::aij;
+  if (mt == "baij") return MatrixFormat::baij;
+  if (!mt.empty())
+    throw std::invalid_argument("PETSc option -fluid_mat_type must be aij or baij, got '" + mt +
+                                "'");
+  std::string pc = fluid_option("-pc_type");
+  if (pc.empty()) pc = direct_default ? PCLU : PCILU;
+  for (const char* blockwise : {PCILU, PCASM, PCBJACOBI, PCJACOBI, PCPBJACOBI, PCSOR, PCNONE})
+    if (pc == blockwise) return MatrixFormat::baij;
+  return MatrixFormat::aij;
+}
+
 }  // namespace
 
 void ensure_petsc_initialized(int* argc, char*** argv) {
@@ -70,7 +95,7 @@ void PetscSystem::insert_options(const std::string& text) {
 
 PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
                          const std::vector<Index>& adj_offsets, const std::vector<Index>& adj,
-                         long direct_limit)
+                         long direct_limit, MatrixFormat format)
     : h_(std::make_unique<Handles>()),
       bs_(block_size),
       n_nodes_(n_nodes),
@@ -88,6 +113,8 @@ PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
 
   const PetscInt n_local = static_cast<PetscInt>(own_end_ - own_begin_) * bs_;
   const PetscInt n_global = static_cast<PetscInt>(n_nodes_) * bs_;
+  const bool direct_default = n_global <= direct_limit;
+  format_ = resolve_format(format, direct_default);
   std::vector<PetscInt> dnnz(own_end_ - own_begin_), onnz(own_end_ - own_begin_);
   for (Index i = own_begin_; i < own_end_; ++i) {
     PetscInt d = 0, o = 0;
@@ -99,7 +126,7 @@ PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
   Mat& A = h_->A;
   check(MatCreate(comm, &A), "MatCreate");
   check(MatSetSizes(A, n_local, n_local, n_global, n_global), "MatSetSizes");
-  check(MatSetType(A, MATAIJ), "MatSetType");
+  check(MatSetType(A, blocked() ? MATBAIJ : MATAIJ), "MatSetType");
   check(MatSetBlockSize(A, bs_), "MatSetBlockSize");
   check(MatXAIJSetPreallocation(A, bs_, dnnz.data(), onnz.data(), nullptr, nullptr),
         "MatXAIJSetPreallocation");
@@ -119,8 +146,20 @@ PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
   check(MatSetOption(A, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
   check(MatSetOption(A, MAT_KEEP_NONZERO_PATTERN, PETSC_TRUE), "MatSetOption");
 
-  // Sequential: verify that PETSc's CSR equals ours, then write into its array directly.
-  if (size_ == 1) {
+  // Sequential: verify that PETSc's (block) CSR equals ours, then write into its array
+  // directly.
+  if (size_ == 1 && blocked()) {
+    PetscInt nrows = 0;
+    const PetscInt *ia = nullptr, *ja = nullptr;
+    PetscBool done = PETSC_FALSE;
+    check(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &nrows, &ia, &ja, &done), "MatGetRowIJ");
+    bool same = done && nrows == n_nodes_ && ia[nrows] == static_cast<PetscInt>(adj_.size());
+    for (Index i = 0; same && i <= n_nodes_; ++i) same = ia[i] == adj_off_[i];
+    for (std::size_t k = 0; same && k < adj_.size(); ++k) same = ja[k] == adj_[k];
+    check(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &nrows, &ia, &ja, &done),
+          "MatRestoreRowIJ");
+    direct_write_ = same;
+  } else if (size_ == 1) {
     PetscInt nrows = 0;
     const PetscInt *ia = nullptr, *ja = nullptr;
     PetscBool done = PETSC_FALSE;
@@ -130,7 +169,7 @@ PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
       for (int a = 0; same && a < bs_; ++a) {
         const PetscInt row = i * bs_ + a;
         PetscInt pos = ia[row];
-        if (pos != block_offset(i, adj_[adj_off_[i]]) + a * row_stride(i)) same = false;
+        if (pos != block_offset(i, adj_[adj_off_[i]]) + a * row_step(i)) same = false;
         for (Index k = adj_off_[i]; same && k < adj_off_[i + 1]; ++k)
           for (int c = 0; c < bs_; ++c, ++pos)
             if (ja[pos] != adj_[k] * bs_ + c) same = false;
@@ -153,7 +192,7 @@ PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
   check(KSPSetOptionsPrefix(ksp, "fluid_"), "KSPSetOptionsPrefix");
   PC pc;
   check(KSPGetPC(ksp, &pc), "KSPGetPC");
-  if (n_global <= direct_limit) {
+  if (direct_default) {
     check(KSPSetType(ksp, KSPPREONLY), "KSPSetType");
     check(PCSetType(pc, PCLU), "PCSetType");
     check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
@@ -191,22 +230,27 @@ long PetscSystem::block_offset(Index row_node, Index col_node) const {
   const Index* e = adj_.data() + adj_off_[row_node + 1];
   const Index* it = std::lower_bound(b, e, col_node);
   if (it == e || *it != col_node) return -1;
-  return static_cast<long>(adj_off_[row_node]) * bs_ * bs_ + (it - b) * bs_;
+  const long k = it - b;  // position in the block row
+  if (blocked()) return (static_cast<long>(adj_off_[row_node]) + k) * bs_ * bs_;
+  return static_cast<long>(adj_off_[row_node]) * bs_ * bs_ + k * bs_;
 }
 
 void PetscSystem::set_touched_rows(const std::vector<char>& touched) {
   touched_ = touched;
 }
 
-void PetscSystem::begin(bool matrix) {
+void PetscSystem::begin(bool matrix, bool zero_values) {
   std::fill(res_.begin(), res_.end(), 0.0);
   if (!matrix) return;
   if (direct_write_) {
     PetscScalar* a = nullptr;
-    check(MatSeqAIJGetArray(h_->A, &a), "MatSeqAIJGetArray");
+    if (blocked())
+      check(MatSeqBAIJGetArray(h_->A, &a), "MatSeqBAIJGetArray");
+    else
+      check(MatSeqAIJGetArray(h_->A, &a), "MatSeqAIJGetArray");
     vals_ = a;
   }
-  std::memset(vals_, 0, sizeof(double) * static_cast<std::size_t>(nnz_));
+  if (zero_values) std::memset(vals_, 0, sizeof(double) * static_cast<std::size_t>(nnz_));
 }
 
 double PetscSystem::end(bool matrix, const std::vector<long>& pinned) {
@@ -214,15 +258,31 @@ double PetscSystem::end(bool matrix, const std::vector<long>& pinned) {
   Vec r = h_->r;
   if (matrix) {
     if (direct_write_) {
-      check(MatSeqAIJRestoreArray(A, &vals_), "MatSeqAIJRestoreArray");
+      if (blocked()) {
+        // (unlike the AIJ one, the BAIJ restore leaves the object state as it is; the
+        // MatAssemblyEnd below advances it, so the KSP sees a new matrix)
+        check(MatSeqBAIJRestoreArray(A, &vals_), "MatSeqBAIJRestoreArray");
+      } else {
+        check(MatSeqAIJRestoreArray(A, &vals_), "MatSeqAIJRestoreArray");
+      }
       vals_ = nullptr;
     } else {
       check(MatZeroEntries(A), "MatZeroEntries");
+      std::vector<double> row_major;  // BAIJ: a block row of column-major blocks, as bs rows
       for (Index i = 0; i < n_nodes_; ++i) {
         if (!touched_[i]) continue;
         const PetscInt row = i, nc = adj_off_[i + 1] - adj_off_[i];
-        check(MatSetValuesBlocked(A, 1, &row, nc, h_->cols.data() + adj_off_[i],
-                                  vals_ + static_cast<long>(adj_off_[i]) * bs_ * bs_, ADD_VALUES),
+        const double* v = vals_ + static_cast<long>(adj_off_[i]) * bs_ * bs_;
+        if (blocked()) {
+          row_major.resize(static_cast<std::size_t>(nc) * bs_ * bs_);
+          for (PetscInt k = 0; k < nc; ++k)
+            for (int a = 0; a < bs_; ++a)
+              for (int c = 0; c < bs_; ++c)
+                row_major[(static_cast<std::size_t>(a) * nc + k) * bs_ + c] =
+                    v[(k * bs_ + c) * bs_ + a];
+          v = row_major.data();
+        }
+        check(MatSetValuesBlocked(A, 1, &row, nc, h_->cols.data() + adj_off_[i], v, ADD_VALUES),
               "MatSetValuesBlocked");
       }
     }
@@ -358,7 +418,7 @@ std::string PetscSystem::solver_description() const {
       s += ')';
     }
   }
-  return s;
+  return s + (blocked() ? ", baij" : ", aij");
 }
 
 }  // namespace sortflow::fluid

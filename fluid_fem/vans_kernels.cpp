@@ -224,7 +224,7 @@ void cell_kernel(const CellData<D>& c, const KernelParams& k, ElemSystem<D>& out
 template <int D>
 void cell_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>& c,
                          const KernelParams& k, ElemBlock<D>& out, bool jacobian) {
-  constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
+  constexpr int NB = D + 1, BS = D + 1;
   const double rho = k.rho, mu = k.mu, V = geo.volume, hh = geo.h, nu = mu / rho;
   const double phi = c.phi, iphi = 1.0 / phi, cb = 1.0 / NB;
   const double c0 = V / ((D + 1) * (D + 2));  // ∫N_aN_b = c0 (1 + δ_ab)
@@ -367,23 +367,24 @@ void cell_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>& 
         gg += grad(j, a) * grad(j, b);
       }
       const double diag = hg + s3 * dgb[b];
-      for (int i = 0; i < D; ++i) {
-        double* row = &out.K[(a * BS + i) * N + b * BS];
-        for (int kk = 0; kk < D; ++kk)
-          row[kk] = T[i][kk] + C[i] * grad(kk, b) + hs[b][i] * grad(kk, a) + (i == kk ? diag : 0.0);
-        row[D] = mp * grad(i, b);
+      double* blk = out.block(a, b);  // column-major: entry (i, kk) at kk·BS + i
+      for (int kk = 0; kk < D; ++kk) {
+        double* col = blk + kk * BS;
+        for (int i = 0; i < D; ++i)
+          col[i] = T[i][kk] + C[i] * grad(kk, b) + hs[b][i] * grad(kk, a) + (i == kk ? diag : 0.0);
       }
-      double* row = &out.K[(a * BS + D) * N + b * BS];
+      double* pcol = blk + D * BS;  // pressure column
+      for (int i = 0; i < D; ++i) pcol[i] = mp * grad(i, b);
       const double eb = c2 * rho * ufg[b];
-      for (int kk = 0; kk < D; ++kk) row[kk] = P[kk] + q * grad(kk, b) + eb * grad(kk, a);
-      row[D] = c2 * phi * gg;
+      for (int kk = 0; kk < D; ++kk) blk[kk * BS + D] = P[kk] + q * grad(kk, b) + eb * grad(kk, a);
+      pcol[D] = c2 * phi * gg;
     }
   }
 }
 
 template <int D>
 void interlace(const ElemSystem<D>& in, ElemBlock<D>& out, bool jacobian) {
-  constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
+  constexpr int NB = D + 1, BS = D + 1;
   for (int a = 0; a < NB; ++a) {
     for (int i = 0; i < D; ++i) out.r[a * BS + i] = in.ru[a * D + i];
     out.r[a * BS + D] = in.rp[a];
@@ -391,14 +392,13 @@ void interlace(const ElemSystem<D>& in, ElemBlock<D>& out, bool jacobian) {
   if (!jacobian) return;
   for (int a = 0; a < NB; ++a)
     for (int b = 0; b < NB; ++b) {
-      for (int i = 0; i < D; ++i) {
-        double* row = &out.K[(a * BS + i) * N + b * BS];
-        for (int kk = 0; kk < D; ++kk) row[kk] = in.uu(a * D + i, b * D + kk);
-        row[D] = in.up(a * D + i, b);
+      double* blk = out.block(a, b);  // column-major
+      for (int kk = 0; kk < D; ++kk) {
+        for (int i = 0; i < D; ++i) blk[kk * BS + i] = in.uu(a * D + i, b * D + kk);
+        blk[kk * BS + D] = in.pu(a, b * D + kk);
       }
-      double* row = &out.K[(a * BS + D) * N + b * BS];
-      for (int kk = 0; kk < D; ++kk) row[kk] = in.pu(a, b * D + kk);
-      row[D] = in.pp(a, b);
+      for (int i = 0; i < D; ++i) blk[D * BS + i] = in.up(a * D + i, b);
+      blk[D * BS + D] = in.pp(a, b);
     }
 }
 

@@ -119,12 +119,18 @@ struct UniformCellState {
 };
 
 /// An element residual and Jacobian in the interlaced (block) order of the global system:
-/// local dof a·(D+1) + c, c = D the pressure; K row-major.
+/// local dof a·(D+1) + c, c = D the pressure. K is stored block by block, node block (a, b)
+/// at block(a, b) = K + (a·(D+1) + b)·BS², each BS×BS block column-major (entry (c, k) at
+/// k·BS + c), the layout of a PETSc BAIJ block, so that the scatter adds it contiguously.
 template <int D>
 struct ElemBlock {
-  static constexpr int BS = D + 1, N = (D + 1) * (D + 1);
+  static constexpr int NB = D + 1, BS = D + 1, N = (D + 1) * (D + 1);
   double r[N];
   double K[N * N];
+  double* block(int a, int b) { return K + (a * NB + b) * BS * BS; }
+  const double* block(int a, int b) const { return K + (a * NB + b) * BS * BS; }
+  /// ∂r(a, c)/∂x(b, k)
+  double& at(int a, int c, int b, int k) { return block(a, b)[k * BS + c]; }
 };
 
 /// Cell terms for a cell with uniform φ, no γ and no analytic sources: the same residual and

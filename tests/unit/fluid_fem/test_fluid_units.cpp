@@ -40,35 +40,53 @@ TEST_CASE("PETSc options get the fluid_ prefix; the command line wins", "[unit][
 
 TEST_CASE("block-CSR layout equals PETSc's and the KSP takes the options", "[unit][petsc]") {
   const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {3, 2, 1}, Vec3(1, 1, 0));
-  PetscSystem sys(MPI_COMM_SELF, static_cast<Index>(mesh.n_nodes()), 3, mesh.adjacency_offsets(),
-                  mesh.adjacency());
-  CHECK(sys.n_dofs() == 3 * static_cast<long>(mesh.n_nodes()));
-  // An identity plus a coupling between nodes 0 and 1, written through block offsets.
-  sys.begin(true);
-  for (Index i = 0; i < static_cast<Index>(mesh.n_nodes()); ++i) {
-    const long off = sys.block_offset(i, i);
-    REQUIRE(off >= 0);
-    for (int a = 0; a < 3; ++a) sys.values()[off + a * sys.row_stride(i) + a] = 2.0;
-    for (int a = 0; a < 3; ++a) sys.residual()[i * 3 + a] = 2.0 * (i + 1);
+  // AIJ with the default direct solver (MUMPS below direct_limit), BAIJ with GMRES + ILU
+  struct Variant {
+    MatrixFormat format;
+    long direct_limit;
+    const char* description;
+  };
+  for (const Variant& var : {Variant{MatrixFormat::aij, 150000, "preonly/lu(mumps), aij"},
+                             Variant{MatrixFormat::baij, 0, "gmres/ilu, baij"},
+                             Variant{MatrixFormat::automatic, 0, "gmres/ilu, baij"},
+                             Variant{MatrixFormat::automatic, 150000, "preonly/lu(mumps), aij"}}) {
+    INFO(var.description);
+    PetscSystem sys(MPI_COMM_SELF, static_cast<Index>(mesh.n_nodes()), 3, mesh.adjacency_offsets(),
+                    mesh.adjacency(), var.direct_limit, var.format);
+    CHECK(sys.n_dofs() == 3 * static_cast<long>(mesh.n_nodes()));
+    CHECK(sys.blocked() == (std::string(var.description).find("baij") != std::string::npos));
+    // An identity plus two couplings between nodes 0 and 1, written through block offsets.
+    sys.begin(true);
+    auto entry = [&](Index i, Index j, int a, int c) -> double& {
+      const long off = sys.block_offset(i, j);
+      REQUIRE(off >= 0);
+      return sys.values()[off + a * sys.row_step(i) + c * sys.col_step()];
+    };
+    for (Index i = 0; i < static_cast<Index>(mesh.n_nodes()); ++i) {
+      for (int a = 0; a < 3; ++a) entry(i, i, a, a) = 2.0;
+      for (int a = 0; a < 3; ++a) sys.residual()[i * 3 + a] = 2.0 * (i + 1);
+    }
+    entry(0, 1, 0, 0) = 1.0;                                                   // J(0, 3) = 1
+    entry(0, 1, 1, 2) = 3.0;                                                   // J(1, 5) = 3
+    CHECK(sys.block_offset(0, static_cast<Index>(mesh.n_nodes()) - 1) == -1);  // not neighbours
+    const double norm = sys.end(true, {});
+    CHECK(norm == Approx(2.0 * std::sqrt(3.0 * mesh.n_nodes() * (mesh.n_nodes() + 1) *
+                                         (2.0 * mesh.n_nodes() + 1) / 6.0)));
+    std::vector<double> dx;
+    const LinearSolveResult r = sys.solve(dx);
+    CHECK(r.converged);
+    // 2 dx_i = 2 (i+1) except rows 0, 1: 2 dx_0 + dx_3 = 2, 2 dx_1 + 3 dx_5 = 2, dx_3 = dx_5 = 2
+    CHECK(dx[0] == Approx(0.0).margin(1e-12));
+    CHECK(dx[1] == Approx(-2.0));
+    CHECK(dx[3] == Approx(2.0));
+    CHECK(dx[5] == Approx(2.0));
+    CHECK(sys.solver_description() == var.description);
+    // J v
+    std::vector<double> v(dx.size(), 1.0), Jv = sys.multiply(v);
+    CHECK(Jv[0] == Approx(3.0));
+    CHECK(Jv[1] == Approx(5.0));
+    CHECK(Jv[2] == Approx(2.0));
   }
-  const long off01 = sys.block_offset(0, 1);
-  REQUIRE(off01 >= 0);
-  sys.values()[off01 + 0 * sys.row_stride(0) + 0] = 1.0;                     // J(0, 3) = 1
-  CHECK(sys.block_offset(0, static_cast<Index>(mesh.n_nodes()) - 1) == -1);  // not neighbours
-  const double norm = sys.end(true, {});
-  CHECK(norm > 0);
-  std::vector<double> dx;
-  const LinearSolveResult r = sys.solve(dx);
-  CHECK(r.converged);
-  // 2 dx_i = 2 (i+1) except row 0: 2 dx_0 + dx_3 = 2 with dx_3 = 2
-  CHECK(dx[0] == Approx(0.0).margin(1e-14));
-  CHECK(dx[3] == Approx(2.0));
-  CHECK(dx[5] == Approx(2.0));
-  CHECK(sys.solver_description() == "preonly/lu(mumps)");
-  // J v
-  std::vector<double> v(dx.size(), 1.0), Jv = sys.multiply(v);
-  CHECK(Jv[0] == Approx(3.0));
-  CHECK(Jv[1] == Approx(2.0));
 }
 
 TEST_CASE("FluidSolver checks the boundary groups against the mesh", "[unit][input]") {

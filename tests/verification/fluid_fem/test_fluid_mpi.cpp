@@ -31,6 +31,8 @@ std::vector<double> run(const sortflow::Mesh& mesh, MPI_Comm comm, const std::st
     pb.boundaries.push_back(wall("back", 100.0));
   }
   FluidSolver s(mesh, pb, comm);
+  if (rank() == 0 && comm == MPI_COMM_WORLD)
+    std::printf("  solver %s\n", s.solver_description().c_str());
   const std::size_t n = mesh.n_nodes();
   std::vector<double> phi(n), phi_old(n), gamma(n);
   auto phi_at = [](const Vec3& x, double t) {
@@ -85,5 +87,7 @@ TEST_CASE("2 ranks = 1 rank, 2D", "[verification][mpi]") {
 TEST_CASE("2 ranks = 1 rank, 3D", "[verification][mpi]") {
   const auto mesh = sortflow::make_box_mesh(3, {8, 5, 5}, Vec3(2.0, 1.0, 1.0));
   compare(mesh, "", "3D box, default solver");
-  compare(mesh, "-ksp_type gmres -pc_type asm -ksp_rtol 1e-12", "3D box, GMRES + ASM/ILU");
+  compare(mesh, "-ksp_type gmres -pc_type asm -ksp_rtol 1e-12", "3D box, GMRES + ASM/ILU (BAIJ)");
+  compare(mesh, "-ksp_type gmres -pc_type asm -ksp_rtol 1e-12 -mat_type aij",
+          "3D box, GMRES + ASM/ILU, AIJ");
 }
