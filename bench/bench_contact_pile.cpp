@@ -8,8 +8,8 @@
 // (the figures of the timed, settled phase; ns_per_contact_update = solver wall time per local
 // solve, the pops; ns/pop_all in the table = all the step's work per pop). Options: --grains N
 // --settle T --time T --base L (box side, m, 0.33; a narrower box gives a deep pile of fewer
-// grains) --slop s --requeue r (NscdSettings)
-// --tol m --threads n --solver queue|gauss_seidel --relax omega (1) --order rows|bottom_up|top_down
+// grains) --slop s (0.5) --requeue r (0.2) (NscdSettings; 0 and 1 give the solver before
+// 2026-12-16) --tol m (1e-5) --threads n --solver queue|gauss_seidel --relax omega (1) --order rows|bottom_up|top_down
 // (rows) --no-regions (serial queue solve with n threads: only detection, rows, free velocity
 // and integration run in parallel). cpu/sim and cpu_ns/pop: process CPU time per simulated second
 // and the solving thread's CPU time per pop (less sensitive than wall time to other jobs on a
@@ -107,10 +107,11 @@ void print_phases(const char* name, const Phase& p) {
 
 int main(int argc, char** argv) {
   long n_grains = 22000;
-  double settle = 1.0, timed = 0.5, tol = 1e-6;
+  // tol 1e-5 m = 1e-3 d; slop 0.5 and requeue 0.2 bring the pile to rest (docs/PERFORMANCE.md)
+  double settle = 1.0, timed = 0.5, tol = 1e-5;
   int threads = 0;
   std::string solver = "queue", order = "rows";
-  double relax = 1.0, requeue = 1.0, slop = 0.0;
+  double relax = 1.0, requeue = 0.2, slop = 0.5;
   bool verbose = false, no_regions = false;
   double L = 0.33;
   for (int i = 1; i < argc; ++i) {

@@ -48,10 +48,12 @@
 //                       the grains as kinetic energy)
 //   requeue             requeue threshold as a fraction of the solve's tolerance (-, 1,
 //                       [0.05, 1]); the acceptance (check pass) stays at the tolerance. With
-//                       slop 0.5 and requeue 0.6, a 20-layer column of 2,400 grains in an 11 cm
-//                       box comes to rest at tol 1e-5 (KE 1e-3 -> 1e-7 J) and its settled steps
-//                       cost 1.0 pop per row instead of 9.9; a 22,000-grain pile in a 33 cm box
-//                       still jitters (KE / 4, pops x 1.6): docs/PERFORMANCE.md contact_pile
+//                       slop 0.5 and requeue 0.2, the 22,000-grain pile of bench_contact_pile
+//                       (22 layers) comes to rest at tol 1e-5 (KE 1e-2 -> 6e-6 J) and its
+//                       settled steps cost 1.0 pop per row instead of 10.8; a deep pile needs the
+//                       small requeue (0.6 settles a 10 x 10 column but not 19 x 19 or 33 x 33
+//                       grains wide): docs/PERFORMANCE.md contact_pile. The grains runner uses
+//                       0.5 and 0.2 by default; the library, coupled and jig runners 0 and 1
 //   queue_order         initial queue order: "rows" (cell order, default), "bottom_up" (deepest
 //                       rows along the mean external force first), "top_down"; computed at each
 //                       rebuild

@@ -65,8 +65,8 @@ void declare_grains(CaseSchema& s) {
   s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step (grain sub-steps inside)");
   s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
   s.add("nscd.tol").real().positive().def(1e-6).unit("m").doc("interpenetration tolerance");
-  s.add("nscd.slop").real().range(0, 0.9).def(0.0).doc("held overlap, fraction of tol (0: push every overlap out)");
-  s.add("nscd.requeue").real().range(0.05, 1).def(1.0).doc("requeue threshold, fraction of the tolerance");
+  s.add("nscd.slop").real().range(0, 0.9).def(0.5).doc("held overlap, fraction of tol (0: push every overlap out)");
+  s.add("nscd.requeue").real().range(0.05, 1).def(0.2).doc("requeue threshold, fraction of the tolerance");
   s.add("nscd.n_min").integer().min(1).def_int(1).doc("minimum sub-steps per step");
   s.add("nscd.max_pops_per_contact").real().positive().def(400.0).doc("work budget per sub-step");
   s.add("nscd.max_splits").integer().non_negative().def_int(3).doc("step splittings before a warning");
