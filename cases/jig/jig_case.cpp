@@ -56,6 +56,10 @@ void declare_jig(CaseSchema& s) {
   s.add("jig.pile_dir").string().def_str("runs/piles").doc("cache of deposited piles (reused by sweeps)");
   s.add("jig.pile_friction").real().range(0, 2).def(0.5).doc("friction during the dry deposition");
   s.add("jig.pile_tol").real().positive().def(1e-5).unit("m").doc("NSCD tolerance of the deposition");
+  // 0 and 1 by default: with 0.5 and 0.2 the deposit comes to rest but the quarter jig sorted
+  // less in 21 cycles (docs/PERFORMANCE.md contact_pile); to be checked against the study
+  s.add("jig.pile_slop").real().range(0, 0.9).def(0.0).doc("NSCD held overlap of the deposition (fraction of tol)");
+  s.add("jig.pile_requeue").real().range(0.05, 1).def(1.0).doc("NSCD requeue threshold of the deposition");
   s.add("jig.pile_rest_speed").real().positive().def(0.005).unit("m/s").doc(
       "the deposition stops when the RMS grain speed falls below");
   s.add("jig.cycles").real().positive().def(21.0).doc("number of pulsation cycles to simulate");
@@ -127,6 +131,8 @@ PileSpec pile_spec(const Case& c) {
   s.seed = static_cast<std::uint64_t>(c.integer("case.seed"));
   s.friction = c.real("jig.pile_friction");
   s.tol = c.real("jig.pile_tol");
+  s.slop = c.real("jig.pile_slop");
+  s.requeue = c.real("jig.pile_requeue");
   s.rest_speed = c.real("jig.pile_rest_speed");
   return s;
 }

@@ -68,6 +68,8 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
 
   nscd::NscdSettings settings;
   settings.tol = spec.tol;
+  settings.slop = spec.slop;  // 0.5 and 0.2: the pile comes to rest (NscdSettings)
+  settings.requeue = spec.requeue;
   if (n < 4000) settings.n_threads = 1;  // small piles: OpenMP regions cost more than they save
   nscd::GrainSystem sys(3, settings);
   const int m_light = sys.laws().add_material({"light", spec.rho_light});
@@ -119,6 +121,7 @@ std::string pile_key(const PileSpec& s) {
   os << s.width_x << "," << s.width_z << "," << s.d_min << "," << s.d_max << "," << s.rho_light << "," << s.rho_heavy
      << "," << s.mass_light << "," << s.mass_heavy << "," << s.configuration << "," << s.seed << "," << s.friction
      << "," << s.dt << "," << s.max_time << "," << s.rest_speed << ",rms," << s.tol;
+  if (s.slop != 0.0 || s.requeue != 1.0) os << ",slop," << s.slop << "," << s.requeue;
   // FNV-1a of the spec text: a stable short name.
   std::uint64_t h = 1469598103934665603ull;
   for (char c : os.str()) {

@@ -32,6 +32,8 @@ struct PileSpec {
   double max_time = 4.0;         ///< deposition stops at rest or after this time, s
   double rest_speed = 0.005;     ///< at rest when the RMS grain speed is below, m/s
   double tol = 1e-5;             ///< NSCD interpenetration tolerance of the deposition, m
+  double slop = 0.0;             ///< NSCD held overlap (fraction of tol) of the deposition
+  double requeue = 1.0;          ///< NSCD requeue threshold (fraction of the tolerance)
 };
 
 struct Pile {
