@@ -8,6 +8,9 @@
 #include <limits>
 #include <set>
 #include <stdexcept>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/input_error.h"
 #include "fluid_fem/petsc_system.h"
@@ -33,6 +36,19 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+/// d[l] += s[l], l < N: two doubles at a time on x86-64 (SSE2 is part of the base ISA;
+/// GCC -O3 left the plain loop scalar in the scatter)
+template <int N>
+inline void add_block(double* __restrict d, const double* __restrict s) {
+#if defined(__SSE2__)
+  int l = 0;
+  for (; l + 2 <= N; l += 2)
+    _mm_storeu_pd(d + l, _mm_add_pd(_mm_loadu_pd(d + l), _mm_loadu_pd(s + l)));
+  if (l < N) d[l] += s[l];
+#else
+  for (int l = 0; l < N; ++l) d[l] += s[l];
+#endif
 }
 Vec3 eval3(const VectorExpression& e, const Vec3& x, double t) {
   Vec3 v = Vec3::Zero();
@@ -214,6 +230,12 @@ void FluidSolver::build_geometry() {
       }
       grp.facets.push_back(fc);
     }
+    // in the order of their cells, so that the assembly (cell by cell) reads each group's
+    // facets front to back instead of at random (a cache miss per facet otherwise)
+    std::stable_sort(grp.facets.begin(), grp.facets.end(),
+                     [&g](const Geometry::Facet& x, const Geometry::Facet& y) {
+                       return g.my_cell_slot[x.cell] < g.my_cell_slot[y.cell];
+                     });
     g.groups.push_back(std::move(grp));
   }
   // the facets of each cell, so that assembly adds them to the cell's element system
@@ -386,13 +408,8 @@ double FluidSolver::assemble_impl(bool jacobian) {
       }
     const std::int32_t* pos = &g.pos[static_cast<std::size_t>(slot) * NB * NB];
     if (blocked) {  // BAIJ: the value array's blocks have eb's layout (column-major)
-      for (int a = 0; a < NB; ++a) {
-        for (int b = 0; b < NB; ++b) {
-          double* __restrict d = vals + pos[a * NB + b];
-          const double* __restrict src = eb.block(a, b);
-          for (int l = 0; l < BS * BS; ++l) d[l] += src[l];
-        }
-      }
+      for (int a = 0; a < NB; ++a)
+        for (int b = 0; b < NB; ++b) add_block<BS * BS>(vals + pos[a * NB + b], eb.block(a, b));
       return;
     }
     for (int a = 0; a < NB; ++a) {  // AIJ: BS row segments per block
@@ -471,18 +488,31 @@ double FluidSolver::assemble_impl(bool jacobian) {
   };
   ElemBlock<D> ef;
   FacetCondition fc;
-  // add the terms of the facets of cell c (slot s) to eb; `gathered`: cd holds cell c
-  auto add_facets = [&](Index c, std::size_t s, bool gathered) {
-    if (!gathered) gather(c);
+  // add the terms of the facets of cell c (slot s) to eb; `uniform`: the cell took
+  // cell_kernel_uniform (us holds it, φ is uniform on it), so do its facets, straight into
+  // eb; else cd holds cell c
+  auto add_facets = [&](Index c, std::size_t s, bool uniform) {
+    auto facet_data = [&](const Geometry::Facet& f) {
+      FacetData<D> fd;
+      for (int j = 0; j < D; ++j) fd.local[j] = f.local[j];
+      fd.measure = f.measure;
+      return fd;
+    };
+    if (uniform) {
+      for (Index k = g.cell_facet_off[s]; k < g.cell_facet_off[s + 1]; ++k) {
+        const auto& grp = g.groups[g.cell_facets[k].first];
+        const auto& f = grp.facets[g.cell_facets[k].second];
+        facet_condition(grp, f, fc);
+        facet_kernel_uniform<D>(cgeo[c], us, facet_data(f), fc, kp, eb, jacobian);
+      }
+      return;
+    }
     E.zero(jacobian);
     for (Index k = g.cell_facet_off[s]; k < g.cell_facet_off[s + 1]; ++k) {
       const auto& grp = g.groups[g.cell_facets[k].first];
       const auto& f = grp.facets[g.cell_facets[k].second];
       facet_condition(grp, f, fc);
-      FacetData<D> fd;
-      for (int j = 0; j < D; ++j) fd.local[j] = f.local[j];
-      fd.measure = f.measure;
-      facet_kernel<D>(cd, fd, fc, kp, E, jacobian);
+      facet_kernel<D>(cd, facet_data(f), fc, kp, E, jacobian);
     }
     interlace<D>(E, ef, jacobian);
     for (int l = 0; l < NB * BS; ++l) eb.r[l] += ef.r[l];
@@ -494,16 +524,15 @@ double FluidSolver::assemble_impl(bool jacobian) {
     const Index c = g.my_cells[s];
     const Index* cn = mesh_.cell(c);
     prefetch_rows(s + 1);
-    bool gathered = false;
-    if (uniform_allowed && gather_uniform(cn)) {
+    const bool uniform = uniform_allowed && gather_uniform(cn);
+    if (uniform) {
       cell_kernel_uniform<D>(cgeo[c], us, kp, eb, jacobian);
     } else {
       gather(c);
-      gathered = true;
       cell_kernel<D>(cd, kp, E, jacobian);
       interlace<D>(E, eb, jacobian);
     }
-    if (g.cell_facet_off[s + 1] > g.cell_facet_off[s]) add_facets(c, s, gathered);
+    if (g.cell_facet_off[s + 1] > g.cell_facet_off[s]) add_facets(c, s, uniform);
     scatter(cn, static_cast<Index>(s));
   }
   if (jacobian)  // rows no cell of this rank adds into (other ranks' rows, lone nodes)

@@ -343,22 +343,31 @@ void cell_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>& 
     }
   double dgb[NB];  // d0 + ρ ufg_b
   for (int b = 0; b < NB; ++b) dgb[b] = d0 + rho * ufg[b];
+  // Each velocity column kk of block (a, b), pressure row included, is
+  //   col = Ta[kk] + Ca ∂_kN_b + Hb ∂_kN_a  (+ diag at row kk)
+  // with Ta[kk] = (T(a,·,kk), P(a,kk)), Ca = (C(a,·), q_a), Hb = (hs_b, e_b): BS-wide vector
+  // operations (the same sums, in the same order, as entry by entry).
+  alignas(16) double H[NB][BS];
+  for (int b = 0; b < NB; ++b) {
+    for (int i = 0; i < D; ++i) H[b][i] = hs[b][i];
+    H[b][D] = c2 * rho * ufg[b];
+  }
   for (int a = 0; a < NB; ++a) {
     const double s3 = V * t_supg * ufg[a];
-    double T[D][D], C[D];
+    alignas(16) double T[D][BS], C[BS];
     for (int i = 0; i < D; ++i) {
       const double s1 = cl_s * ufg[a] * r[i] + cl_l * grad(i, a);
       C[i] = cd * grad(i, a) + s3 * rho * uf[i];
-      for (int kk = 0; kk < D; ++kk) T[i][kk] = s1 * uf[kk] + s3 * beta * G[i][kk];
+      for (int kk = 0; kk < D; ++kk) T[kk][i] = s1 * uf[kk] + s3 * beta * G[i][kk];
     }
     const double mp = m_a + s3 * phi;  // velocity–pressure coupling
     // pressure rows: PSPG, P(a,k) + q_a ∂_kN_b + e_b ∂_kN_a
-    const double c1 = st.pspg ? V / rho * dtau_coef * gr_r[a] : 0.0, q = c2 * rho * ufg[a];
-    double P[D];
+    const double c1 = st.pspg ? V / rho * dtau_coef * gr_r[a] : 0.0;
+    C[D] = c2 * rho * ufg[a];
     for (int kk = 0; kk < D; ++kk) {
       double gG = 0.0;
       for (int i = 0; i < D; ++i) gG += grad(i, a) * G[i][kk];
-      P[kk] = -V * cb * grad(kk, a) + c1 * uf[kk] + c2 * (beta * gG + d0 * grad(kk, a));
+      T[kk][D] = -V * cb * grad(kk, a) + c1 * uf[kk] + c2 * (beta * gG + d0 * grad(kk, a));
     }
     for (int b = 0; b < NB; ++b) {
       double hg = rho * k.alpha * c0 * (a == b ? 2.0 : 1.0), gg = 0.0;
@@ -370,13 +379,12 @@ void cell_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>& 
       double* blk = out.block(a, b);  // column-major: entry (i, kk) at kk·BS + i
       for (int kk = 0; kk < D; ++kk) {
         double* col = blk + kk * BS;
-        for (int i = 0; i < D; ++i)
-          col[i] = T[i][kk] + C[i] * grad(kk, b) + hs[b][i] * grad(kk, a) + (i == kk ? diag : 0.0);
+        const double gb = grad(kk, b), ga = grad(kk, a);
+        for (int i = 0; i < BS; ++i) col[i] = T[kk][i] + C[i] * gb + H[b][i] * ga;
+        col[kk] += diag;
       }
       double* pcol = blk + D * BS;  // pressure column
       for (int i = 0; i < D; ++i) pcol[i] = mp * grad(i, b);
-      const double eb = c2 * rho * ufg[b];
-      for (int kk = 0; kk < D; ++kk) blk[kk * BS + D] = P[kk] + q * grad(kk, b) + eb * grad(kk, a);
       pcol[D] = c2 * phi * gg;
     }
   }
@@ -497,6 +505,184 @@ void facet_kernel(const CellData<D>& c, const FacetData<D>& f, const FacetCondit
   }
 }
 
+// -------------------------------------------------------------------------------------
+// Facet kernel, uniform φ on the cell (see the header)
+// -------------------------------------------------------------------------------------
+template <int D>
+void facet_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>& c,
+                          const FacetData<D>& f, const FacetCondition& bc, const KernelParams& k,
+                          ElemBlock<D>& out, bool jacobian) {
+  constexpr int NB = D + 1, BS = D + 1, P = D;
+  const double rho = k.rho, mu = k.mu, phi = c.phi, iphi = 1.0 / phi;
+  const double* gr = geo.grad;  // ∇N_a = gr[a·D .. a·D + D)
+  const auto& pts = facet_points(D);
+  const auto& wts = facet_weights(D);
+  const int nq = static_cast<int>(pts.size());
+  const double F = f.measure;
+  const double int_n = F / D;           // ∫_F N_a, a on the facet
+  const double m0 = F / (D * (D + 1));  // ∫_F N_aN_b = m0 (1 + δ_ab), a, b on the facet
+  double n[D];
+  for (int i = 0; i < D; ++i) n[i] = bc.normal[i];
+  // u at the quadrature points
+  double uq[3][D];
+  for (int q = 0; q < nq; ++q)
+    for (int i = 0; i < D; ++i) {
+      uq[q][i] = 0.0;
+      for (int j = 0; j < D; ++j) uq[q][i] += pts[q][j] * c.u[f.local[j]][i];
+    }
+  auto r_add = [&out](int a, int comp) -> double& { return out.r[a * BS + comp]; };
+
+  if (bc.kind == BoundaryKind::pressure) {
+    // ∫ φ (p_ref − p) w·n + ∫ q u·n + ∫ ρ (u·n)⁺ u/φ·w, per quadrature point ((u·n)⁺ is not
+    // polynomial); Jacobian: −φ n_i M_ab (p), n_k M_ab (continuity), ρ/φ (n_k u_i + δ_ik u·n)
+    // on the points with u·n > 0
+    double upos[3];
+    for (int q = 0; q < nq; ++q) {
+      const double w = wts[q] * F;
+      double pq = 0.0, un = 0.0;
+      for (int j = 0; j < D; ++j) pq += pts[q][j] * c.p[f.local[j]];
+      for (int i = 0; i < D; ++i) un += uq[q][i] * n[i];
+      upos[q] = un > 0 ? un : 0.0;
+      const double dp = bc.p_ref[q] - pq;
+      for (int j = 0; j < D; ++j) {
+        const double wn = w * pts[q][j];
+        const int a = f.local[j];
+        for (int i = 0; i < D; ++i)
+          r_add(a, i) += wn * (phi * dp * n[i] + rho * upos[q] * uq[q][i] * iphi);
+        r_add(a, P) += wn * un;
+      }
+    }
+    if (!jacobian) return;
+    for (int ja = 0; ja < D; ++ja)
+      for (int jb = 0; jb < D; ++jb) {
+        const int a = f.local[ja], b = f.local[jb];
+        double* blk = out.block(a, b);  // column-major: (i, kk) at kk·BS + i
+        const double M = m0 * (ja == jb ? 2.0 : 1.0);
+        for (int i = 0; i < D; ++i) blk[D * BS + i] += -M * phi * n[i];
+        for (int kk = 0; kk < D; ++kk) blk[kk * BS + D] += M * n[kk];
+        for (int q = 0; q < nq; ++q) {
+          if (!(upos[q] > 0)) continue;
+          const double NN = wts[q] * F * pts[q][ja] * pts[q][jb] * rho * iphi;
+          for (int kk = 0; kk < D; ++kk)
+            for (int i = 0; i < D; ++i)
+              blk[kk * BS + i] += NN * (n[kk] * uq[q][i] + (i == kk ? upos[q] : 0.0));
+        }
+      }
+    return;
+  }
+
+  // wall / slip / inflow, with ∇φ = 0: 2μφD(u/φ)n = μ(G + Gᵀ)n, constant on the facet
+  const bool is_slip = bc.kind == BoundaryKind::slip;
+  const bool inflow = bc.kind == BoundaryKind::inflow;
+  const bool sym = bc.symmetric && !is_slip;
+  double Pm[D][D], Pi[D][D];
+  for (int i = 0; i < D; ++i)
+    for (int kk = 0; kk < D; ++kk) {
+      const double nn = n[i] * n[kk], id = i == kk ? 1.0 : 0.0;
+      Pm[i][kk] = is_slip ? nn : id;
+      Pi[i][kk] = mu / bc.h_n * (bc.c_n * nn + (is_slip ? 0.0 : bc.c_t * (id - nn)));
+    }
+  double G[D][D] = {};  // ∂_j u_i
+  for (int a = 0; a < NB; ++a)
+    for (int i = 0; i < D; ++i)
+      for (int j = 0; j < D; ++j) G[i][j] += c.u[a][i] * gr[a * D + j];
+  double tr[D], cons[D];
+  for (int i = 0; i < D; ++i) {
+    tr[i] = 0.0;
+    for (int j = 0; j < D; ++j) tr[i] += mu * (G[i][j] + G[j][i]) * n[j];
+  }
+  for (int i = 0; i < D; ++i) {
+    cons[i] = 0.0;
+    for (int j = 0; j < D; ++j) cons[i] -= Pm[i][j] * tr[j];
+  }
+  // residual: per quadrature point (u_Γ is given there)
+  double DU[D] = {}, upos[3];  // DU = ∫(u − u_Γ)
+  for (int q = 0; q < nq; ++q) {
+    const double w = wts[q] * F;
+    double ug[D] = {}, ugn = 0.0;
+    if (bc.kind == BoundaryKind::wall)
+      for (int i = 0; i < D; ++i) ug[i] = phi * bc.value[q][i];
+    if (inflow)
+      for (int i = 0; i < D; ++i) ug[i] = bc.value[q][i];
+    for (int i = 0; i < D; ++i) ugn += ug[i] * n[i];
+    upos[q] = inflow && ugn > 0 ? ugn : 0.0;
+    const double uneg = inflow && ugn < 0 ? ugn : 0.0;
+    double du[D], v[D];
+    for (int i = 0; i < D; ++i) {
+      du[i] = uq[q][i] - ug[i];
+      DU[i] += w * du[i];
+    }
+    for (int i = 0; i < D; ++i) {
+      double pen = 0.0;
+      for (int kk = 0; kk < D; ++kk) pen += Pi[i][kk] * du[kk];
+      v[i] = cons[i] + pen + rho * iphi * (upos[q] * uq[q][i] + uneg * ug[i]);
+    }
+    for (int j = 0; j < D; ++j) {
+      const double wn = w * pts[q][j];
+      const int a = f.local[j];
+      for (int i = 0; i < D; ++i) r_add(a, i) += wn * v[i];
+      if (inflow) r_add(a, P) += wn * ugn;
+    }
+  }
+  if (sym)  // −∫(u − u_Γ)·2μD(w)n, every node of the cell
+    for (int a = 0; a < NB; ++a) {
+      const double* ga = gr + a * D;
+      double gan = 0.0, dug = 0.0;
+      for (int i = 0; i < D; ++i) {
+        gan += ga[i] * n[i];
+        dug += DU[i] * ga[i];
+      }
+      for (int i = 0; i < D; ++i) r_add(a, i) -= mu * (DU[i] * gan + dug * n[i]);
+    }
+  if (!jacobian) return;
+  // K(a,i; b,k) = −μ ∫N_a (Pm_ik ∇N_b·n + (Pm∇N_b)_i n_k)        (a on the facet, every b)
+  //             + M_ab Pi_ik + δ_ik ρ/φ ∫(u_Γ·n)⁺ N_aN_b          (a, b on the facet)
+  //             − μ ∫N_b (δ_ik ∇N_a·n + ∂_kN_a n_i)  (symmetric)  (every a, b on the facet)
+  double Tb[NB][D][D];  // −μ ∫N_a (Pm_ik ∇N_b·n + (Pm∇N_b)_i n_k), the same for every a
+  for (int b = 0; b < NB; ++b) {
+    const double* gb = gr + b * D;
+    double gbn = 0.0, Pgb[D];
+    for (int i = 0; i < D; ++i) gbn += gb[i] * n[i];
+    for (int i = 0; i < D; ++i) {
+      Pgb[i] = 0.0;
+      for (int j = 0; j < D; ++j) Pgb[i] += Pm[i][j] * gb[j];
+    }
+    for (int i = 0; i < D; ++i)
+      for (int kk = 0; kk < D; ++kk)
+        Tb[b][i][kk] = -mu * int_n * (Pm[i][kk] * gbn + Pgb[i] * n[kk]);
+  }
+  for (int ja = 0; ja < D; ++ja) {
+    const int a = f.local[ja];
+    for (int b = 0; b < NB; ++b) {
+      double* blk = out.block(a, b);
+      for (int kk = 0; kk < D; ++kk)
+        for (int i = 0; i < D; ++i) blk[kk * BS + i] += Tb[b][i][kk];
+    }
+    for (int jb = 0; jb < D; ++jb) {
+      const int b = f.local[jb];
+      double* blk = out.block(a, b);
+      double adv = 0.0;  // ρ/φ ∫(u_Γ·n)⁺ N_aN_b
+      for (int q = 0; q < nq; ++q) adv += wts[q] * F * upos[q] * pts[q][ja] * pts[q][jb];
+      adv *= rho * iphi;
+      const double M = m0 * (ja == jb ? 2.0 : 1.0);
+      for (int kk = 0; kk < D; ++kk)
+        for (int i = 0; i < D; ++i) blk[kk * BS + i] += M * Pi[i][kk] + (i == kk ? adv : 0.0);
+    }
+  }
+  if (sym)
+    for (int a = 0; a < NB; ++a) {
+      const double* ga = gr + a * D;
+      double gan = 0.0;
+      for (int i = 0; i < D; ++i) gan += ga[i] * n[i];
+      for (int jb = 0; jb < D; ++jb) {
+        double* blk = out.block(a, f.local[jb]);
+        for (int kk = 0; kk < D; ++kk)
+          for (int i = 0; i < D; ++i)
+            blk[kk * BS + i] -= mu * int_n * ((i == kk ? gan : 0.0) + ga[kk] * n[i]);
+      }
+    }
+}
+
 template <int D>
 void facet_traction(const CellData<D>& c, const FacetData<D>& f, const Vec3& normal, double mu,
                     Vec3& force, double& velocity_flux) {
@@ -535,6 +721,12 @@ template void facet_kernel<2>(const CellData<2>&, const FacetData<2>&, const Fac
                               const KernelParams&, ElemSystem<2>&, bool);
 template void facet_kernel<3>(const CellData<3>&, const FacetData<3>&, const FacetCondition&,
                               const KernelParams&, ElemSystem<3>&, bool);
+template void facet_kernel_uniform<2>(const CellGeometry<2>&, const UniformCellState<2>&,
+                                      const FacetData<2>&, const FacetCondition&,
+                                      const KernelParams&, ElemBlock<2>&, bool);
+template void facet_kernel_uniform<3>(const CellGeometry<3>&, const UniformCellState<3>&,
+                                      const FacetData<3>&, const FacetCondition&,
+                                      const KernelParams&, ElemBlock<3>&, bool);
 template void facet_traction<2>(const CellData<2>&, const FacetData<2>&, const Vec3&, double, Vec3&,
                                 double&);
 template void facet_traction<3>(const CellData<3>&, const FacetData<3>&, const Vec3&, double, Vec3&,

@@ -7,7 +7,8 @@
 // ∫N_b/φ, ∫N_b u/φ, ∫φN_a), then to outer products with the constant gradients; the
 // stabilisation Jacobian is a sum of rank-one updates. Cells with uniform φ, no drag and no
 // analytic sources (the water above and beside a grain bed, every cell of a fluid-only case)
-// take cell_kernel_uniform: closed-form integrals, output in the interlaced global order.
+// take cell_kernel_uniform: closed-form integrals, output in the interlaced global order;
+// their boundary facets take facet_kernel_uniform, likewise.
 //
 // Cell terms (degree-2 quadrature unless stated):
 //   momentum  ∫ ρ ū_t·w − ∫ ρ (u⊗u/φ):∇w + ∫ 2μφ D(u/φ):∇w + ∫ φ ∇p·w + ∫ γ u/φ·w
@@ -123,7 +124,7 @@ struct UniformCellState {
 /// at block(a, b) = K + (a·(D+1) + b)·BS², each BS×BS block column-major (entry (c, k) at
 /// k·BS + c), the layout of a PETSc BAIJ block, so that the scatter adds it contiguously.
 template <int D>
-struct ElemBlock {
+struct alignas(64) ElemBlock {
   static constexpr int NB = D + 1, BS = D + 1, N = (D + 1) * (D + 1);
   double r[N];
   double K[N * N];
@@ -172,6 +173,18 @@ const std::vector<double>& facet_weights(int D);
 template <int D>
 void facet_kernel(const CellData<D>& c, const FacetData<D>& f, const FacetCondition& bc,
                   const KernelParams& k, ElemSystem<D>& out, bool jacobian);
+
+/// Adds the facet terms of facet_kernel to `out` (in the interlaced order) for a cell with
+/// uniform φ (∇φ = 0; γ plays no part on facets): the same residual and Jacobian up to
+/// round-off. The terms that are polynomial on the facet are integrated in closed form,
+/// ∫_F N_a = |F|/D, ∫_F N_aN_b = |F|(1 + δ_ab)/(D(D+1)) (what the degree-2 facet rule gives),
+/// the others at the facet quadrature points as in facet_kernel: the imposed u_Γ, p_ref
+/// (given there) and the upwinded (u·n)⁺, (u_Γ·n)± terms. Only the facet's rows are touched,
+/// except the symmetric Nitsche term, which tests every node.
+template <int D>
+void facet_kernel_uniform(const CellGeometry<D>& g, const UniformCellState<D>& c,
+                          const FacetData<D>& f, const FacetCondition& bc, const KernelParams& k,
+                          ElemBlock<D>& out, bool jacobian);
 
 /// Traction (2μφD(u/φ) − φp) n at the facet quadrature points and their weights·|F|, for
 /// the boundary-force diagnostic; also u·n.

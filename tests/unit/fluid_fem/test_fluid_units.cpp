@@ -1,6 +1,6 @@
 // Unit tests of fluid_fem: the PETSc wrapper (options prefix, block layout, direct write),
 // input checks of FluidSolver, point sampling, element-kernel identities, and the closed-form
-// uniform-φ kernel against the quadrature kernel.
+// uniform-φ cell and facet kernels against the quadrature kernels.
 #include <petscsys.h>
 
 #include <cmath>
@@ -248,6 +248,111 @@ void compare_uniform_kernel(double mu, double alpha, bool pspg, bool supg, bool 
   for (int i = 0; i < N; ++i) CHECK(res_only.r[i] == fast.r[i]);
 }
 
+// facet_kernel_uniform against the quadrature kernel facet_kernel, on every facet of one
+// random cell with uniform φ, for each boundary kind; the upwinded terms are given mixed
+// signs over the facet's quadrature points ((u·n)⁺ on pressure, (u_Γ·n)± on inflow).
+template <int D>
+void compare_uniform_facet_kernel(BoundaryKind kind, bool symmetric) {
+  constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
+  std::mt19937 gen(29 + D);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  Eigen::Matrix<double, D, NB> x;
+  x.setZero();
+  for (int i = 0; i < D; ++i) x(i, i + 1) = 1.0;
+  for (int a = 0; a < NB; ++a)
+    for (int i = 0; i < D; ++i) x(i, a) += 0.2 * U(gen);
+  Eigen::Matrix<double, D, D> J;
+  for (int a = 1; a < NB; ++a) J.col(a - 1) = x.col(a) - x.col(0);
+  const Eigen::Matrix<double, D, D> Gt = J.inverse().transpose();
+  CellGeometry<D> geo;
+  CellData<D> c;
+  for (int i = 0; i < D; ++i) {
+    double sum = 0.0;
+    for (int a = 1; a < NB; ++a) {
+      geo.grad[a * D + i] = c.grad(i, a) = Gt(i, a - 1);
+      sum += Gt(i, a - 1);
+    }
+    geo.grad[i] = c.grad(i, 0) = -sum;
+  }
+  geo.volume = c.volume = std::abs(J.determinant()) / (D == 2 ? 2.0 : 6.0);
+  geo.h = c.h = 0.9;
+  KernelParams k;
+  k.rho = 1.3;
+  k.mu = 0.7;
+  for (int opposite = 0; opposite < NB; ++opposite) {  // the facet opposite this node
+    FacetData<D> fd;
+    for (int j = 0, a = 0; a < NB; ++a)
+      if (a != opposite) fd.local[j++] = a;
+    // outward normal: −∇N_opposite / |∇N_opposite|; |F| = D |K| |∇N_opposite|
+    Eigen::Matrix<double, D, 1> n = -c.grad.col(opposite);
+    fd.measure = D * geo.volume * n.norm();
+    n.normalize();
+    FacetCondition bc;
+    bc.kind = kind;
+    bc.c_t = 30.0;
+    bc.c_n = 50.0;
+    bc.symmetric = symmetric;
+    bc.normal = Vec3::Zero();
+    bc.normal.head<D>() = n;
+    bc.h_n = D * geo.volume / fd.measure;
+    const double sign[3] = {0.5, -0.5, 0.2};
+    for (int q = 0; q < 3; ++q) {
+      Eigen::Matrix<double, D, 1> v;
+      for (int i = 0; i < D; ++i) v[i] = U(gen);
+      if (kind == BoundaryKind::inflow) v += (sign[q] - v.dot(n)) * n;  // u_Γ·n of both signs
+      bc.value[q] = Vec3::Zero();
+      bc.value[q].head<D>() = v;
+      bc.p_ref[q] = U(gen);
+    }
+    UniformCellState<D> us;
+    us.phi = 0.8;
+    const double un_at[3] = {1.0, -1.0, 0.3};  // u·n at the facet nodes: (u·n)⁺ switches
+    for (int a = 0; a < NB; ++a) {
+      Eigen::Matrix<double, D, 1> u;
+      for (int i = 0; i < D; ++i) u[i] = U(gen);
+      for (int j = 0; j < D; ++j)
+        if (fd.local[j] == a) u += (un_at[j] - u.dot(n)) * n;
+      for (int i = 0; i < D; ++i) {
+        us.u[a][i] = c.u(i, a) = u[i];
+        us.hist[a][i] = c.hist(i, a) = 0.0;
+        us.f[a][i] = c.f(i, a) = 0.0;
+      }
+      us.p[a] = c.p[a] = U(gen);
+      us.phidot[a] = c.phidot[a] = 0.0;
+      c.phi[a] = us.phi;
+      c.gamma[a] = 0.0;
+      c.x[a] = Vec3::Zero();
+    }
+    ElemSystem<D> E;
+    E.zero(true);
+    ElemBlock<D> ref, fast, res_only;
+    facet_kernel<D>(c, fd, bc, k, E, true);
+    interlace<D>(E, ref, true);
+    std::fill(fast.r, fast.r + N, 0.0);
+    std::fill(fast.K, fast.K + N * N, 0.0);
+    res_only = fast;
+    facet_kernel_uniform<D>(geo, us, fd, bc, k, fast, true);
+    double rmax = 0.0, kmax = 0.0, rerr = 0.0, kerr = 0.0;
+    for (int i = 0; i < N; ++i) {
+      rmax = std::max(rmax, std::abs(ref.r[i]));
+      rerr = std::max(rerr, std::abs(ref.r[i] - fast.r[i]));
+    }
+    for (int i = 0; i < N * N; ++i) {
+      kmax = std::max(kmax, std::abs(ref.K[i]));
+      kerr = std::max(kerr, std::abs(ref.K[i] - fast.K[i]));
+    }
+    INFO("D = " << D << ", kind " << to_string(kind) << (symmetric ? " (symmetric)" : "")
+                << ", facet opposite " << opposite << ": residual " << rerr << " / " << rmax
+                << ", Jacobian " << kerr << " / " << kmax);
+    CHECK(rmax > 0.0);
+    CHECK(kmax > 0.0);
+    CHECK(rerr <= 1e-13 * rmax);
+    CHECK(kerr <= 1e-13 * kmax);
+    facet_kernel_uniform<D>(geo, us, fd, bc, k, res_only, false);
+    for (int i = 0; i < N; ++i) CHECK(res_only.r[i] == fast.r[i]);
+  }
+}
+
 }  // namespace
 
 TEST_CASE("uniform-porosity cell kernel equals the quadrature kernel", "[unit][kernel]") {
@@ -261,6 +366,15 @@ TEST_CASE("uniform-porosity cell kernel equals the quadrature kernel", "[unit][k
   compare_uniform_kernel<3>(1e-3, 50.0, true, false, true);
   compare_uniform_kernel<3>(1e-3, 50.0, true, true, false);
   compare_uniform_kernel<2>(1e-3, 50.0, false, false, false);
+}
+
+TEST_CASE("uniform-porosity facet kernel equals the quadrature kernel", "[unit][kernel]") {
+  for (BoundaryKind kind :
+       {BoundaryKind::wall, BoundaryKind::slip, BoundaryKind::inflow, BoundaryKind::pressure})
+    for (bool symmetric : {false, true}) {
+      compare_uniform_facet_kernel<2>(kind, symmetric);
+      compare_uniform_facet_kernel<3>(kind, symmetric);
+    }
 }
 
 TEST_CASE("time tables interpolate, hold or repeat", "[unit][table]") {
