@@ -7,9 +7,13 @@
 // other row sharing a movable body (a grain) with it, unless already queued. When the queue
 // is empty, one check pass requeues every row whose normal law is violated by more than
 // tol/h (small changes of several neighbours add up); converged when that pass finds none,
-// so the end-of-step interpenetration is below tol. The work budget is max_pops_per_contact *
-// n_rows pops; when it runs out the status is budget_exhausted (the caller splits the step). Rows
-// whose bodies did not move are never revisited, so the work goes where the pile moves.
+// so the end-of-step interpenetration is below tol. The check evaluates only rows whose
+// violation may exceed tol/h: a bound from the velocity changes their bodies received since
+// the row was last exact (see drain_queue). ContactProblem::requeue < 1 requeues on changes
+// above requeue * tol/h while accepting at tol/h (deep piles come to rest). The work budget
+// is max_pops_per_contact * n_rows pops; when it runs out the status is budget_exhausted (the
+// caller splits the step). Rows whose bodies did not move are never revisited, so the work
+// goes where the pile moves.
 //
 // With two or more OpenMP threads and a problem split into `n_regions` spatial regions
 // (a row belongs to the region of its grains; a row joining grains of two regions is an
