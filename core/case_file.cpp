@@ -22,6 +22,11 @@ bool is_index(const std::string& s) {
 std::string show(const toml::node& n) {
   if (n.is_string()) return "\"" + n.as_string()->get() + "\"";
   std::ostringstream os;
+  if (n.is_floating_point()) {  // as typed: 0.95, not toml++'s 0.94999999999999996
+    os.precision(15);
+    os << n.as_floating_point()->get();
+    return os.str();
+  }
   n.visit([&](auto&& v) { os << v; });
   return os.str();
 }
