@@ -173,14 +173,13 @@ TEST_CASE("cell kernel: a uniform flow is conserved element-wise", "[unit][kerne
 
 namespace {
 
-// cell_kernel_uniform against the quadrature kernel cell_kernel on one random cell with
-// uniform φ (both τ_c branches, steady and transient, each stabilisation switched off once).
+/// A random, positively oriented simplex (the unit simplex with its nodes moved by up to 0.2):
+/// its shape-function gradients, volume and h = 0.9 in both the fast kernels' CellGeometry and
+/// the quadrature kernels' CellData.
 template <int D>
-void compare_uniform_kernel(double mu, double alpha, bool pspg, bool supg, bool lsic) {
-  constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
-  std::mt19937 gen(11 + D);
+void random_cell(std::mt19937& gen, CellGeometry<D>& geo, CellData<D>& c) {
+  constexpr int NB = D + 1;
   std::uniform_real_distribution<double> U(-1.0, 1.0);
-  // a random, positively oriented simplex
   Eigen::Matrix<double, D, NB> x;
   x.setZero();
   for (int i = 0; i < D; ++i) x(i, i + 1) = 1.0;
@@ -189,8 +188,6 @@ void compare_uniform_kernel(double mu, double alpha, bool pspg, bool supg, bool 
   Eigen::Matrix<double, D, D> J;
   for (int a = 1; a < NB; ++a) J.col(a - 1) = x.col(a) - x.col(0);
   const Eigen::Matrix<double, D, D> Gt = J.inverse().transpose();
-  CellGeometry<D> geo;
-  CellData<D> c;
   for (int i = 0; i < D; ++i) {
     double sum = 0.0;
     for (int a = 1; a < NB; ++a) {
@@ -201,6 +198,18 @@ void compare_uniform_kernel(double mu, double alpha, bool pspg, bool supg, bool 
   }
   geo.volume = c.volume = std::abs(J.determinant()) / (D == 2 ? 2.0 : 6.0);
   geo.h = c.h = 0.9;
+}
+
+// cell_kernel_uniform against the quadrature kernel cell_kernel on one random cell with
+// uniform φ (both τ_c branches, steady and transient, each stabilisation switched off once).
+template <int D>
+void compare_uniform_kernel(double mu, double alpha, bool pspg, bool supg, bool lsic) {
+  constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
+  std::mt19937 gen(11 + D);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  CellGeometry<D> geo;
+  CellData<D> c;
+  random_cell<D>(gen, geo, c);
   UniformCellState<D> us;
   us.phi = 0.8;
   for (int a = 0; a < NB; ++a) {
@@ -256,26 +265,9 @@ void compare_uniform_facet_kernel(BoundaryKind kind, bool symmetric) {
   constexpr int NB = D + 1, BS = D + 1, N = NB * BS;
   std::mt19937 gen(29 + D);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
-  Eigen::Matrix<double, D, NB> x;
-  x.setZero();
-  for (int i = 0; i < D; ++i) x(i, i + 1) = 1.0;
-  for (int a = 0; a < NB; ++a)
-    for (int i = 0; i < D; ++i) x(i, a) += 0.2 * U(gen);
-  Eigen::Matrix<double, D, D> J;
-  for (int a = 1; a < NB; ++a) J.col(a - 1) = x.col(a) - x.col(0);
-  const Eigen::Matrix<double, D, D> Gt = J.inverse().transpose();
   CellGeometry<D> geo;
   CellData<D> c;
-  for (int i = 0; i < D; ++i) {
-    double sum = 0.0;
-    for (int a = 1; a < NB; ++a) {
-      geo.grad[a * D + i] = c.grad(i, a) = Gt(i, a - 1);
-      sum += Gt(i, a - 1);
-    }
-    geo.grad[i] = c.grad(i, 0) = -sum;
-  }
-  geo.volume = c.volume = std::abs(J.determinant()) / (D == 2 ? 2.0 : 6.0);
-  geo.h = c.h = 0.9;
+  random_cell<D>(gen, geo, c);
   KernelParams k;
   k.rho = 1.3;
   k.mu = 0.7;
