@@ -9,9 +9,10 @@
 // solve, the pops; ns/pop_all in the table = all the step's work per pop). Options: --grains N
 // --settle T --time T --base L (box side, m, 0.33; a narrower box gives a deep pile of fewer
 // grains) --slop s (0.5) --requeue r (0.2) (NscdSettings; 0 and 1 give the solver before
-// 2026-12-16) --tol m (1e-5) --threads n --solver queue|gauss_seidel --relax omega (1) --order rows|bottom_up|top_down
-// (rows) --no-regions (serial queue solve with n threads: only detection, rows, free velocity
-// and integration run in parallel). cpu/sim and cpu_ns/pop: process CPU time per simulated second
+// 2026-12-16) --tol m (1e-5) --threads n --solver queue|gauss_seidel --relax omega (1)
+// --order rows|bottom_up|top_down (rows) --regions (the region-parallel queue solve
+// with n >= 2 threads; by default the solve is serial and detection, rows, free velocity and
+// integration run on the n threads). cpu/sim and cpu_ns/pop: process CPU time per simulated second
 // and the solving thread's CPU time per pop (less sensitive than wall time to other jobs on a
 // shared machine).
 #include <omp.h>
@@ -112,7 +113,7 @@ int main(int argc, char** argv) {
   int threads = 0;
   std::string solver = "queue", order = "rows";
   double relax = 1.0, requeue = 0.2, slop = 0.5;
-  bool verbose = false, no_regions = false;
+  bool verbose = false, regions = false;
   double L = 0.33;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
@@ -139,8 +140,8 @@ int main(int argc, char** argv) {
       slop = std::atof(next());
     else if (a == "--base")
       L = std::atof(next());
-    else if (a == "--no-regions")
-      no_regions = true;
+    else if (a == "--regions")
+      regions = true;
     else if (a == "--verbose")
       verbose = true;
     else {
@@ -148,7 +149,7 @@ int main(int argc, char** argv) {
           stderr,
           "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
           "[--base m] [--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
-          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--no-regions] "
+          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] "
           "[--verbose]\n");
       return 2;
     }
@@ -161,7 +162,7 @@ int main(int argc, char** argv) {
   s.requeue = requeue;
   s.slop = slop;
   s.queue_order = order;
-  if (no_regions) s.min_rows_parallel = std::numeric_limits<Index>::max();
+  if (regions) s.min_rows_parallel = 1;
   if (threads > 0) omp_set_num_threads(threads);
   GrainSystem sys(3, s);
   int glass = sys.laws().add_material({"glass", 2500});
@@ -186,9 +187,9 @@ int main(int argc, char** argv) {
   const double dt = 1e-3;
   std::printf(
       "bench_contact_pile: %d grains, box %.2f x %.2f m, dt %.0e s, tol %.1e m, solver %s, "
-      "relax %.2f, requeue %.2f, slop %.2f, order %s, %d threads\n",
+      "relax %.2f, requeue %.2f, slop %.2f, order %s, %d threads%s\n",
       sys.grains().size(), L, L, dt, tol, solver.c_str(), relax, requeue, slop, order.c_str(),
-      omp_get_max_threads());
+      omp_get_max_threads(), regions ? ", region-parallel queue" : "");
   Phase a = run(sys, dt, settle, verbose);
   Phase b = run(sys, dt, timed, verbose);
   std::printf("\n%-10s %7s %9s %10s %9s %9s %9s %10s %10s %10s %10s %6s %8s %10s\n", "phase",

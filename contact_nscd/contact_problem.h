@@ -227,9 +227,12 @@ inline double normal_violation(const ContactRow& c, const BodyState* bs) {
   return c.P.dot(c.n) > 0 ? -d : 0.0;
 }
 
-/// solve_contact_impl on packed bodies (the same arithmetic, in the same order).
+/// solve_contact_impl on packed bodies (the same arithmetic, in the same order). Returns false
+/// when nothing changed because the contact carries no impulse and stays open (P = 0 and
+/// U_n >= u*: the projection gives P = 0 again; without rolling only): dpn = dpt2 = 0 and the
+/// bodies are not written (a separated candidate row costs its relative velocity only).
 template <bool Rolling>
-[[gnu::always_inline]] inline void solve_contact_packed(ContactRow& c, BodyState* bs, double& dpn,
+[[gnu::always_inline]] inline bool solve_contact_packed(ContactRow& c, BodyState* bs, double& dpn,
                                                         double& dpt2, double relax) {
   BodyState& A = bs[c.a];
   BodyState* B = c.b >= 0 ? bs + c.b : nullptr;
@@ -239,6 +242,11 @@ template <bool Rolling>
     u -= B->v + c.rb * B->w.cross(n);
   else
     u -= c.u_b;
+  if (!Rolling && c.P.x() == 0.0 && c.P.y() == 0.0 && c.P.z() == 0.0 &&
+      u.dot(n) >= c.u_target) {
+    dpn = dpt2 = 0.0;
+    return false;
+  }
   const LocalProjection lp = project_contact(c, u, relax);
   const double pn = lp.pn, pn1 = lp.pn1;
   const Vec3 &pt = lp.pt, &pt1 = lp.pt1, &p1 = lp.p1;
@@ -271,6 +279,7 @@ template <bool Rolling>
   c.P = p1;
   dpn = pn1 - pn;
   dpt2 = (pt1 - pt).squaredNorm();
+  return true;
 }
 
 }  // namespace sortflow::nscd

@@ -91,19 +91,9 @@ void GrainSystem::substep(double h, double tol, int depth) {
     rebuild();
   double t1 = now();
   diag_.time_detection += t1 - t0;
-  v0_.assign(grains_.v.begin(), grains_.v.end());
-  w0_.assign(grains_.w.begin(), grains_.w.end());
   const bool can_split = depth < settings_.max_splits;
-  if (can_split) {  // the previous impulses, before update_rows rescales them
-    p_save_.resize(rows_.size());
-    m_save_.resize(rows_.size());
-    for (std::size_t r = 0; r < rows_.size(); ++r) {
-      p_save_[r] = rows_[r].P;
-      m_save_[r] = rows_[r].M;
-    }
-  }
-  free_velocity(h);
-  update_rows(h, tol);
+  free_velocity(h);  // saves v0_, w0_
+  update_rows(h, tol, can_split);  // saves p_save_, m_save_ when can_split
   double t2 = now();
   diag_.time_rows += t2 - t1;
   const double c2 = thread_cpu_now();
@@ -217,6 +207,9 @@ void GrainSystem::rebuild() {
   }
   for (Index i = 0; i < n; ++i) body_offsets_[i + 1] += body_offsets_[i];
   body_rows_.resize(body_offsets_[n]);
+  obstacle_rows_.clear();
+  for (Index r = 0; r < n_rows; ++r)
+    if (rows_[r].b < 0) obstacle_rows_.push_back(r);
   {
     std::vector<Index> fill(body_offsets_.begin(), body_offsets_.end() - 1);
     for (Index r = 0; r < n_rows; ++r) {
@@ -268,8 +261,8 @@ void GrainSystem::rebuild() {
 void GrainSystem::compute_queue_order() {
   queue_order_.clear();
   const std::string& mode = settings_.queue_order;
-  if (mode != "bottom_up" && mode != "top_down") return;  // "rows": row (cell) order
   if (rows_.empty()) return;
+  if (mode != "bottom_up" && mode != "top_down") return;  // "rows": row (cell) order
   // direction of the mean external force (gravity + fluid): "down"
   Vec3 f = Vec3::Zero();
   for (Index i = 0; i < grains_.size(); ++i) f += grains_.force[i];
@@ -290,8 +283,12 @@ void GrainSystem::compute_queue_order() {
 
 void GrainSystem::free_velocity(double h) {
   const Index n = grains_.size();
+  v0_.resize(n);
+  w0_.resize(n);
 #pragma omp parallel for schedule(static) if (n > 2048)
   for (Index i = 0; i < n; ++i) {
+    v0_[i] = grains_.v[i];
+    w0_[i] = grains_.w[i];
     grains_.v[i] += h * grains_.inv_mass[i] * grains_.force[i];
     Vec3 dw = h * grains_.inv_inertia[i] * grains_.torque[i];
     if (dim_ == 2) dw.x() = dw.y() = 0.0;
@@ -299,8 +296,12 @@ void GrainSystem::free_velocity(double h) {
   }
 }
 
-void GrainSystem::update_rows(double h, double tol) {
+void GrainSystem::update_rows(double h, double tol, bool save) {
   const Index n_rows = static_cast<Index>(rows_.size());
+  if (save) {  // the previous impulses, before they are rescaled
+    p_save_.resize(n_rows);
+    m_save_.resize(n_rows);
+  }
   const double scale = h_prev_ > 0 ? h / h_prev_ : 1.0;
   const Grains& g = grains_;
   const Vec3* v0 = v0_.data();
@@ -310,6 +311,10 @@ void GrainSystem::update_rows(double h, double tol) {
   for (Index r = 0; r < n_rows; ++r) {
     ContactRow& c = rows_[r];
     RowRef& ref = refs_[r];
+    if (save) {
+      p_save_[r] = c.P;
+      m_save_[r] = c.M;
+    }
     const Index a = c.a;
     int mat_b;
     double gap;
@@ -422,8 +427,7 @@ void GrainSystem::finish_substep(double h) {
     pen = std::max(pen, -(refs_[r].gap + h * un));
     if (c.P.dot(c.n) > 0.0) ++active;
   }
-  for (Index r = 0; r < n_rows; ++r)
-    if (rows_[r].b < 0) diag_.group_force[refs_[r].group] -= rows_[r].P;
+  for (Index r : obstacle_rows_) diag_.group_force[refs_[r].group] -= rows_[r].P;
   diag_.max_interpenetration = std::max(diag_.max_interpenetration, pen);
   diag_.n_candidates = n_rows;
   diag_.n_contacts = active;
@@ -437,7 +441,19 @@ void GrainSystem::integrate(double h) {
     const Vec3& w = grains_.w[i];
     const double wn = w.norm();
     if (wn > 0.0) {
-      Eigen::Quaterniond dq(Eigen::AngleAxisd(wn * h, w / wn));
+      // the rotation by the angle wn h about w / wn: cos(x), sin(x) w / wn with x = wn h / 2,
+      // by their series below x = 1e-2 (truncation x^6 / 720 < 2e-15: round-off), sincos above
+      const double x = 0.5 * wn * h;
+      double c, s_over_wn;
+      if (x < 1e-2) {
+        const double x2 = x * x;
+        c = 1.0 - x2 * (0.5 - x2 * (1.0 / 24.0));
+        s_over_wn = 0.5 * h * (1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0)));
+      } else {
+        c = std::cos(x);
+        s_over_wn = std::sin(x) / wn;
+      }
+      const Eigen::Quaterniond dq(c, s_over_wn * w.x(), s_over_wn * w.y(), s_over_wn * w.z());
       grains_.q[i] = (dq * grains_.q[i]).normalized();
     }
   }

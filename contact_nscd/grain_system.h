@@ -33,8 +33,11 @@
 //   alert               alert distance of detection (m, 0 = 0.25 r_min, >= 0)
 //   solver              "queue" | "gauss_seidel" (registry contact_solvers())
 //   sort_by_cell        reorder grains by cell at each rebuild (true)
-//   n_threads           OpenMP threads (0: OpenMP default); the queue solver uses spatial
-//                       regions when n_threads >= 2 and there are >= min_rows_parallel rows
+//   n_threads           OpenMP threads (0: OpenMP default): detection, rows, free velocities,
+//                       integration and diagnostics run in parallel, the queue solve serially
+//   min_rows_parallel   the region-parallel queue solve from this many rows when n_threads
+//                       >= 2 (default: never; on every pile measured it lost to the serial
+//                       queue, docs/PERFORMANCE.md contact_pile; test_contact_pile covers it)
 //   relax               over-relaxation omega of the normal impulse in the serial queue solver
 //                       (-, 1, [1, 2); the region-parallel queue uses 1); same fixed point, fewer
 //                       pops at tight tolerances (test_contact_pile: -45 % at tol 1e-13; the
@@ -56,10 +59,13 @@
 //                       0.5 and 0.2 by default; the library, coupled and jig runners 0 and 1
 //   queue_order         initial queue order: "rows" (cell order, default), "bottom_up" (deepest
 //                       rows along the mean external force first), "top_down"; computed at each
-//                       rebuild
+//                       rebuild. The order matters for coming to rest: the 22,000-grain bench
+//                       pile rests in row order (1.0 pop per row), not with the rows visited
+//                       as two interleaved streams (0, n/2, 1, n/2 + 1, ...: 3.6 pops per row)
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -83,7 +89,7 @@ struct NscdSettings {
   std::string solver = "queue";
   bool sort_by_cell = true;
   int n_threads = 0;
-  Index min_rows_parallel = 4000;
+  Index min_rows_parallel = std::numeric_limits<Index>::max();
   double relax = 1.0;
   double requeue = 1.0;
   double slop = 0.0;
@@ -161,7 +167,7 @@ class GrainSystem {
   void rebuild();
   void compute_queue_order();
   void free_velocity(double h);
-  void update_rows(double h, double tol);
+  void update_rows(double h, double tol, bool save);
   SolveResult solve(double h, double tol);
   void finish_substep(double h);
   void integrate(double h);
@@ -188,7 +194,8 @@ class GrainSystem {
   RowRegions regions_;
   std::vector<Index> queue_order_;  ///< initial queue order (empty: row order)
   std::vector<Vec3> v0_, w0_;       ///< velocities at the start of the sub-step
-  std::vector<Vec3> p_save_, m_save_;
+  std::vector<Vec3> p_save_, m_save_;  ///< rows' P, M before update_rows (step splitting)
+  std::vector<Index> obstacle_rows_;    ///< rows with an obstacle (b < 0), in row order
   StepDiagnostics diag_;
   double step_dt_ = 0.0;
 };

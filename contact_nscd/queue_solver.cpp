@@ -39,19 +39,58 @@ void unpack_bodies(const ContactProblem& p, const std::vector<BodyState>& bs) {
     p.w[i] = bs[i].w;
   }
 }
-/// apply_warm_start on packed bodies.
-void warm_start_packed(const ContactProblem& p, BodyState* bs) {
+/// apply_warm_start on packed bodies; also fills each row's body pair (pairs: one per row).
+/// `Rolling` = false: no rolling torques (M is not read: one cache line less per row). Rows come
+/// grouped by body a (the detection's order): a's changes are summed over its run of rows and
+/// added once, so consecutive rows do not wait on each other's stores to the same body.
+template <bool Rolling>
+void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs) {
+  Index cur = -1;
+  Vec3 dv = Vec3::Zero(), dw = Vec3::Zero();  // summed P and -(ra n x P - M) of cur's rows
+  auto flush = [&] {
+    if (cur < 0) return;
+    BodyState& A = bs[cur];
+    A.v += A.im * dv;
+    A.w += A.ii * dw;
+  };
   for (const ContactRow& c : p.rows) {
-    BodyState& A = bs[c.a];
+    *pairs++ = BodyPair{c.a, c.b};
+    if (c.a != cur) {
+      flush();
+      cur = c.a;
+      dv.setZero();
+      dw.setZero();
+    }
     const Vec3 nxp = c.n.cross(c.P);
-    A.v += A.im * c.P;
-    A.w += A.ii * (c.M - c.ra * nxp);
+    dv += c.P;
+    if (Rolling)
+      dw += c.M - c.ra * nxp;
+    else
+      dw -= c.ra * nxp;
     if (c.b >= 0) {
       BodyState& B = bs[c.b];
       B.v -= B.im * c.P;
-      B.w -= B.ii * (c.M + c.rb * nxp);
+      if (Rolling)
+        B.w -= B.ii * (c.M + c.rb * nxp);
+      else
+        B.w -= B.ii * (c.rb * nxp);
     }
   }
+  flush();
+}
+
+/// The rows' body pairs, and the warm start (when asked) in the same pass over the rows.
+void fill_pairs(const ContactProblem& p, QueueWork& work) {
+  work.pairs.resize(p.rows.size());
+  if (p.warm_start) {
+    if (p.rolling)
+      warm_start_packed<true>(p, work.bodies.data(), work.pairs.data());
+    else
+      warm_start_packed<false>(p, work.bodies.data(), work.pairs.data());
+    return;
+  }
+  BodyPair* pairs = work.pairs.data();
+  for (const ContactRow& c : p.rows) *pairs++ = BodyPair{c.a, c.b};
 }
 
 /// A FIFO of row indices with capacity n (each row is in it at most once).
@@ -108,14 +147,37 @@ struct DriftBook {
   double* drift;
   double* stamp;
   char* touched;
+  const BodyPair* pairs;  ///< rows' bodies: the check reads 8 bytes per row, not a row's line
   double relax_residual;  ///< (omega - 1)/omega: a row's violation left by its own pop
+  /// unchanged() marks the bodies touched (the check then sees what it saw before 2026-12-17,
+  /// when those pops counted as changes below the threshold): over-relaxed and in the
+  /// region-parallel queue, whose convergence at tol 1e-13 (test_contact_pile) depends on it
+  bool mark_unchanged;
 
   [[gnu::always_inline]] double drift_of(const ContactRow& c) const {
     return drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0);
   }
+  [[gnu::always_inline]] double drift_of(const BodyPair& c) const {
+    return drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0);
+  }
+  /// The violation a pop leaves on its own row: (omega - 1)/omega |dU_n| (0 without
+  /// over-relaxation: no division then).
+  [[gnu::always_inline]] double residual(const ContactRow& c, double dpn) const {
+    return relax_residual == 0.0 ? 0.0 : relax_residual * std::abs(dpn) / c.inv_w_nn;
+  }
   /// After row r's pop that exceeded the threshold (its neighbours are all requeued).
   [[gnu::always_inline]] void exceeded(Index r, const ContactRow& c, double dpn) {
-    stamp[r] = drift_of(c) - relax_residual * std::abs(dpn) / c.inv_w_nn;
+    stamp[r] = drift_of(c) - residual(c, dpn);
+  }
+  /// After row r's pop that changed nothing: r is exact, its bodies did not move (with
+  /// mark_unchanged, they are marked touched all the same).
+  [[gnu::always_inline]] void unchanged(Index r, const ContactRow& c,
+                                        std::vector<Index>& touched_list) {
+    stamp[r] = drift_of(c);
+    if (mark_unchanged) {
+      if (!touched[c.a]) touched[c.a] = 1, touched_list.push_back(c.a);
+      if (c.b >= 0 && !touched[c.b]) touched[c.b] = 1, touched_list.push_back(c.b);
+    }
   }
   /// After row r's pop below the threshold: the other rows of a and b see the velocity
   /// change |dP|/m. Over-relaxed (omega > 1), r is left with a violation of at most
@@ -129,22 +191,42 @@ struct DriftBook {
       ds += (drift[c.b] += bs[c.b].im * dp);
       if (!touched[c.b]) touched[c.b] = 1, touched_list.push_back(c.b);
     }
-    stamp[r] = ds - relax_residual * std::abs(dpn) / c.inv_w_nn;
+    stamp[r] = ds - residual(c, dpn);
   }
   /// The check pass over the rows of the touched bodies: calls push(s) for every row s not
   /// queued whose normal violation may exceed (bound) and does exceed du_tol.
+  ///
+  /// With n_rows > 0, !mark_unchanged and more than a quarter of the n_bodies touched (a
+  /// settled pile: nearly all), one sequential sweep over the rows replaces the walk through the touched bodies'
+  /// rows (which reads each row's data twice, at random): the same rows are evaluated and the
+  /// same violators pushed, in row order.
   template <class InQueue, class Push>
   void check(std::vector<Index>& touched_list, const ContactRow* rows, const BodyState* bs,
-             const Index* off, const Index* adj, double du_tol, InQueue in_q, Push push) {
+             const Index* off, const Index* adj, double du_tol, InQueue in_q, Push push,
+             Index n_rows = 0, Index n_bodies = 0) {
+    if (n_rows > 0 && !mark_unchanged && 4 * static_cast<Index>(touched_list.size()) > n_bodies) {
+      for (Index body : touched_list) touched[body] = 0;
+      touched_list.clear();
+      for (Index s = 0; s < n_rows; ++s) {
+        if (in_q(s)) continue;
+        const double ds = drift_of(pairs[s]);
+        if (ds - stamp[s] <= du_tol) continue;
+        const double viol = normal_violation(rows[s], bs);
+        if (viol > du_tol)
+          push(s);
+        else
+          stamp[s] = ds - viol;
+      }
+      return;
+    }
     for (Index body : touched_list) {
       touched[body] = 0;
       for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
         const Index s = adj[k];
         if (in_q(s)) continue;
-        const ContactRow& cs = rows[s];
-        const double ds = drift_of(cs);
+        const double ds = drift_of(pairs[s]);
         if (ds - stamp[s] <= du_tol) continue;  // cannot violate by more than du_tol
-        const double viol = normal_violation(cs, bs);
+        const double viol = normal_violation(rows[s], bs);
         if (viol > du_tol)
           push(s);
         else
@@ -155,16 +237,22 @@ struct DriftBook {
   }
 };
 
+/// What a pop did: nothing (an open contact without impulse), a change below the requeue
+/// threshold, or one above it.
+enum class PopResult { unchanged, below, exceeded };
+
 /// solve_contact_packed, and whether the velocity change it caused exceeds the requeue
 /// threshold (max(|dU_n|, |dU_t|)^2 > du_tol2, evaluated on the impulse change as
 /// dP_n^2 > du_tol2 / W_nn^2, |dP_t|^2 > du_tol2 / W_tt^2, so only the row's first two cache
 /// lines are read).
 template <bool Rolling>
-[[gnu::always_inline]] inline bool solve_exceeds(ContactRow& c, BodyState* bs, double du_tol2,
-                                                 double relax, double& dpn, double& dpt2) {
-  solve_contact_packed<Rolling>(c, bs, dpn, dpt2, relax);
+[[gnu::always_inline]] inline PopResult solve_exceeds(ContactRow& c, BodyState* bs, double du_tol2,
+                                                      double relax, double& dpn, double& dpt2) {
+  if (!solve_contact_packed<Rolling>(c, bs, dpn, dpt2, relax)) return PopResult::unchanged;
   return dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
-         dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt);
+                 dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt)
+             ? PopResult::exceeded
+             : PopResult::below;
 }
 
 /// The serial queue (see queue_solver.h); `Rolling` = false when no row has rolling resistance.
@@ -208,8 +296,8 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   else
     for (Index r = 0; r < n; ++r) q[r] = r;
   const double relax = p.relax;
-  DriftBook book{work.drift.data(), work.stamp.data(), work.touched.data(),
-                 (relax - 1.0) / relax};
+  DriftBook book{work.drift.data(), work.stamp.data(), work.touched.data(), work.pairs.data(),
+                 (relax - 1.0) / relax, relax != 1.0};
   std::size_t head = 0, count = n;
   const std::size_t cap = static_cast<std::size_t>(n);
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
@@ -227,8 +315,9 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
       // Empty queue: small changes of several neighbours may add up to an overlap beyond tol;
       // requeue the violators among the rows of the touched bodies.
       ++res.sweeps;
-      book.check(touched_list, rows, bs, off, adj, du_tol, [&](Index s) { return in_q[s] != 0; },
-                 push);
+      book.check(
+          touched_list, rows, bs, off, adj, du_tol, [&](Index s) { return in_q[s] != 0; }, push,
+          n, n_bodies);
       if (count == 0) break;
     }
     if (res.pops >= budget) {
@@ -259,15 +348,18 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     ContactRow& c = rows[r];
     // r stays marked while its neighbours are pushed, so it is not pushed again itself
     double dpn, dpt2;
-    if (solve_exceeds<Rolling>(c, bs, du_tol2, relax, dpn, dpt2)) {
+    const PopResult pr = solve_exceeds<Rolling>(c, bs, du_tol2, relax, dpn, dpt2);
+    if (pr == PopResult::exceeded) {
       for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k)
         if (!in_q[adj[k]]) push(adj[k]);
       if (c.b >= 0)
         for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k)
           if (!in_q[adj[k]]) push(adj[k]);
       book.exceeded(r, c, dpn);
-    } else {
+    } else if (pr == PopResult::below) {
       book.below(r, c, bs, dpn, dpt2, touched_list);
+    } else {
+      book.unchanged(r, c, touched_list);
     }
     in_q[r] = 0;
   }
@@ -282,7 +374,7 @@ SolveResult QueueSolver::solve(const ContactProblem& p) {
     return SolveResult{};
   }
   pack_bodies(p, work_.bodies);
-  if (p.warm_start) warm_start_packed(p, work_.bodies.data());
+  fill_pairs(p, work_);
   SolveResult res = p.rolling ? drain_queue<true>(p, work_) : drain_queue<false>(p, work_);
   unpack_bodies(p, work_.bodies);
   return res;
@@ -295,7 +387,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   SolveResult res;
   pack_bodies(p, work_.bodies);
   BodyState* bs = work_.bodies.data();
-  if (p.warm_start) warm_start_packed(p, bs);
+  fill_pairs(p, work_);
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
@@ -308,7 +400,8 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   work_.touched.assign(n_bodies, 0);
   work_.drift.assign(n_bodies, 0.0);
   work_.stamp.assign(n, 0.0);
-  DriftBook book{work_.drift.data(), work_.stamp.data(), work_.touched.data(), 0.0};
+  DriftBook book{work_.drift.data(), work_.stamp.data(), work_.touched.data(),
+                 work_.pairs.data(), 0.0, true};
   std::vector<std::vector<Index>> touched_lists(n_regions + 1);
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows
@@ -327,9 +420,10 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   const double relax = 1.0;
   std::vector<std::vector<Index>> pending(n_regions);  // interface rows touched by a region
   std::vector<long> pops(n_regions + 1, 0);
-  std::vector<long> budget(n_regions + 1);
-  for (int k = 0; k <= n_regions; ++k)
-    budget[k] = static_cast<long>(p.max_pops_per_contact * std::max<Index>(size_of[k], 1));
+  // each queue (regions, interface) may use the whole budget of the problem: the interface
+  // queue holds few rows but is drained many times (a budget per queue's own size exhausted
+  // it on test_contact_pile at tol 1e-13, where the region queue needs ~25x the pops of GS)
+  std::vector<long> budget(n_regions + 1, static_cast<long>(p.max_pops_per_contact * n));
   bool exhausted = false;
   auto push_neighbours = [&](Index r, const ContactRow& c, Fifo& own, int own_region,
                              std::vector<Index>* iface) {
@@ -366,12 +460,15 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
         ++pops[k];
         ContactRow& c = rows[r];
         double dpn, dpt2;
-        if (p.rolling ? solve_exceeds<true>(c, bs, du_tol2, relax, dpn, dpt2)
-                      : solve_exceeds<false>(c, bs, du_tol2, relax, dpn, dpt2)) {
+        const PopResult pr = p.rolling ? solve_exceeds<true>(c, bs, du_tol2, relax, dpn, dpt2)
+                                       : solve_exceeds<false>(c, bs, du_tol2, relax, dpn, dpt2);
+        if (pr == PopResult::exceeded) {
           push_neighbours(r, c, f, k, &pending[k]);
           book.exceeded(r, c, dpn);
-        } else {
+        } else if (pr == PopResult::below) {
           book.below(r, c, bs, dpn, dpt2, touched_lists[k]);
+        } else {
+          book.unchanged(r, c, touched_lists[k]);
         }
       }
     }
@@ -414,13 +511,16 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
       ++pops[src];
       ContactRow& c = rows[r];
       double dpn, dpt2;
-      if (p.rolling ? solve_exceeds<true>(c, bs, du_tol2, relax, dpn, dpt2)
-                    : solve_exceeds<false>(c, bs, du_tol2, relax, dpn, dpt2)) {
+      const PopResult pr = p.rolling ? solve_exceeds<true>(c, bs, du_tol2, relax, dpn, dpt2)
+                                     : solve_exceeds<false>(c, bs, du_tol2, relax, dpn, dpt2);
+      if (pr == PopResult::exceeded) {
         push_neighbours(r, c, q[n_regions], -1, nullptr);
         work_left = region_work();
         book.exceeded(r, c, dpn);
-      } else {
+      } else if (pr == PopResult::below) {
         book.below(r, c, bs, dpn, dpt2, touched_lists[n_regions]);
+      } else {
+        book.unchanged(r, c, touched_lists[n_regions]);
       }
     }
     bool any = false;

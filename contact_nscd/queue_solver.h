@@ -62,6 +62,11 @@ class ContactSolver {
 using ContactSolverFactory = std::function<std::unique_ptr<ContactSolver>()>;
 Registry<ContactSolverFactory>& contact_solvers();
 
+/// The two bodies of a row (b < 0: obstacle).
+struct BodyPair {
+  Index a, b;
+};
+
 /// Work arrays of the queue solver, kept between solves (no allocation per sub-step).
 struct QueueWork {
   std::vector<Index> queue;         ///< ring buffer of row indices
@@ -70,6 +75,7 @@ struct QueueWork {
   std::vector<Index> touched_list;  ///< those bodies
   std::vector<double> drift;        ///< per body: sum of |dv| of the pops below the tolerance
   std::vector<double> stamp;        ///< per row: drift of its bodies when it was last exact
+  std::vector<BodyPair> pairs;      ///< per row: its bodies (a compact copy for the check pass)
   std::vector<BodyState> bodies;    ///< packed v, w, 1/m, 1/I (copied in and out per solve)
 };
 

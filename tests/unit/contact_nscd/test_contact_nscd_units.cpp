@@ -1,6 +1,7 @@
 // Unit tests of contact_nscd building blocks: contact-law registry and symmetric table,
 // grain insertion/removal/permutation, obstacle feature culling (flat, convex, concave edges),
-// and cell-grid detection against an O(n^2) brute force.
+// cell-grid detection against an O(n^2) brute force, and the orientation update of a free
+// spinning grain against the closed-form rotation.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include "contact_nscd/contact_detection.h"
 #include "contact_nscd/contact_law.h"
 #include "contact_nscd/grain_fill.h"
+#include "contact_nscd/grain_system.h"
 #include "contact_nscd/grains.h"
 #include "contact_nscd/obstacles.h"
 
@@ -146,5 +148,28 @@ TEST_CASE("cell-grid detection finds exactly the brute-force candidates", "[unit
     double mean_step = 0;
     for (Index i = 1; i < g.size(); ++i) mean_step += (g.x[i] - g.x[i - 1]).norm() / g.size();
     CHECK(mean_step < 0.5 * (f.hi - f.lo).norm());
+  }
+}
+
+TEST_CASE("a free spinning sphere turns by w t about w (small and large angles per step)",
+          "[unit][nscd]") {
+  // Grain at rest in space, no contacts, no force: the orientation after n steps of dt is the
+  // rotation by |w| n dt about w. Angles per step from 1e-9 (the series branch of integrate)
+  // to 0.6 rad (sin/cos), on both sides of the branch point x = |w| h / 2 = 1e-2.
+  for (double angle : {1e-9, 1e-4, 1.9e-2, 2.1e-2, 0.6}) {
+    GrainSystem sys(3);
+    sys.laws().add_material({"glass", 2500});
+    sys.laws().set_default(PairLaw{0.0, 0.5, 0.0});
+    sys.grains().add(Vec3(0, 0, 0), 0.005, 2500, 0);
+    const double dt = 1e-3;
+    const Vec3 axis = Vec3(1, -2, 3).normalized();
+    sys.grains().w[0] = (angle / dt) * axis;
+    const int n = 50;
+    for (int k = 0; k < n; ++k) sys.step(dt);
+    const Eigen::Quaterniond exact(Eigen::AngleAxisd(n * angle, axis));
+    const Eigen::Quaterniond& q = sys.grains().q[0];
+    INFO("angle per step " << angle);
+    CHECK(std::abs(std::abs(q.dot(exact)) - 1.0) < 1e-13);  // same rotation up to sign
+    CHECK((q.toRotationMatrix() - exact.toRotationMatrix()).norm() < 1e-12);
   }
 }
