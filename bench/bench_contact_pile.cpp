@@ -12,7 +12,8 @@
 // 2026-12-16) --tol m (1e-5) --threads n --solver queue|gauss_seidel --relax omega (1)
 // --order rows|bottom_up|top_down (rows) --regions (the region-parallel queue solve
 // with n >= 2 threads; by default the solve is serial and detection, rows, free velocity and
-// integration run on the n threads). cpu/sim and cpu_ns/pop: process CPU time per simulated second
+// integration run on the n threads) --no-check-friction (the check pass on the normal law
+// only, as before 2026-12-17) --seed n (1: the lattice jitter). cpu/sim and cpu_ns/pop: process CPU time per simulated second
 // and the solving thread's CPU time per pop (less sensitive than wall time to other jobs on a
 // shared machine).
 #include <omp.h>
@@ -113,8 +114,9 @@ int main(int argc, char** argv) {
   int threads = 0;
   std::string solver = "queue", order = "rows";
   double relax = 1.0, requeue = 0.2, slop = 0.5;
-  bool verbose = false, regions = false;
+  bool verbose = false, regions = false, check_friction = true;
   double L = 0.33;
+  int seed = 1;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     auto next = [&] { return i + 1 < argc ? argv[++i] : (std::exit(2), argv[0]); };
@@ -142,6 +144,10 @@ int main(int argc, char** argv) {
       L = std::atof(next());
     else if (a == "--regions")
       regions = true;
+    else if (a == "--seed")
+      seed = std::atoi(next());
+    else if (a == "--no-check-friction")
+      check_friction = false;
     else if (a == "--verbose")
       verbose = true;
     else {
@@ -149,7 +155,7 @@ int main(int argc, char** argv) {
           stderr,
           "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
           "[--base m] [--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
-          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] "
+          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] [--no-check-friction] [--seed n] "
           "[--verbose]\n");
       return 2;
     }
@@ -163,6 +169,7 @@ int main(int argc, char** argv) {
   s.slop = slop;
   s.queue_order = order;
   if (regions) s.min_rows_parallel = 1;
+  s.check_friction = check_friction;
   if (threads > 0) omp_set_num_threads(threads);
   GrainSystem sys(3, s);
   int glass = sys.laws().add_material({"glass", 2500});
@@ -180,16 +187,17 @@ int main(int argc, char** argv) {
   f.spacing = 1.05 * d;
   f.jitter = 0.2 * (f.spacing - d);
   f.n_max = n_grains;
-  f.seed = 1;
+  f.seed = seed;
   FilledGrains fg = lattice_fill(f);
   for (std::size_t i = 0; i < fg.x.size(); ++i)
     sys.grains().add(fg.x[i], fg.radius[i], 2500, glass);
   const double dt = 1e-3;
   std::printf(
       "bench_contact_pile: %d grains, box %.2f x %.2f m, dt %.0e s, tol %.1e m, solver %s, "
-      "relax %.2f, requeue %.2f, slop %.2f, order %s, %d threads%s\n",
+      "relax %.2f, requeue %.2f, slop %.2f, order %s, %d threads%s%s\n",
       sys.grains().size(), L, L, dt, tol, solver.c_str(), relax, requeue, slop, order.c_str(),
-      omp_get_max_threads(), regions ? ", region-parallel queue" : "");
+      omp_get_max_threads(), regions ? ", region-parallel queue" : "",
+      check_friction ? "" : ", friction not checked");
   Phase a = run(sys, dt, settle, verbose);
   Phase b = run(sys, dt, timed, verbose);
   std::printf("\n%-10s %7s %9s %10s %9s %9s %9s %10s %10s %10s %10s %6s %8s %10s\n", "phase",

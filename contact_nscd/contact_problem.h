@@ -71,6 +71,10 @@ struct ContactProblem {
   /// Requeue threshold as a fraction of tol (-, 1, (0, 1]): a pop whose |dU| h exceeds
   /// requeue * tol requeues its neighbours; the acceptance (check pass) stays at tol.
   double requeue = 1.0;
+  /// The queue solver's check pass also requires the Coulomb law to hold to tol/h (the change
+  /// a local solve would make to the tangential relative velocity), not only the normal law.
+  /// Not with rolling resistance (rolling = true): there the check is on the normal law.
+  bool check_friction = false;
   /// Initial queue order of the queue solver (row indices, a permutation of all rows); empty:
   /// row order.
   std::span<const Index> order;
@@ -225,6 +229,21 @@ inline double normal_violation(const ContactRow& c, const BodyState* bs) {
   const double d = c.u_target - un;
   if (d > 0) return d;
   return c.P.dot(c.n) > 0 ? -d : 0.0;
+}
+
+/// Violation of the local laws at the relative velocity u (m/s): the larger of the normal
+/// violation (normal_violation) and the change a local solve would make to the tangential
+/// relative velocity, |P_t' - P_t| W_tt.
+inline double local_violation(const ContactRow& c, const Vec3& u) {
+  const double un = u.dot(c.n);
+  const double d = c.u_target - un;
+  const double vn = d > 0 ? d : (c.P.dot(c.n) > 0 ? -d : 0.0);
+  const LocalProjection lp = project_contact(c, u, 1.0);
+  return std::max(vn, (lp.pt1 - lp.pt).norm() / c.inv_w_tt);
+}
+/// local_violation on packed bodies.
+inline double local_violation(const ContactRow& c, const BodyState* bs) {
+  return local_violation(c, relative_velocity(c, bs));
 }
 
 /// solve_contact_impl on packed bodies (the same arithmetic, in the same order). Returns false

@@ -405,6 +405,7 @@ SolveResult GrainSystem::solve(double h, double tol) {
   p.warm_start = true;
   p.relax = settings_.relax;
   p.requeue = settings_.requeue;
+  p.check_friction = settings_.check_friction;
   if (!queue_order_.empty()) p.order = queue_order_;
   p.rolling = false;
   for (int a = 0; a < laws_.n_materials() && !p.rolling; ++a)

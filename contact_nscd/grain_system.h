@@ -57,6 +57,11 @@
 //                       small requeue (0.6 settles a 10 x 10 column but not 19 x 19 or 33 x 33
 //                       grains wide): docs/PERFORMANCE.md contact_pile. The grains runner uses
 //                       0.5 and 0.2 by default; the library, coupled and jig runners 0 and 1
+//   check_friction      the queue's check pass also requires the Coulomb law to hold to tol/h
+//                       (ContactProblem::check_friction), not only the normal law (true). Without
+//                       it the slip a pop leaves below the requeue threshold is never corrected:
+//                       at tol 1e-5 none of three 22,000-grain bench piles (seeds 1-3) came to
+//                       rest, with it two did (docs/PERFORMANCE.md contact_pile)
 //   queue_order         initial queue order: "rows" (cell order, default), "bottom_up" (deepest
 //                       rows along the mean external force first), "top_down"; computed at each
 //                       rebuild. The order matters for coming to rest: the 22,000-grain bench
@@ -93,6 +98,7 @@ struct NscdSettings {
   double relax = 1.0;
   double requeue = 1.0;
   double slop = 0.0;
+  bool check_friction = true;
   std::string queue_order = "rows";
 };
 

@@ -67,6 +67,7 @@ void declare_grains(CaseSchema& s) {
   s.add("nscd.tol").real().positive().def(1e-6).unit("m").doc("interpenetration tolerance");
   s.add("nscd.slop").real().range(0, 0.9).def(0.5).doc("held overlap, fraction of tol (0: push every overlap out)");
   s.add("nscd.requeue").real().range(0.05, 1).def(0.2).doc("requeue threshold, fraction of the tolerance");
+  s.add("nscd.check_friction").boolean().def_bool(true).doc("accept a solve only when the Coulomb law holds to tol/h too");
   s.add("nscd.n_min").integer().min(1).def_int(1).doc("minimum sub-steps per step");
   s.add("nscd.max_pops_per_contact").real().positive().def(400.0).doc("work budget per sub-step");
   s.add("nscd.max_splits").integer().non_negative().def_int(3).doc("step splittings before a warning");
@@ -248,6 +249,7 @@ NscdSettings nscd_settings(const Case& c) {
   ns.tol = c.real("nscd.tol");
   ns.slop = c.real("nscd.slop");
   ns.requeue = c.real("nscd.requeue");
+  ns.check_friction = c.boolean("nscd.check_friction");
   ns.n_min = static_cast<int>(c.integer("nscd.n_min"));
   ns.max_pops_per_contact = c.real("nscd.max_pops_per_contact");
   ns.max_splits = static_cast<int>(c.integer("nscd.max_splits"));

@@ -43,8 +43,16 @@ void unpack_bodies(const ContactProblem& p, const std::vector<BodyState>& bs) {
 /// `Rolling` = false: no rolling torques (M is not read: one cache line less per row). Rows come
 /// grouped by body a (the detection's order): a's changes are summed over its run of rows and
 /// added once, so consecutive rows do not wait on each other's stores to the same body.
+/// A row's body pair with the factors of its friction-check bound (rounded up).
+inline BodyPair pair_of(const ContactRow& c, bool friction) {
+  if (!friction) return BodyPair{c.a, c.b};
+  constexpr double up = 1.0 + 1e-6;
+  return BodyPair{c.a, c.b, static_cast<float>(up * std::max(c.ra, c.rb)),
+                  static_cast<float>(up * (1.0 + c.mu * c.inv_w_nn / c.inv_w_tt))};
+}
+
 template <bool Rolling>
-void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs) {
+void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs, bool friction) {
   Index cur = -1;
   Vec3 dv = Vec3::Zero(), dw = Vec3::Zero();  // summed P and -(ra n x P - M) of cur's rows
   auto flush = [&] {
@@ -54,7 +62,7 @@ void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs) 
     A.w += A.ii * dw;
   };
   for (const ContactRow& c : p.rows) {
-    *pairs++ = BodyPair{c.a, c.b};
+    *pairs++ = pair_of(c, friction);
     if (c.a != cur) {
       flush();
       cur = c.a;
@@ -82,15 +90,16 @@ void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs) 
 /// The rows' body pairs, and the warm start (when asked) in the same pass over the rows.
 void fill_pairs(const ContactProblem& p, QueueWork& work) {
   work.pairs.resize(p.rows.size());
+  const bool friction = p.check_friction && !p.rolling;
   if (p.warm_start) {
     if (p.rolling)
-      warm_start_packed<true>(p, work.bodies.data(), work.pairs.data());
+      warm_start_packed<true>(p, work.bodies.data(), work.pairs.data(), friction);
     else
-      warm_start_packed<false>(p, work.bodies.data(), work.pairs.data());
+      warm_start_packed<false>(p, work.bodies.data(), work.pairs.data(), friction);
     return;
   }
   BodyPair* pairs = work.pairs.data();
-  for (const ContactRow& c : p.rows) *pairs++ = BodyPair{c.a, c.b};
+  for (const ContactRow& c : p.rows) *pairs++ = pair_of(c, friction);
 }
 
 /// A FIFO of row indices with capacity n (each row is in it at most once).
@@ -145,35 +154,46 @@ namespace {
 /// last known, and the bodies touched since the last check.
 struct DriftBook {
   double* drift;
+  double* drift_w;  ///< per body: summed |dw| (friction check only)
   double* stamp;
   char* touched;
-  const BodyPair* pairs;  ///< rows' bodies: the check reads 8 bytes per row, not a row's line
+  const BodyPair* pairs;  ///< rows' bodies: the check reads 16 bytes per row, not a row's line
   double relax_residual;  ///< (omega - 1)/omega: a row's violation left by its own pop
   /// unchanged() marks the bodies touched (the check then sees what it saw before 2026-12-17,
   /// when those pops counted as changes below the threshold): over-relaxed and in the
   /// region-parallel queue, whose convergence at tol 1e-13 (test_contact_pile) depends on it
   bool mark_unchanged;
+  /// Check the Coulomb law too (ContactProblem::check_friction): the tangential relative
+  /// velocity of a row s depends on the spins, and its local solve's tangential change on the
+  /// normal one through the cone (Lipschitz constant mu W_tt / W_nn), so the bound is
+  /// kfac_s (dv_a + dv_b) + lever_s (dw_a + dw_b) with dw = sum of |dP| r / I.
+  bool friction;
 
-  [[gnu::always_inline]] double drift_of(const ContactRow& c) const {
-    return drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0);
-  }
   [[gnu::always_inline]] double drift_of(const BodyPair& c) const {
-    return drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0);
+    const double dv = drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0);
+    if (!friction) return dv;
+    return c.kfac * dv + c.lever * (drift_w[c.a] + (c.b >= 0 ? drift_w[c.b] : 0.0));
+  }
+  [[gnu::always_inline]] double drift_of(Index r) const { return drift_of(pairs[r]); }
+  [[gnu::always_inline]] double violation(const ContactRow& c, const BodyState* bs) const {
+    return friction ? local_violation(c, bs) : normal_violation(c, bs);
   }
   /// The violation a pop leaves on its own row: (omega - 1)/omega |dU_n| (0 without
   /// over-relaxation: no division then).
-  [[gnu::always_inline]] double residual(const ContactRow& c, double dpn) const {
-    return relax_residual == 0.0 ? 0.0 : relax_residual * std::abs(dpn) / c.inv_w_nn;
+  [[gnu::always_inline]] double residual(Index r, const ContactRow& c, double dpn) const {
+    if (relax_residual == 0.0) return 0.0;
+    const double v = relax_residual * std::abs(dpn) / c.inv_w_nn;
+    return friction ? pairs[r].kfac * v : v;
   }
   /// After row r's pop that exceeded the threshold (its neighbours are all requeued).
   [[gnu::always_inline]] void exceeded(Index r, const ContactRow& c, double dpn) {
-    stamp[r] = drift_of(c) - residual(c, dpn);
+    stamp[r] = drift_of(r) - residual(r, c, dpn);
   }
   /// After row r's pop that changed nothing: r is exact, its bodies did not move (with
   /// mark_unchanged, they are marked touched all the same).
   [[gnu::always_inline]] void unchanged(Index r, const ContactRow& c,
                                         std::vector<Index>& touched_list) {
-    stamp[r] = drift_of(c);
+    stamp[r] = drift_of(r);
     if (mark_unchanged) {
       if (!touched[c.a]) touched[c.a] = 1, touched_list.push_back(c.a);
       if (c.b >= 0 && !touched[c.b]) touched[c.b] = 1, touched_list.push_back(c.b);
@@ -185,13 +205,15 @@ struct DriftBook {
   [[gnu::always_inline]] void below(Index r, const ContactRow& c, const BodyState* bs, double dpn,
                                     double dpt2, std::vector<Index>& touched_list) {
     const double dp = std::sqrt(dpn * dpn + dpt2);
-    double ds = (drift[c.a] += bs[c.a].im * dp);
+    drift[c.a] += bs[c.a].im * dp;
+    if (friction) drift_w[c.a] += bs[c.a].ii * c.ra * dp;
     if (!touched[c.a]) touched[c.a] = 1, touched_list.push_back(c.a);
     if (c.b >= 0) {
-      ds += (drift[c.b] += bs[c.b].im * dp);
+      drift[c.b] += bs[c.b].im * dp;
+      if (friction) drift_w[c.b] += bs[c.b].ii * c.rb * dp;
       if (!touched[c.b]) touched[c.b] = 1, touched_list.push_back(c.b);
     }
-    stamp[r] = ds - residual(c, dpn);
+    stamp[r] = drift_of(r) - residual(r, c, dpn);
   }
   /// The check pass over the rows of the touched bodies: calls push(s) for every row s not
   /// queued whose normal violation may exceed (bound) and does exceed du_tol.
@@ -209,9 +231,9 @@ struct DriftBook {
       touched_list.clear();
       for (Index s = 0; s < n_rows; ++s) {
         if (in_q(s)) continue;
-        const double ds = drift_of(pairs[s]);
+        const double ds = drift_of(s);
         if (ds - stamp[s] <= du_tol) continue;
-        const double viol = normal_violation(rows[s], bs);
+        const double viol = violation(rows[s], bs);
         if (viol > du_tol)
           push(s);
         else
@@ -224,9 +246,9 @@ struct DriftBook {
       for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
         const Index s = adj[k];
         if (in_q(s)) continue;
-        const double ds = drift_of(pairs[s]);
+        const double ds = drift_of(s);
         if (ds - stamp[s] <= du_tol) continue;  // cannot violate by more than du_tol
-        const double viol = normal_violation(rows[s], bs);
+        const double viol = violation(rows[s], bs);
         if (viol > du_tol)
           push(s);
         else
@@ -287,6 +309,8 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   work.touched.assign(n_bodies, 0);
   work.touched_list.clear();
   work.drift.assign(n_bodies, 0.0);
+  const bool friction = p.check_friction && !Rolling;
+  if (friction) work.drift_w.assign(n_bodies, 0.0);
   work.stamp.assign(n, 0.0);
   Index* q = work.queue.data();
   char* in_q = work.queued.data();
@@ -296,8 +320,9 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   else
     for (Index r = 0; r < n; ++r) q[r] = r;
   const double relax = p.relax;
-  DriftBook book{work.drift.data(), work.stamp.data(), work.touched.data(), work.pairs.data(),
-                 (relax - 1.0) / relax, relax != 1.0};
+  DriftBook book{work.drift.data(),   work.drift_w.data(),   work.stamp.data(),
+                 work.touched.data(), work.pairs.data(),     (relax - 1.0) / relax,
+                 relax != 1.0,        friction};
   std::size_t head = 0, count = n;
   const std::size_t cap = static_cast<std::size_t>(n);
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
@@ -400,8 +425,11 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   work_.touched.assign(n_bodies, 0);
   work_.drift.assign(n_bodies, 0.0);
   work_.stamp.assign(n, 0.0);
-  DriftBook book{work_.drift.data(), work_.stamp.data(), work_.touched.data(),
-                 work_.pairs.data(), 0.0, true};
+  const bool friction = p.check_friction && !p.rolling;
+  if (friction) work_.drift_w.assign(n_bodies, 0.0);
+  DriftBook book{work_.drift.data(),   work_.drift_w.data(), work_.stamp.data(),
+                 work_.touched.data(), work_.pairs.data(),   0.0,
+                 true,                 friction};
   std::vector<std::vector<Index>> touched_lists(n_regions + 1);
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows

@@ -62,9 +62,12 @@ class ContactSolver {
 using ContactSolverFactory = std::function<std::unique_ptr<ContactSolver>()>;
 Registry<ContactSolverFactory>& contact_solvers();
 
-/// The two bodies of a row (b < 0: obstacle).
+/// The two bodies of a row (b < 0: obstacle), and the factors of its violation bound in the
+/// check pass with friction (see DriftBook in queue_solver.cpp), rounded up.
 struct BodyPair {
   Index a, b;
+  float lever = 0;  ///< max(ra, rb) (m)
+  float kfac = 1;   ///< 1 + mu W_tt / W_nn
 };
 
 /// Work arrays of the queue solver, kept between solves (no allocation per sub-step).
@@ -74,6 +77,7 @@ struct QueueWork {
   std::vector<char> touched;        ///< body changed by a pop below the tolerance
   std::vector<Index> touched_list;  ///< those bodies
   std::vector<double> drift;        ///< per body: sum of |dv| of the pops below the tolerance
+  std::vector<double> drift_w;      ///< per body: sum of |dw| of those pops (friction check)
   std::vector<double> stamp;        ///< per row: drift of its bodies when it was last exact
   std::vector<BodyPair> pairs;      ///< per row: its bodies (a compact copy for the check pass)
   std::vector<BodyState> bodies;    ///< packed v, w, 1/m, 1/I (copied in and out per solve)

@@ -88,6 +88,7 @@ void declare_jig(CaseSchema& s) {
   s.add("grains.tol").real().positive().def(1e-5).unit("m").doc("NSCD interpenetration tolerance");
   s.add("grains.slop").real().range(0, 0.9).def(0.0).doc("held overlap, fraction of tol (0: push every overlap out)");
   s.add("grains.requeue").real().range(0.05, 1).def(1.0).doc("requeue threshold, fraction of the tolerance");
+  s.add("grains.check_friction").boolean().def_bool(true).doc("accept a solve only when the Coulomb law holds to tol/h too");
   s.add("grains.n_min").integer().min(1).def_int(1).doc("minimum grain sub-steps per fluid step");
   s.add("grains.solver").string().choices({"queue", "gauss_seidel"}).def_str("queue").doc("contact solver");
   s.add("grains.max_pops_per_contact").real().positive().def(100.0).doc("work budget per sub-step");
@@ -340,6 +341,7 @@ nscd::NscdSettings nscd_settings(const Case& c) {
   ns.tol = c.real("grains.tol");
   ns.slop = c.real("grains.slop");
   ns.requeue = c.real("grains.requeue");
+  ns.check_friction = c.boolean("grains.check_friction");
   ns.n_min = static_cast<int>(c.integer("grains.n_min"));
   ns.solver = c.string("grains.solver");
   ns.max_pops_per_contact = c.real("grains.max_pops_per_contact");

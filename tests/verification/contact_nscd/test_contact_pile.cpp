@@ -222,7 +222,7 @@ TEST_CASE(
     a.sys->step(1e-3);
   }
   auto clone = [&](const std::string& solver, double relax, const std::string& order,
-                   bool regions = false, double requeue = 1.0) {
+                   bool regions = false, double requeue = 1.0, bool friction = false) {
     Pile b = make_pile(3, 0.5, solver, 0, 1e-13);
     Grains& gb = b.sys->grains();
     gb.remove_if([](Index) { return true; });
@@ -235,6 +235,7 @@ TEST_CASE(
     b.sys->settings().relax = relax;
     b.sys->settings().queue_order = order;
     b.sys->settings().requeue = requeue;
+    b.sys->settings().check_friction = friction;
     if (regions) {  // the region-parallel queue (two spatial regions and interface rows)
       b.sys->settings().n_threads = 2;
       b.sys->settings().min_rows_parallel = 1;
@@ -244,15 +245,18 @@ TEST_CASE(
     return b;
   };
   Pile gs = clone("gauss_seidel", 1.0, "rows");
+  for (bool friction : {false, true})
   for (bool regions : {false, true})
     for (double relax : {1.0, 1.5})
       for (const char* order : {"rows", "bottom_up", "top_down"})
         for (double requeue : {1.0, 0.5}) {
           // (the region-parallel queue needs ~20x the serial pops at tol 1e-13 already)
           if (requeue < 1.0 && (regions || std::string(order) != "rows")) continue;
+          // the friction check (check_friction): serial and by regions, in row order
+          if (friction && (relax != 1.0 || std::string(order) != "rows")) continue;
           INFO("relax " << relax << " order " << order << " regions " << regions << " requeue "
-                        << requeue);
-          Pile q = clone("queue", relax, order, regions, requeue);
+                        << requeue << " friction check " << friction);
+          Pile q = clone("queue", relax, order, regions, requeue, friction);
           const auto& rq = q.sys->rows();
           const auto& rg = gs.sys->rows();
           REQUIRE(rq.size() == rg.size());
@@ -274,4 +278,34 @@ TEST_CASE(
           CHECK(dv <= 1e-6 * vmax);
           if (!regions) CHECK(q.sys->diagnostics().pops < gs.sys->diagnostics().pops);
         }
+}
+
+TEST_CASE("with the friction check the end-of-step velocities satisfy both local laws to tol/h",
+          "[verification][pile]") {
+  // check_friction: the check pass accepts a solve only when no row's normal law and no row's
+  // Coulomb law (the change its local solve would make to the tangential relative velocity)
+  // is violated by more than tol/h; without it only the normal law is guaranteed (on this pile
+  // at tol 1e-5 the largest Coulomb-law violation without the check was 1.31 tol/h, with it
+  // 0.99 tol/h).
+  for (bool friction : {false, true}) {
+    Pile a = make_pile(3, 0.5, "queue", 100, 1e-5);
+    a.sys->settings().check_friction = friction;
+    for (int k = 0; k < 150; ++k) {
+      apply_gravity(a.sys->grains());
+      a.sys->step(1e-3);
+    }
+    const Grains& g = a.sys->grains();
+    const double du_tol = a.sys->settings().tol / a.sys->last_h();
+    double worst_n = 0, worst = 0;
+    for (const ContactRow& c : a.sys->rows()) {
+      const Vec3 u = relative_velocity(c, g.v.data(), g.w.data());
+      worst_n = std::max(worst_n, normal_violation(c, g.v.data(), g.w.data()));
+      worst = std::max(worst, local_violation(c, u));
+    }
+    WARN("friction check " << friction << ": max normal violation " << worst_n / du_tol
+                           << " tol/h, max local violation " << worst / du_tol << " tol/h");
+    CHECK(a.sys->diagnostics().n_warnings == 0);
+    CHECK(worst_n <= du_tol * (1 + 1e-9));
+    if (friction) CHECK(worst <= du_tol * (1 + 1e-9));
+  }
 }
