@@ -13,9 +13,9 @@
 // --order rows|bottom_up|top_down (rows) --regions (the region-parallel queue solve
 // with n >= 2 threads; by default the solve is serial and detection, rows, free velocity and
 // integration run on the n threads) --no-check-friction (the check pass on the normal law
-// only, as before 2026-12-17) --seed n (1: the lattice jitter). cpu/sim and cpu_ns/pop: process CPU time per simulated second
-// and the solving thread's CPU time per pop (less sensitive than wall time to other jobs on a
-// shared machine).
+// only, as before 2026-12-17) --seed n (1: the lattice jitter). cpu/sim and cpu_ns/pop: process CPU
+// time per simulated second and the solving thread's CPU time per pop (less sensitive than wall
+// time to other jobs on a shared machine).
 #include <omp.h>
 
 #include <chrono>
@@ -155,7 +155,8 @@ int main(int argc, char** argv) {
           stderr,
           "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
           "[--base m] [--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
-          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] [--no-check-friction] [--seed n] "
+          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] "
+          "[--no-check-friction] [--seed n] "
           "[--verbose]\n");
       return 2;
     }

@@ -142,7 +142,7 @@ struct LocalProjection {
   Vec3 pt, pt1, p1;
 };
 [[gnu::always_inline]] inline LocalProjection project_contact(const ContactRow& c, const Vec3& u,
-                                                             double relax) {
+                                                              double relax) {
   const Vec3& n = c.n;
   LocalProjection r;
   const double un = u.dot(n);
@@ -261,8 +261,7 @@ template <bool Rolling>
     u -= B->v + c.rb * B->w.cross(n);
   else
     u -= c.u_b;
-  if (!Rolling && c.P.x() == 0.0 && c.P.y() == 0.0 && c.P.z() == 0.0 &&
-      u.dot(n) >= c.u_target) {
+  if (!Rolling && c.P.x() == 0.0 && c.P.y() == 0.0 && c.P.z() == 0.0 && u.dot(n) >= c.u_target) {
     dpn = dpt2 = 0.0;
     return false;
   }

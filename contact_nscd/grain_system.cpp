@@ -92,7 +92,7 @@ void GrainSystem::substep(double h, double tol, int depth) {
   double t1 = now();
   diag_.time_detection += t1 - t0;
   const bool can_split = depth < settings_.max_splits;
-  free_velocity(h);  // saves v0_, w0_
+  free_velocity(h);                // saves v0_, w0_
   update_rows(h, tol, can_split);  // saves p_save_, m_save_ when can_split
   double t2 = now();
   diag_.time_rows += t2 - t1;

@@ -198,10 +198,10 @@ class GrainSystem {
   std::vector<RowRef> old_refs_;
   std::vector<Index> old_offsets_, old_body_rows_, old_index_of_id_;
   RowRegions regions_;
-  std::vector<Index> queue_order_;  ///< initial queue order (empty: row order)
-  std::vector<Vec3> v0_, w0_;       ///< velocities at the start of the sub-step
+  std::vector<Index> queue_order_;     ///< initial queue order (empty: row order)
+  std::vector<Vec3> v0_, w0_;          ///< velocities at the start of the sub-step
   std::vector<Vec3> p_save_, m_save_;  ///< rows' P, M before update_rows (step splitting)
-  std::vector<Index> obstacle_rows_;    ///< rows with an obstacle (b < 0), in row order
+  std::vector<Index> obstacle_rows_;   ///< rows with an obstacle (b < 0), in row order
   StepDiagnostics diag_;
   double step_dt_ = 0.0;
 };

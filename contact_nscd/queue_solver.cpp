@@ -159,9 +159,9 @@ struct DriftBook {
   char* touched;
   const BodyPair* pairs;  ///< rows' bodies: the check reads 16 bytes per row, not a row's line
   double relax_residual;  ///< (omega - 1)/omega: a row's violation left by its own pop
-  /// unchanged() marks the bodies touched (the check then sees what it saw before 2026-12-17,
-  /// when those pops counted as changes below the threshold): over-relaxed and in the
-  /// region-parallel queue, whose convergence at tol 1e-13 (test_contact_pile) depends on it
+  /// unchanged() marks the bodies touched (the check then sees what it saw when those pops
+  /// counted as changes below the threshold): over-relaxed and in the region-parallel queue,
+  /// whose convergence at tol 1e-13 (test_contact_pile) depends on it
   bool mark_unchanged;
   /// Check the Coulomb law too (ContactProblem::check_friction): the tangential relative
   /// velocity of a row s depends on the spins, and its local solve's tangential change on the
@@ -216,12 +216,13 @@ struct DriftBook {
     stamp[r] = drift_of(r) - residual(r, c, dpn);
   }
   /// The check pass over the rows of the touched bodies: calls push(s) for every row s not
-  /// queued whose normal violation may exceed (bound) and does exceed du_tol.
+  /// queued whose violation (of the normal law; with `friction`, of both local laws) may
+  /// exceed (bound) and does exceed du_tol.
   ///
   /// With n_rows > 0, !mark_unchanged and more than a quarter of the n_bodies touched (a
-  /// settled pile: nearly all), one sequential sweep over the rows replaces the walk through the touched bodies'
-  /// rows (which reads each row's data twice, at random): the same rows are evaluated and the
-  /// same violators pushed, in row order.
+  /// settled pile: nearly all), one sequential sweep over the rows replaces the walk through the
+  /// touched bodies' rows (which reads each row's data twice, at random): the same rows are
+  /// evaluated and the same violators pushed, in row order.
   template <class InQueue, class Push>
   void check(std::vector<Index>& touched_list, const ContactRow* rows, const BodyState* bs,
              const Index* off, const Index* adj, double du_tol, InQueue in_q, Push push,
@@ -320,9 +321,8 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   else
     for (Index r = 0; r < n; ++r) q[r] = r;
   const double relax = p.relax;
-  DriftBook book{work.drift.data(),   work.drift_w.data(),   work.stamp.data(),
-                 work.touched.data(), work.pairs.data(),     (relax - 1.0) / relax,
-                 relax != 1.0,        friction};
+  DriftBook book{work.drift.data(), work.drift_w.data(),   work.stamp.data(), work.touched.data(),
+                 work.pairs.data(), (relax - 1.0) / relax, relax != 1.0,      friction};
   std::size_t head = 0, count = n;
   const std::size_t cap = static_cast<std::size_t>(n);
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
@@ -341,8 +341,8 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
       // requeue the violators among the rows of the touched bodies.
       ++res.sweeps;
       book.check(
-          touched_list, rows, bs, off, adj, du_tol, [&](Index s) { return in_q[s] != 0; }, push,
-          n, n_bodies);
+          touched_list, rows, bs, off, adj, du_tol, [&](Index s) { return in_q[s] != 0; }, push, n,
+          n_bodies);
       if (count == 0) break;
     }
     if (res.pops >= budget) {
@@ -427,9 +427,14 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   work_.stamp.assign(n, 0.0);
   const bool friction = p.check_friction && !p.rolling;
   if (friction) work_.drift_w.assign(n_bodies, 0.0);
-  DriftBook book{work_.drift.data(),   work_.drift_w.data(), work_.stamp.data(),
-                 work_.touched.data(), work_.pairs.data(),   0.0,
-                 true,                 friction};
+  DriftBook book{work_.drift.data(),
+                 work_.drift_w.data(),
+                 work_.stamp.data(),
+                 work_.touched.data(),
+                 work_.pairs.data(),
+                 0.0,
+                 true,
+                 friction};
   std::vector<std::vector<Index>> touched_lists(n_regions + 1);
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows

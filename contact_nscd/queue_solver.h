@@ -6,10 +6,14 @@
 // change dU it caused satisfies |dU| h > tol (an interpenetration / slip length), push every
 // other row sharing a movable body (a grain) with it, unless already queued. When the queue
 // is empty, one check pass requeues every row whose normal law is violated by more than
-// tol/h (small changes of several neighbours add up); converged when that pass finds none,
-// so the end-of-step interpenetration is below tol. The check evaluates only rows whose
-// violation may exceed tol/h: a bound from the velocity changes their bodies received since
-// the row was last exact (see drain_queue). ContactProblem::requeue < 1 requeues on changes
+// tol/h (small changes of several neighbours add up) and, with ContactProblem::check_friction,
+// every row whose Coulomb law is (the change its local solve would make to the tangential
+// relative velocity exceeds tol/h); converged when that pass finds none, so the end-of-step
+// interpenetration is below tol. The check evaluates only rows whose violation may exceed
+// tol/h: a bound from the velocity changes their bodies received since the row was last exact
+// (see drain_queue); when most bodies moved it is one sequential sweep over the rows. A pop
+// of a row that carries no impulse and stays open changes nothing and costs its relative
+// velocity only. ContactProblem::requeue < 1 requeues on changes
 // above requeue * tol/h while accepting at tol/h (deep piles come to rest). The work budget
 // is max_pops_per_contact * n_rows pops; when it runs out the status is budget_exhausted (the
 // caller splits the step). Rows whose bodies did not move are never revisited, so the work
@@ -18,10 +22,11 @@
 // With two or more OpenMP threads and a problem split into `n_regions` spatial regions
 // (a row belongs to the region of its grains; a row joining grains of two regions is an
 // interface row; a grain-obstacle row belongs to the grain's region), the regions drain
-// their own queues in parallel
-// and the interface rows are drained serially between parallel phases: every row is solved
-// with the latest velocities of its bodies, so the fixed point is the same as the serial
-// solver's (rows are just visited in another order).
+// their own queues in parallel and the interface rows are drained serially between parallel
+// phases: every row is solved with the latest velocities of its bodies, so the fixed point is
+// the same as the serial solver's (rows are just visited in another order). GrainSystem uses
+// it only when asked (NscdSettings::min_rows_parallel): it lost to the serial queue on every
+// pile measured, and a deep pile does not come to rest with its visiting order.
 //
 // Implementation: the solve works on a packed copy of the bodies (BodyState: v, w, 1/m, 1/I
 // in one cache line, copied in and out once per solve) and prefetches the row four pops ahead

@@ -104,9 +104,10 @@ TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verif
     CHECK(ke_trans < 1e-6 * weight * 0.01);  // mean speed < ~1e-3 m/s
     CHECK(warnings == 0);
     CHECK(sys.diagnostics().n_contacts > sys.grains().size());
-    WARN("slop " << slop << " requeue " << requeue << ", dim " << dim << ": mean floor force / weight - 1 = " << (-floor_force.y() / weight - 1)
-                << ", max interpenetration " << pen << " m, pops/contact " << ppc << ", contacts "
-                << sys.diagnostics().n_contacts << ", KE " << ke_trans);
+    WARN("slop " << slop << " requeue " << requeue << ", dim " << dim
+                 << ": mean floor force / weight - 1 = " << (-floor_force.y() / weight - 1)
+                 << ", max interpenetration " << pen << " m, pops/contact " << ppc << ", contacts "
+                 << sys.diagnostics().n_contacts << ", KE " << ke_trans);
   }
 }
 
@@ -246,38 +247,38 @@ TEST_CASE(
   };
   Pile gs = clone("gauss_seidel", 1.0, "rows");
   for (bool friction : {false, true})
-  for (bool regions : {false, true})
-    for (double relax : {1.0, 1.5})
-      for (const char* order : {"rows", "bottom_up", "top_down"})
-        for (double requeue : {1.0, 0.5}) {
-          // (the region-parallel queue needs ~20x the serial pops at tol 1e-13 already)
-          if (requeue < 1.0 && (regions || std::string(order) != "rows")) continue;
-          // the friction check (check_friction): serial and by regions, in row order
-          if (friction && (relax != 1.0 || std::string(order) != "rows")) continue;
-          INFO("relax " << relax << " order " << order << " regions " << regions << " requeue "
-                        << requeue << " friction check " << friction);
-          Pile q = clone("queue", relax, order, regions, requeue, friction);
-          const auto& rq = q.sys->rows();
-          const auto& rg = gs.sys->rows();
-          REQUIRE(rq.size() == rg.size());
-          CHECK(q.sys->diagnostics().n_warnings == 0);
-          double pmax = 0, dmax = 0, vmax = 0, dv = 0;
-          for (std::size_t r = 0; r < rq.size(); ++r) {
-            REQUIRE(rq[r].a == rg[r].a);
-            pmax = std::max(pmax, rq[r].P.norm());
-            dmax = std::max(dmax, (rq[r].P - rg[r].P).norm());
+    for (bool regions : {false, true})
+      for (double relax : {1.0, 1.5})
+        for (const char* order : {"rows", "bottom_up", "top_down"})
+          for (double requeue : {1.0, 0.5}) {
+            // (the region-parallel queue needs ~20x the serial pops at tol 1e-13 already)
+            if (requeue < 1.0 && (regions || std::string(order) != "rows")) continue;
+            // the friction check (check_friction): serial and by regions, in row order
+            if (friction && (relax != 1.0 || std::string(order) != "rows")) continue;
+            INFO("relax " << relax << " order " << order << " regions " << regions << " requeue "
+                          << requeue << " friction check " << friction);
+            Pile q = clone("queue", relax, order, regions, requeue, friction);
+            const auto& rq = q.sys->rows();
+            const auto& rg = gs.sys->rows();
+            REQUIRE(rq.size() == rg.size());
+            CHECK(q.sys->diagnostics().n_warnings == 0);
+            double pmax = 0, dmax = 0, vmax = 0, dv = 0;
+            for (std::size_t r = 0; r < rq.size(); ++r) {
+              REQUIRE(rq[r].a == rg[r].a);
+              pmax = std::max(pmax, rq[r].P.norm());
+              dmax = std::max(dmax, (rq[r].P - rg[r].P).norm());
+            }
+            for (Index i = 0; i < q.sys->grains().size(); ++i) {
+              vmax = std::max(vmax, q.sys->grains().v[i].norm());
+              dv = std::max(dv, (q.sys->grains().v[i] - gs.sys->grains().v[i]).norm());
+            }
+            WARN("relax " << relax << " order " << order << " regions " << regions << " requeue "
+                          << requeue << ": pops " << q.sys->diagnostics().pops << " (GS "
+                          << gs.sys->diagnostics().pops << "), max |dP| / max |P| " << dmax / pmax);
+            CHECK(dmax <= 1e-6 * pmax);
+            CHECK(dv <= 1e-6 * vmax);
+            if (!regions) CHECK(q.sys->diagnostics().pops < gs.sys->diagnostics().pops);
           }
-          for (Index i = 0; i < q.sys->grains().size(); ++i) {
-            vmax = std::max(vmax, q.sys->grains().v[i].norm());
-            dv = std::max(dv, (q.sys->grains().v[i] - gs.sys->grains().v[i]).norm());
-          }
-          WARN("relax " << relax << " order " << order << " regions " << regions << " requeue "
-                        << requeue << ": pops " << q.sys->diagnostics().pops << " (GS "
-                        << gs.sys->diagnostics().pops << "), max |dP| / max |P| " << dmax / pmax);
-          CHECK(dmax <= 1e-6 * pmax);
-          CHECK(dv <= 1e-6 * vmax);
-          if (!regions) CHECK(q.sys->diagnostics().pops < gs.sys->diagnostics().pops);
-        }
 }
 
 TEST_CASE("with the friction check the end-of-step velocities satisfy both local laws to tol/h",
