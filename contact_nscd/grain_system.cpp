@@ -261,8 +261,8 @@ void GrainSystem::rebuild() {
 void GrainSystem::compute_queue_order() {
   queue_order_.clear();
   const std::string& mode = settings_.queue_order;
-  if (rows_.empty()) return;
   if (mode != "bottom_up" && mode != "top_down") return;  // "rows": row (cell) order
+  if (rows_.empty()) return;
   // direction of the mean external force (gravity + fluid): "down"
   Vec3 f = Vec3::Zero();
   for (Index i = 0; i < grains_.size(); ++i) f += grains_.force[i];
