@@ -100,13 +100,15 @@ struct SolveResult {
   return u;
 }
 
-/// Violation of the normal law (m/s): U_n below the target, or a pressed contact (P_n > 0)
-/// pulling away from it.
-inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w) {
-  const double un = relative_velocity(c, v, w).dot(c.n);
+/// Violation of the normal law (m/s) at the normal relative velocity un: U_n below the target,
+/// or a pressed contact (P_n > 0) pulling away from it.
+inline double normal_violation_at(const ContactRow& c, double un) {
   const double d = c.u_target - un;
   if (d > 0) return d;
   return c.P.dot(c.n) > 0 ? -d : 0.0;
+}
+inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w) {
+  return normal_violation_at(c, relative_velocity(c, v, w).dot(c.n));
 }
 
 /// Apply an impulse change dP (and rolling dM) of contact c to its bodies.
@@ -225,21 +227,15 @@ struct alignas(64) BodyState {
 
 /// normal_violation on packed bodies.
 inline double normal_violation(const ContactRow& c, const BodyState* bs) {
-  const double un = relative_velocity(c, bs).dot(c.n);
-  const double d = c.u_target - un;
-  if (d > 0) return d;
-  return c.P.dot(c.n) > 0 ? -d : 0.0;
+  return normal_violation_at(c, relative_velocity(c, bs).dot(c.n));
 }
 
 /// Violation of the local laws at the relative velocity u (m/s): the larger of the normal
 /// violation (normal_violation) and the change a local solve would make to the tangential
 /// relative velocity, |P_t' - P_t| W_tt.
 inline double local_violation(const ContactRow& c, const Vec3& u) {
-  const double un = u.dot(c.n);
-  const double d = c.u_target - un;
-  const double vn = d > 0 ? d : (c.P.dot(c.n) > 0 ? -d : 0.0);
   const LocalProjection lp = project_contact(c, u, 1.0);
-  return std::max(vn, (lp.pt1 - lp.pt).norm() / c.inv_w_tt);
+  return std::max(normal_violation_at(c, u.dot(c.n)), (lp.pt1 - lp.pt).norm() / c.inv_w_tt);
 }
 /// local_violation on packed bodies.
 inline double local_violation(const ContactRow& c, const BodyState* bs) {

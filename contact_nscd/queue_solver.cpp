@@ -39,10 +39,11 @@ void unpack_bodies(const ContactProblem& p, const std::vector<BodyState>& bs) {
     p.w[i] = bs[i].w;
   }
 }
-/// apply_warm_start on packed bodies; also fills each row's body pair (pairs: one per row).
-/// `Rolling` = false: no rolling torques (M is not read: one cache line less per row). Rows come
-/// grouped by body a (the detection's order): a's changes are summed over its run of rows and
-/// added once, so consecutive rows do not wait on each other's stores to the same body.
+/// Whether the check pass checks the Coulomb law too (not with rolling resistance).
+inline bool checks_friction(const ContactProblem& p) {
+  return p.check_friction && !p.rolling;
+}
+
 /// A row's body pair with the factors of its friction-check bound (rounded up).
 inline BodyPair pair_of(const ContactRow& c, bool friction) {
   if (!friction) return BodyPair{c.a, c.b};
@@ -51,6 +52,10 @@ inline BodyPair pair_of(const ContactRow& c, bool friction) {
                   static_cast<float>(up * (1.0 + c.mu * c.inv_w_nn / c.inv_w_tt))};
 }
 
+/// apply_warm_start on packed bodies; also fills each row's body pair (pairs: one per row).
+/// `Rolling` = false: no rolling torques (M is not read: one cache line less per row). Rows come
+/// grouped by body a (the detection's order): a's changes are summed over its run of rows and
+/// added once, so consecutive rows do not wait on each other's stores to the same body.
 template <bool Rolling>
 void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs, bool friction) {
   Index cur = -1;
@@ -90,7 +95,7 @@ void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs, 
 /// The rows' body pairs, and the warm start (when asked) in the same pass over the rows.
 void fill_pairs(const ContactProblem& p, QueueWork& work) {
   work.pairs.resize(p.rows.size());
-  const bool friction = p.check_friction && !p.rolling;
+  const bool friction = checks_friction(p);
   if (p.warm_start) {
     if (p.rolling)
       warm_start_packed<true>(p, work.bodies.data(), work.pairs.data(), friction);
@@ -169,6 +174,9 @@ struct DriftBook {
   /// kfac_s (dv_a + dv_b) + lever_s (dw_a + dw_b) with dw = sum of |dP| r / I.
   bool friction;
 
+  [[gnu::always_inline]] void touch(Index body, std::vector<Index>& touched_list) {
+    if (!touched[body]) touched[body] = 1, touched_list.push_back(body);
+  }
   [[gnu::always_inline]] double drift_of(const BodyPair& c) const {
     const double dv = drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0);
     if (!friction) return dv;
@@ -195,8 +203,8 @@ struct DriftBook {
                                         std::vector<Index>& touched_list) {
     stamp[r] = drift_of(r);
     if (mark_unchanged) {
-      if (!touched[c.a]) touched[c.a] = 1, touched_list.push_back(c.a);
-      if (c.b >= 0 && !touched[c.b]) touched[c.b] = 1, touched_list.push_back(c.b);
+      touch(c.a, touched_list);
+      if (c.b >= 0) touch(c.b, touched_list);
     }
   }
   /// After row r's pop below the threshold: the other rows of a and b see the velocity
@@ -207,11 +215,11 @@ struct DriftBook {
     const double dp = std::sqrt(dpn * dpn + dpt2);
     drift[c.a] += bs[c.a].im * dp;
     if (friction) drift_w[c.a] += bs[c.a].ii * c.ra * dp;
-    if (!touched[c.a]) touched[c.a] = 1, touched_list.push_back(c.a);
+    touch(c.a, touched_list);
     if (c.b >= 0) {
       drift[c.b] += bs[c.b].im * dp;
       if (friction) drift_w[c.b] += bs[c.b].ii * c.rb * dp;
-      if (!touched[c.b]) touched[c.b] = 1, touched_list.push_back(c.b);
+      touch(c.b, touched_list);
     }
     stamp[r] = drift_of(r) - residual(r, c, dpn);
   }
@@ -260,6 +268,18 @@ struct DriftBook {
   }
 };
 
+/// A fresh DriftBook over work's arrays for a solve of n_rows rows and n_bodies bodies.
+DriftBook start_book(QueueWork& work, Index n_rows, Index n_bodies, double relax_residual,
+                     bool mark_unchanged, bool friction) {
+  work.touched.assign(n_bodies, 0);
+  work.touched_list.clear();
+  work.drift.assign(n_bodies, 0.0);
+  if (friction) work.drift_w.assign(n_bodies, 0.0);
+  work.stamp.assign(n_rows, 0.0);
+  return DriftBook{work.drift.data(), work.drift_w.data(), work.stamp.data(), work.touched.data(),
+                   work.pairs.data(), relax_residual,      mark_unchanged,    friction};
+}
+
 /// What a pop did: nothing (an open contact without impulse), a change below the requeue
 /// threshold, or one above it.
 enum class PopResult { unchanged, below, exceeded };
@@ -295,7 +315,8 @@ template <bool Rolling>
 /// (`stamp`: after its own solve, violation 0; after a check that found v <= tol, the stamp is
 /// lowered by v). drift_a + drift_b - stamp bounds the row's violation, and a row whose bound
 /// is within the tolerance is not evaluated. In a settled pile the pops change almost nothing
-/// and the check pass costs almost nothing.
+/// and the check pass costs almost nothing. With check_friction the drift also sums the spins'
+/// changes and the bound covers the Coulomb law (DriftBook::friction).
 template <bool Rolling>
 SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   SolveResult res;
@@ -307,12 +328,6 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   const Index* adj = p.body_rows.data();
   work.queue.resize(n);
   work.queued.assign(n, 1);
-  work.touched.assign(n_bodies, 0);
-  work.touched_list.clear();
-  work.drift.assign(n_bodies, 0.0);
-  const bool friction = p.check_friction && !Rolling;
-  if (friction) work.drift_w.assign(n_bodies, 0.0);
-  work.stamp.assign(n, 0.0);
   Index* q = work.queue.data();
   char* in_q = work.queued.data();
   std::vector<Index>& touched_list = work.touched_list;
@@ -321,8 +336,8 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   else
     for (Index r = 0; r < n; ++r) q[r] = r;
   const double relax = p.relax;
-  DriftBook book{work.drift.data(), work.drift_w.data(),   work.stamp.data(), work.touched.data(),
-                 work.pairs.data(), (relax - 1.0) / relax, relax != 1.0,      friction};
+  DriftBook book = start_book(work, n, n_bodies, (relax - 1.0) / relax, relax != 1.0,
+                              !Rolling && checks_friction(p));
   std::size_t head = 0, count = n;
   const std::size_t cap = static_cast<std::size_t>(n);
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
@@ -422,19 +437,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   const Index n_bodies = static_cast<Index>(p.v.size());
   // the check pass of drain_queue, with a touched list per region (a region's rows only move
   // its own grains, so the parallel phase writes drift and touched flags without races)
-  work_.touched.assign(n_bodies, 0);
-  work_.drift.assign(n_bodies, 0.0);
-  work_.stamp.assign(n, 0.0);
-  const bool friction = p.check_friction && !p.rolling;
-  if (friction) work_.drift_w.assign(n_bodies, 0.0);
-  DriftBook book{work_.drift.data(),
-                 work_.drift_w.data(),
-                 work_.stamp.data(),
-                 work_.touched.data(),
-                 work_.pairs.data(),
-                 0.0,
-                 true,
-                 friction};
+  DriftBook book = start_book(work_, n, n_bodies, 0.0, true, checks_friction(p));
   std::vector<std::vector<Index>> touched_lists(n_regions + 1);
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows
