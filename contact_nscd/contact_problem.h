@@ -29,11 +29,10 @@
 
 namespace sortflow::nscd {
 
-/// One contact row. Laid out for the solvers' inner loop: the fields a local solve reads
-/// (bodies, normal, impulse, obstacle velocity, lever arms, inverse Delassus entries, mu, u*)
-/// fill the first two cache lines; the rest (Delassus entries, rolling) the third.
-struct alignas(64) ContactRow {
-  // hot: read and written by every local solve (128 bytes)
+/// One contact row: the fields a local solve reads (bodies, normal, impulse, obstacle velocity,
+/// lever arms, inverse Delassus entries, mu, u*), in exactly two cache lines (rolling resistance
+/// is in RollingRow).
+struct alignas(128) ContactRow {
   Index a = -1, b = -1;               ///< bodies (b < 0: obstacle)
   Vec3 n = Vec3::UnitY();             ///< unit normal from b to a
   Vec3 P = Vec3::Zero();              ///< impulse on a (N s): warm start in, solution out
@@ -42,15 +41,22 @@ struct alignas(64) ContactRow {
   double inv_w_nn = 0, inv_w_tt = 0;  ///< inverses of the Delassus entries (kg)
   double mu = 0;                      ///< Coulomb coefficient
   double u_target = 0;                ///< u*: normal velocity asked by the law (m/s)
-  // cold
-  double w_nn = 0, w_tt = 0;  ///< Delassus block entries (1/kg)
-  double inv_w_rr = 0;        ///< 1/(1/I_a + 1/I_b) (kg m^2)
-  double mu_r_len = 0;        ///< mu_r R* (m)
-  Vec3 M = Vec3::Zero();      ///< rolling torque impulse on a (N m s)
+};
+
+/// A row's rolling resistance (ContactProblem::rolling_rows, one per row, with the same index),
+/// kept apart from the rows so that the solvers' passes over the rows stream two cache lines
+/// per row.
+struct RollingRow {
+  Vec3 M = Vec3::Zero();  ///< rolling torque impulse on a (N m s): warm start in, solution out
+  double inv_w_rr = 0;    ///< 1/(1/I_a + 1/I_b) (kg m^2)
+  double mu_r_len = 0;    ///< mu_r R* (m); 0: no rolling resistance on this row
 };
 
 struct ContactProblem {
   std::span<ContactRow> rows;
+  /// With `rolling`: one per row (M in: warm start; out: solution); otherwise unused (may be
+  /// empty).
+  std::span<RollingRow> rolling_rows;
   std::span<Vec3> v, w;  ///< in: free velocities; out: end-of-step velocities
   std::span<const double> inv_mass, inv_inertia;
   /// Body -> rows in CSR form (row indices of contacts touching each grain), for requeueing.
@@ -60,7 +66,7 @@ struct ContactProblem {
                       ///< |dU| h > tol requeues the neighbours
   double max_pops_per_contact = 100;  ///< work budget
   bool warm_start = true;             ///< apply the rows' P and M to v, w first
-  bool rolling = true;  ///< false: no row has mu_r_len > 0 (the solvers skip the rolling step)
+  bool rolling = true;                ///< false: no rolling resistance (rolling_rows unused, M = 0)
   /// Over-relaxation of the normal impulse (-, 1, [1, 2)): the normal update is
   /// P_n = max(0, P_n + omega (u* - U_n)/W_nn). The fixed point (and so the converged
   /// answer) is the same for any omega; omega > 1 damps the slow, long-wavelength error of
@@ -159,12 +165,12 @@ struct LocalProjection {
   return r;
 }
 
-/// The exact local solve of one contact; updates c.P, c.M and the bodies' velocities and
-/// returns dP_n and |dP_t|^2 through dpn, dpt2. `Rolling` = false skips the rolling step
-/// (valid when c.mu_r_len == 0).
+/// The exact local solve of one contact; updates c.P, rr.M and the bodies' velocities and
+/// returns dP_n and |dP_t|^2 through dpn, dpt2. `Rolling` = false skips the rolling step (rr
+/// is not read: valid without rolling resistance, rr may be null).
 template <bool Rolling>
-[[gnu::always_inline]] inline void solve_contact_impl(ContactRow& c, Vec3* v, Vec3* w,
-                                                      const double* im, const double* ii,
+[[gnu::always_inline]] inline void solve_contact_impl(ContactRow& c, RollingRow* rr, Vec3* v,
+                                                      Vec3* w, const double* im, const double* ii,
                                                       double& dpn, double& dpt2,
                                                       double relax = 1.0) {
   const Vec3 u = relative_velocity(c, v, w);
@@ -174,17 +180,17 @@ template <bool Rolling>
   const Vec3 &pt = lp.pt, &pt1 = lp.pt1, &p1 = lp.p1;
   const Vec3 dP = p1 - c.P;
   Vec3 dM = Vec3::Zero();
-  if (Rolling && c.mu_r_len > 0.0) {
+  if (Rolling && rr->mu_r_len > 0.0) {
     // rolling, with the angular velocities after the impulse change
     Vec3 wr = w[c.a] - ii[c.a] * c.ra * n.cross(dP);
     if (c.b >= 0) wr -= w[c.b] - ii[c.b] * c.rb * n.cross(dP);
     wr -= wr.dot(n) * n;
-    Vec3 m1 = c.M - wr * c.inv_w_rr;
-    const double lr = c.mu_r_len * pn1;
+    Vec3 m1 = rr->M - wr * rr->inv_w_rr;
+    const double lr = rr->mu_r_len * pn1;
     const double r2 = m1.squaredNorm();
     if (r2 > lr * lr) m1 *= lr / std::sqrt(r2);
-    dM = m1 - c.M;
-    c.M = m1;
+    dM = m1 - rr->M;
+    rr->M = m1;
   }
   c.P = p1;
   if (Rolling)
@@ -195,14 +201,18 @@ template <bool Rolling>
   dpt2 = (pt1 - pt).squaredNorm();
 }
 
-/// The exact local solve of one contact; updates c.P, c.M and the bodies' velocities.
-/// Returns the squared velocity change max(|dU_n|, |dU_t|)^2 it caused ((m/s)^2).
-[[gnu::always_inline]] inline double solve_contact(ContactRow& c, Vec3* v, Vec3* w,
+/// The exact local solve of one contact; updates c.P, rr->M (rr null: no rolling resistance)
+/// and the bodies' velocities. Returns the squared velocity change max(|dU_n|, |dU_t|)^2 it
+/// caused ((m/s)^2).
+[[gnu::always_inline]] inline double solve_contact(ContactRow& c, RollingRow* rr, Vec3* v, Vec3* w,
                                                    const double* im, const double* ii) {
   double dpn, dpt2;
-  solve_contact_impl<true>(c, v, w, im, ii, dpn, dpt2);
-  const double dun = dpn * c.w_nn;
-  return std::max(dun * dun, dpt2 * (c.w_tt * c.w_tt));
+  if (rr)
+    solve_contact_impl<true>(c, rr, v, w, im, ii, dpn, dpt2);
+  else
+    solve_contact_impl<false>(c, nullptr, v, w, im, ii, dpn, dpt2);
+  const double dun = dpn / c.inv_w_nn;
+  return std::max(dun * dun, dpt2 / (c.inv_w_tt * c.inv_w_tt));
 }
 
 /// One body's solver state packed in one cache line (the queue solver's working copy of v, w,
@@ -247,8 +257,9 @@ inline double local_violation(const ContactRow& c, const BodyState* bs) {
 /// U_n >= u*: the projection gives P = 0 again; without rolling only): dpn = dpt2 = 0 and the
 /// bodies are not written (a separated candidate row costs its relative velocity only).
 template <bool Rolling>
-[[gnu::always_inline]] inline bool solve_contact_packed(ContactRow& c, BodyState* bs, double& dpn,
-                                                        double& dpt2, double relax) {
+[[gnu::always_inline]] inline bool solve_contact_packed(ContactRow& c, RollingRow* rr,
+                                                        BodyState* bs, double& dpn, double& dpt2,
+                                                        double relax) {
   BodyState& A = bs[c.a];
   BodyState* B = c.b >= 0 ? bs + c.b : nullptr;
   const Vec3& n = c.n;
@@ -266,16 +277,16 @@ template <bool Rolling>
   const Vec3 &pt = lp.pt, &pt1 = lp.pt1, &p1 = lp.p1;
   const Vec3 dP = p1 - c.P;
   const Vec3 nxp = n.cross(dP);
-  if (Rolling && c.mu_r_len > 0.0) {
+  if (Rolling && rr->mu_r_len > 0.0) {
     Vec3 wr = A.w - A.ii * c.ra * nxp;
     if (B) wr -= B->w - B->ii * c.rb * nxp;
     wr -= wr.dot(n) * n;
-    Vec3 m1 = c.M - wr * c.inv_w_rr;
-    const double lr = c.mu_r_len * pn1;
+    Vec3 m1 = rr->M - wr * rr->inv_w_rr;
+    const double lr = rr->mu_r_len * pn1;
     const double r2 = m1.squaredNorm();
     if (r2 > lr * lr) m1 *= lr / std::sqrt(r2);
-    const Vec3 dM = m1 - c.M;
-    c.M = m1;
+    const Vec3 dM = m1 - rr->M;
+    rr->M = m1;
     A.v += A.im * dP;
     A.w += A.ii * (dM - c.ra * nxp);
     if (B) {

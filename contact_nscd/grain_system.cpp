@@ -107,10 +107,8 @@ void GrainSystem::substep(double h, double tol, int depth) {
     ++diag_.n_splits;
     std::copy(v0_.begin(), v0_.end(), grains_.v.begin());
     std::copy(w0_.begin(), w0_.end(), grains_.w.begin());
-    for (std::size_t r = 0; r < rows_.size(); ++r) {
-      rows_[r].P = p_save_[r];
-      rows_[r].M = m_save_[r];
-    }
+    for (std::size_t r = 0; r < rows_.size(); ++r) rows_[r].P = p_save_[r];
+    for (std::size_t r = 0; r < rolling_.size(); ++r) rolling_[r].M = m_save_[r];
     substep(0.5 * h, 0.5 * tol, depth + 1);
     substep(0.5 * h, 0.5 * tol, depth + 1);
     return;
@@ -129,6 +127,7 @@ void GrainSystem::rebuild() {
   // start: a new row finds its old row among the old rows of its grain a (a handful), by key.
   // The buffers are swapped, not reallocated (no page faults on every rebuild).
   old_rows_.swap(rows_);
+  old_rolling_.swap(rolling_);
   old_refs_.swap(refs_);
   old_offsets_.swap(body_offsets_);
   old_body_rows_.swap(body_rows_);
@@ -148,6 +147,15 @@ void GrainSystem::rebuild() {
   if (rows_.capacity() < static_cast<std::size_t>(n_rows)) rows_.reserve(n_rows + n_rows / 4);
   if (refs_.capacity() < static_cast<std::size_t>(n_rows)) refs_.reserve(n_rows + n_rows / 4);
   rows_.assign(n_rows, ContactRow{});
+  const bool rolling = has_rolling();
+  if (rolling) {
+    if (rolling_.capacity() < static_cast<std::size_t>(n_rows))
+      rolling_.reserve(n_rows + n_rows / 4);
+    rolling_.assign(n_rows, RollingRow{});
+  } else {
+    rolling_.clear();
+  }
+  const bool old_rolling = old_rolling_.size() == old_rows_.size();
   refs_.resize(n_rows);
   // Fallback matching by sorted keys when grains were inserted or removed since the last build.
   std::vector<std::pair<std::uint64_t, Index>> sorted_old;
@@ -194,7 +202,7 @@ void GrainSystem::rebuild() {
     }
     if (found >= 0) {
       row.P = old_rows_[found].P;
-      row.M = old_rows_[found].M;
+      if (rolling && old_rolling) rolling_[r].M = old_rolling_[found].M;
     }
   }
   revision_seen_ = grains_.revision();
@@ -298,9 +306,12 @@ void GrainSystem::free_velocity(double h) {
 
 void GrainSystem::update_rows(double h, double tol, bool save) {
   const Index n_rows = static_cast<Index>(rows_.size());
+  // the law table may have changed since the rows were built (laws() is writable)
+  const bool rolling = has_rolling();
+  if (rolling != !rolling_.empty()) rolling_.assign(rolling ? n_rows : 0, RollingRow{});
   if (save) {  // the previous impulses, before they are rescaled
     p_save_.resize(n_rows);
-    m_save_.resize(n_rows);
+    m_save_.resize(rolling ? n_rows : 0);
   }
   const double scale = h_prev_ > 0 ? h / h_prev_ : 1.0;
   const Grains& g = grains_;
@@ -311,10 +322,12 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
   for (Index r = 0; r < n_rows; ++r) {
     ContactRow& c = rows_[r];
     RowRef& ref = refs_[r];
+    RollingRow* rr = rolling ? &rolling_[r] : nullptr;
     if (save) {
       p_save_[r] = c.P;
-      m_save_[r] = c.M;
+      if (rr) m_save_[r] = rr->M;
     }
+    double w_nn, w_tt;  // Delassus entries (1/kg)
     const Index a = c.a;
     int mat_b;
     double gap;
@@ -330,9 +343,8 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
       c.ra = g.radius[a] + 0.5 * gap;
       c.rb = g.radius[c.b] + 0.5 * gap;
       mat_b = g.material[c.b];
-      c.w_nn = g.inv_mass[a] + g.inv_mass[c.b];
-      c.w_tt = c.w_nn + c.ra * c.ra * g.inv_inertia[a] + c.rb * c.rb * g.inv_inertia[c.b];
-      c.inv_w_rr = 1.0 / (g.inv_inertia[a] + g.inv_inertia[c.b]);
+      w_nn = g.inv_mass[a] + g.inv_mass[c.b];
+      w_tt = w_nn + c.ra * c.ra * g.inv_inertia[a] + c.rb * c.rb * g.inv_inertia[c.b];
       c.u_b.setZero();
     } else {
       if (ref.kind == ContactKind::plane) {
@@ -356,26 +368,28 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
       c.ra = g.radius[a] + gap;  // to the obstacle point q
       c.rb = 0.0;
       mat_b = obstacles_.group(ref.group).material;
-      c.w_nn = g.inv_mass[a];
-      c.w_tt = c.w_nn + c.ra * c.ra * g.inv_inertia[a];
-      c.inv_w_rr = 1.0 / g.inv_inertia[a];
+      w_nn = g.inv_mass[a];
+      w_tt = w_nn + c.ra * c.ra * g.inv_inertia[a];
       c.u_b = obstacles_.point_velocity(ref.group, q, c.n, h);
     }
     ref.gap = gap;
-    c.inv_w_nn = 1.0 / c.w_nn;
-    c.inv_w_tt = 1.0 / c.w_tt;
+    c.inv_w_nn = 1.0 / w_nn;
+    c.inv_w_tt = 1.0 / w_tt;
     const PairLaw& law = laws_.law(g.material[a], mat_b);
     if (!ref.valid) {
       c.u_target = -1e300;
       c.mu = 0.0;
-      c.mu_r_len = 0.0;
       c.P.setZero();
-      c.M.setZero();
+      if (rr) *rr = RollingRow{};
       continue;
     }
     c.mu = law.mu;
-    const double ra = g.radius[a], rb = c.b >= 0 ? g.radius[c.b] : 0.0;
-    c.mu_r_len = law.mu_r > 0 ? law.mu_r * (c.b >= 0 ? ra * rb / (ra + rb) : ra) : 0.0;
+    if (rr) {
+      const double ra = g.radius[a], rb = c.b >= 0 ? g.radius[c.b] : 0.0;
+      rr->inv_w_rr = 1.0 / (g.inv_inertia[a] + (c.b >= 0 ? g.inv_inertia[c.b] : 0.0));
+      rr->mu_r_len = law.mu_r > 0 ? law.mu_r * (c.b >= 0 ? ra * rb / (ra + rb) : ra) : 0.0;
+      rr->M *= scale;
+    }
     // overlaps up to the slop are held (u* = 0), deeper ones pushed back to the slop
     c.u_target = gap >= 0.0 ? -gap / h : std::max(0.0, -gap - slop) / h;
     if (law.e > 0.0) {
@@ -386,8 +400,14 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
       }
     }
     c.P *= scale;
-    c.M *= scale;
   }
+}
+
+bool GrainSystem::has_rolling() const {
+  for (int a = 0; a < laws_.n_materials(); ++a)
+    for (int b = 0; b < laws_.n_materials(); ++b)
+      if (laws_.law(a, b).mu_r > 0) return true;
+  return false;
 }
 
 SolveResult GrainSystem::solve(double h, double tol) {
@@ -407,10 +427,8 @@ SolveResult GrainSystem::solve(double h, double tol) {
   p.requeue = settings_.requeue;
   p.check_friction = settings_.check_friction;
   if (!queue_order_.empty()) p.order = queue_order_;
-  p.rolling = false;
-  for (int a = 0; a < laws_.n_materials() && !p.rolling; ++a)
-    for (int b = 0; b < laws_.n_materials(); ++b)
-      if (laws_.law(a, b).mu_r > 0) p.rolling = true;
+  p.rolling = !rolling_.empty();
+  p.rolling_rows = rolling_;
   return solver_->solve(p, regions_.n_regions > 1 ? &regions_ : nullptr);
 }
 

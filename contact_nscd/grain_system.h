@@ -174,6 +174,8 @@ class GrainSystem {
   void compute_queue_order();
   void free_velocity(double h);
   void update_rows(double h, double tol, bool save);
+  /// Whether a law of the table has rolling resistance (the rows then have rolling_ rows).
+  bool has_rolling() const;
   SolveResult solve(double h, double tol);
   void finish_substep(double h);
   void integrate(double h);
@@ -191,16 +193,19 @@ class GrainSystem {
   std::uint64_t revision_seen_ = ~std::uint64_t(0);
   std::vector<Candidate> candidates_;
   std::vector<ContactRow> rows_;
+  std::vector<RollingRow> rolling_;  ///< per row, when a law has rolling resistance (else empty)
   std::vector<RowRef> refs_;
   std::vector<Index> body_offsets_, body_rows_;
   // previous build's rows, refs and adjacency (warm-start matching), and grain id -> old index
   std::vector<ContactRow> old_rows_;
+  std::vector<RollingRow> old_rolling_;
   std::vector<RowRef> old_refs_;
   std::vector<Index> old_offsets_, old_body_rows_, old_index_of_id_;
   RowRegions regions_;
   std::vector<Index> queue_order_;     ///< initial queue order (empty: row order)
   std::vector<Vec3> v0_, w0_;          ///< velocities at the start of the sub-step
-  std::vector<Vec3> p_save_, m_save_;  ///< rows' P, M before update_rows (step splitting)
+  std::vector<Vec3> p_save_, m_save_;  ///< rows' P, M before update_rows (step splitting;
+                                       ///< M with rolling resistance only)
   std::vector<Index> obstacle_rows_;   ///< rows with an obstacle (b < 0), in row order
   StepDiagnostics diag_;
   double step_dt_ = 0.0;

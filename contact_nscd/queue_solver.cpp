@@ -20,8 +20,10 @@ Registry<ContactSolverFactory>& contact_solvers() {
 void apply_warm_start(const ContactProblem& p) {
   Vec3* v = p.v.data();
   Vec3* w = p.w.data();
-  for (const ContactRow& c : p.rows)
-    apply_impulse(c, c.P, c.M, v, w, p.inv_mass.data(), p.inv_inertia.data());
+  const Vec3 zero = Vec3::Zero();
+  for (std::size_t r = 0; r < p.rows.size(); ++r)
+    apply_impulse(p.rows[r], p.rows[r].P, p.rolling ? p.rolling_rows[r].M : zero, v, w,
+                  p.inv_mass.data(), p.inv_inertia.data());
 }
 
 namespace {
@@ -52,12 +54,12 @@ inline BodyPair pair_of(const ContactRow& c, bool friction) {
                   static_cast<float>(up * (1.0 + c.mu * c.inv_w_nn / c.inv_w_tt))};
 }
 
-/// apply_warm_start on packed bodies; also fills each row's body pair (pairs: one per row).
-/// `Rolling` = false: no rolling torques (M is not read: one cache line less per row). Rows come
-/// grouped by body a (the detection's order): a's changes are summed over its run of rows and
-/// added once, so consecutive rows do not wait on each other's stores to the same body.
+/// apply_warm_start on packed bodies. `Rolling` = false: no rolling torques (the rolling rows
+/// are not read). Rows come grouped by body a (the detection's order): a's changes
+/// are summed over its run of rows and added once, so consecutive rows do not wait on each
+/// other's stores to the same body.
 template <bool Rolling>
-void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs, bool friction) {
+void warm_start_packed(const ContactProblem& p, BodyState* bs) {
   Index cur = -1;
   Vec3 dv = Vec3::Zero(), dw = Vec3::Zero();  // summed P and -(ra n x P - M) of cur's rows
   auto flush = [&] {
@@ -66,8 +68,9 @@ void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs, 
     A.v += A.im * dv;
     A.w += A.ii * dw;
   };
+  const RollingRow* rr = p.rolling_rows.data();
   for (const ContactRow& c : p.rows) {
-    *pairs++ = pair_of(c, friction);
+    const Vec3& M = Rolling ? (rr++)->M : c.P;  // (unused without rolling)
     if (c.a != cur) {
       flush();
       cur = c.a;
@@ -77,14 +80,14 @@ void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs, 
     const Vec3 nxp = c.n.cross(c.P);
     dv += c.P;
     if (Rolling)
-      dw += c.M - c.ra * nxp;
+      dw += M - c.ra * nxp;
     else
       dw -= c.ra * nxp;
     if (c.b >= 0) {
       BodyState& B = bs[c.b];
       B.v -= B.im * c.P;
       if (Rolling)
-        B.w -= B.ii * (c.M + c.rb * nxp);
+        B.w -= B.ii * (M + c.rb * nxp);
       else
         B.w -= B.ii * (c.rb * nxp);
     }
@@ -92,19 +95,13 @@ void warm_start_packed(const ContactProblem& p, BodyState* bs, BodyPair* pairs, 
   flush();
 }
 
-/// The rows' body pairs, and the warm start (when asked) in the same pass over the rows.
-void fill_pairs(const ContactProblem& p, QueueWork& work) {
-  work.pairs.resize(p.rows.size());
-  const bool friction = checks_friction(p);
-  if (p.warm_start) {
-    if (p.rolling)
-      warm_start_packed<true>(p, work.bodies.data(), work.pairs.data(), friction);
-    else
-      warm_start_packed<false>(p, work.bodies.data(), work.pairs.data(), friction);
-    return;
-  }
-  BodyPair* pairs = work.pairs.data();
-  for (const ContactRow& c : p.rows) *pairs++ = pair_of(c, friction);
+/// The warm start (when asked) on the packed bodies.
+void warm_start(const ContactProblem& p, QueueWork& work) {
+  if (!p.warm_start) return;
+  if (p.rolling)
+    warm_start_packed<true>(p, work.bodies.data());
+  else
+    warm_start_packed<false>(p, work.bodies.data());
 }
 
 /// A FIFO of row indices with capacity n (each row is in it at most once).
@@ -158,11 +155,10 @@ namespace {
 /// pops below the requeue threshold, per row the drift of its bodies when its violation was
 /// last known, and the bodies touched since the last check.
 struct DriftBook {
-  double* drift;
-  double* drift_w;  ///< per body: summed |dw| (friction check only)
+  BodyDrift* drift;  ///< per body: summed |dv| and (friction check only) |dw|
   double* stamp;
   char* touched;
-  const BodyPair* pairs;  ///< rows' bodies: the check reads 16 bytes per row, not a row's line
+  BodyPair* pairs;        ///< rows' bodies: the check reads 16 bytes per row, not a row's line
   double relax_residual;  ///< (omega - 1)/omega: a row's violation left by its own pop
   /// unchanged() marks the bodies touched (the check then sees what it saw when those pops
   /// counted as changes below the threshold): over-relaxed and in the region-parallel queue,
@@ -178,30 +174,38 @@ struct DriftBook {
     if (!touched[body]) touched[body] = 1, touched_list.push_back(body);
   }
   [[gnu::always_inline]] double drift_of(const BodyPair& c) const {
-    const double dv = drift[c.a] + (c.b >= 0 ? drift[c.b] : 0.0);
-    if (!friction) return dv;
-    return c.kfac * dv + c.lever * (drift_w[c.a] + (c.b >= 0 ? drift_w[c.b] : 0.0));
+    if (!friction) return drift[c.a].v + (c.b >= 0 ? drift[c.b].v : 0.0);
+    const BodyDrift& A = drift[c.a];
+    if (c.b < 0) return c.kfac * A.v + c.lever * A.w;
+    const BodyDrift& B = drift[c.b];
+    return c.kfac * (A.v + B.v) + c.lever * (A.w + B.w);
   }
   [[gnu::always_inline]] double drift_of(Index r) const { return drift_of(pairs[r]); }
+  /// Row r's pair, refreshed from its row at its pop (every row is popped before any check).
+  [[gnu::always_inline]] BodyPair refresh(Index r, const ContactRow& c) {
+    return pairs[r] = pair_of(c, friction);
+  }
   [[gnu::always_inline]] double violation(const ContactRow& c, const BodyState* bs) const {
     return friction ? local_violation(c, bs) : normal_violation(c, bs);
   }
   /// The violation a pop leaves on its own row: (omega - 1)/omega |dU_n| (0 without
   /// over-relaxation: no division then).
-  [[gnu::always_inline]] double residual(Index r, const ContactRow& c, double dpn) const {
+  [[gnu::always_inline]] double residual(const BodyPair& pr, const ContactRow& c,
+                                         double dpn) const {
     if (relax_residual == 0.0) return 0.0;
     const double v = relax_residual * std::abs(dpn) / c.inv_w_nn;
-    return friction ? pairs[r].kfac * v : v;
+    return friction ? pr.kfac * v : v;
   }
   /// After row r's pop that exceeded the threshold (its neighbours are all requeued).
   [[gnu::always_inline]] void exceeded(Index r, const ContactRow& c, double dpn) {
-    stamp[r] = drift_of(r) - residual(r, c, dpn);
+    const BodyPair pr = refresh(r, c);
+    stamp[r] = drift_of(pr) - residual(pr, c, dpn);
   }
   /// After row r's pop that changed nothing: r is exact, its bodies did not move (with
   /// mark_unchanged, they are marked touched all the same).
   [[gnu::always_inline]] void unchanged(Index r, const ContactRow& c,
                                         std::vector<Index>& touched_list) {
-    stamp[r] = drift_of(r);
+    stamp[r] = drift_of(refresh(r, c));
     if (mark_unchanged) {
       touch(c.a, touched_list);
       if (c.b >= 0) touch(c.b, touched_list);
@@ -213,15 +217,16 @@ struct DriftBook {
   [[gnu::always_inline]] void below(Index r, const ContactRow& c, const BodyState* bs, double dpn,
                                     double dpt2, std::vector<Index>& touched_list) {
     const double dp = std::sqrt(dpn * dpn + dpt2);
-    drift[c.a] += bs[c.a].im * dp;
-    if (friction) drift_w[c.a] += bs[c.a].ii * c.ra * dp;
+    drift[c.a].v += bs[c.a].im * dp;
+    if (friction) drift[c.a].w += bs[c.a].ii * c.ra * dp;
     touch(c.a, touched_list);
     if (c.b >= 0) {
-      drift[c.b] += bs[c.b].im * dp;
-      if (friction) drift_w[c.b] += bs[c.b].ii * c.rb * dp;
+      drift[c.b].v += bs[c.b].im * dp;
+      if (friction) drift[c.b].w += bs[c.b].ii * c.rb * dp;
       touch(c.b, touched_list);
     }
-    stamp[r] = drift_of(r) - residual(r, c, dpn);
+    const BodyPair pr = refresh(r, c);
+    stamp[r] = drift_of(pr) - residual(pr, c, dpn);
   }
   /// The check pass over the rows of the touched bodies: calls push(s) for every row s not
   /// queued whose violation (of the normal law; with `friction`, of both local laws) may
@@ -273,11 +278,12 @@ DriftBook start_book(QueueWork& work, Index n_rows, Index n_bodies, double relax
                      bool mark_unchanged, bool friction) {
   work.touched.assign(n_bodies, 0);
   work.touched_list.clear();
-  work.drift.assign(n_bodies, 0.0);
-  if (friction) work.drift_w.assign(n_bodies, 0.0);
+  work.drift.assign(n_bodies, BodyDrift{});
+  work.pairs.resize(n_rows);
   work.stamp.assign(n_rows, 0.0);
-  return DriftBook{work.drift.data(), work.drift_w.data(), work.stamp.data(), work.touched.data(),
-                   work.pairs.data(), relax_residual,      mark_unchanged,    friction};
+  return DriftBook{work.drift.data(), work.stamp.data(), work.touched.data(),
+                   work.pairs.data(), relax_residual,    mark_unchanged,
+                   friction};
 }
 
 /// What a pop did: nothing (an open contact without impulse), a change below the requeue
@@ -289,9 +295,10 @@ enum class PopResult { unchanged, below, exceeded };
 /// dP_n^2 > du_tol2 / W_nn^2, |dP_t|^2 > du_tol2 / W_tt^2, so only the row's first two cache
 /// lines are read).
 template <bool Rolling>
-[[gnu::always_inline]] inline PopResult solve_exceeds(ContactRow& c, BodyState* bs, double du_tol2,
-                                                      double relax, double& dpn, double& dpt2) {
-  if (!solve_contact_packed<Rolling>(c, bs, dpn, dpt2, relax)) return PopResult::unchanged;
+[[gnu::always_inline]] inline PopResult solve_exceeds(ContactRow& c, RollingRow* rr, BodyState* bs,
+                                                      double du_tol2, double relax, double& dpn,
+                                                      double& dpt2) {
+  if (!solve_contact_packed<Rolling>(c, rr, bs, dpn, dpt2, relax)) return PopResult::unchanged;
   return dpn * dpn > du_tol2 * (c.inv_w_nn * c.inv_w_nn) ||
                  dpt2 > du_tol2 * (c.inv_w_tt * c.inv_w_tt)
              ? PopResult::exceeded
@@ -331,14 +338,13 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   Index* q = work.queue.data();
   char* in_q = work.queued.data();
   std::vector<Index>& touched_list = work.touched_list;
-  if (p.order.size() == static_cast<std::size_t>(n))
-    std::copy(p.order.begin(), p.order.end(), q);
-  else
-    for (Index r = 0; r < n; ++r) q[r] = r;
+  const Index* order = p.order.size() == static_cast<std::size_t>(n) ? p.order.data() : nullptr;
   const double relax = p.relax;
   DriftBook book = start_book(work, n, n_bodies, (relax - 1.0) / relax, relax != 1.0,
                               !Rolling && checks_friction(p));
-  std::size_t head = 0, count = n;
+  // the ring buffer of the rows requeued (all rows start queued: the first sweep visits them in
+  // the initial order, and the rows its pops requeue line up behind them, as in one FIFO)
+  std::size_t head = 0, count = 0;
   const std::size_t cap = static_cast<std::size_t>(n);
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
   const double du_tol = p.tol / p.h;
@@ -350,6 +356,43 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     q[tail] = s;
     ++count;
   };
+  auto prefetch_bodies = [&](const ContactRow& c) {
+    __builtin_prefetch(bs + c.a, 1);
+    if (c.b >= 0) __builtin_prefetch(bs + c.b, 1);
+  };
+  // one pop of row r; r stays marked while its neighbours are pushed, so it is not pushed again
+  auto pop = [&](Index r) __attribute__((always_inline)) {
+    ++res.pops;
+    ContactRow& c = rows[r];
+    double dpn, dpt2;
+    RollingRow* rr = Rolling ? p.rolling_rows.data() + r : nullptr;
+    const PopResult pr = solve_exceeds<Rolling>(c, rr, bs, du_tol2, relax, dpn, dpt2);
+    if (pr == PopResult::exceeded) {
+      for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k)
+        if (!in_q[adj[k]]) push(adj[k]);
+      if (c.b >= 0)
+        for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k)
+          if (!in_q[adj[k]]) push(adj[k]);
+      book.exceeded(r, c, dpn);
+    } else if (pr == PopResult::below) {
+      book.below(r, c, bs, dpn, dpt2, touched_list);
+    } else {
+      book.unchanged(r, c, touched_list);
+    }
+    in_q[r] = 0;
+  };
+  // the first sweep, in the initial order; rows are read in sequence (the bodies of the row two
+  // pops ahead are prefetched)
+  constexpr Index kBodyAhead = 2;
+  const Index n_first = static_cast<Index>(std::min<long>(n, budget));
+  for (Index k = 0; k < n_first; ++k) {
+    if (k + kBodyAhead < n) prefetch_bodies(rows[order ? order[k + kBodyAhead] : k + kBodyAhead]);
+    pop(order ? order[k] : k);
+  }
+  if (n_first < n) {
+    res.status = SolveStatus::budget_exhausted;
+    return res;
+  }
   for (;;) {
     if (count == 0) {
       // Empty queue: small changes of several neighbours may add up to an overlap beyond tol;
@@ -369,7 +412,7 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     --count;
     // prefetch a few pops ahead: the row kRowAhead pops ahead, and the bodies of the row
     // kBodyAhead pops ahead (its line was prefetched kRowAhead - kBodyAhead pops ago)
-    constexpr std::size_t kRowAhead = 4, kBodyAhead = 2;
+    constexpr std::size_t kRowAhead = 4;
     if (count > kRowAhead) {
       std::size_t k2 = head + kRowAhead;
       if (k2 >= cap) k2 -= cap;
@@ -377,31 +420,12 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
       __builtin_prefetch(r2, 1);
       __builtin_prefetch(reinterpret_cast<const char*>(r2) + 64, 1);
     }
-    if (count > kBodyAhead) {
+    if (count > static_cast<std::size_t>(kBodyAhead)) {
       std::size_t k1 = head + kBodyAhead;
       if (k1 >= cap) k1 -= cap;
-      const ContactRow& r1 = rows[q[k1]];
-      __builtin_prefetch(bs + r1.a, 1);
-      if (r1.b >= 0) __builtin_prefetch(bs + r1.b, 1);
+      prefetch_bodies(rows[q[k1]]);
     }
-    ++res.pops;
-    ContactRow& c = rows[r];
-    // r stays marked while its neighbours are pushed, so it is not pushed again itself
-    double dpn, dpt2;
-    const PopResult pr = solve_exceeds<Rolling>(c, bs, du_tol2, relax, dpn, dpt2);
-    if (pr == PopResult::exceeded) {
-      for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k)
-        if (!in_q[adj[k]]) push(adj[k]);
-      if (c.b >= 0)
-        for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k)
-          if (!in_q[adj[k]]) push(adj[k]);
-      book.exceeded(r, c, dpn);
-    } else if (pr == PopResult::below) {
-      book.below(r, c, bs, dpn, dpt2, touched_list);
-    } else {
-      book.unchanged(r, c, touched_list);
-    }
-    in_q[r] = 0;
+    pop(r);
   }
   return res;
 }
@@ -414,7 +438,7 @@ SolveResult QueueSolver::solve(const ContactProblem& p) {
     return SolveResult{};
   }
   pack_bodies(p, work_.bodies);
-  fill_pairs(p, work_);
+  warm_start(p, work_);
   SolveResult res = p.rolling ? drain_queue<true>(p, work_) : drain_queue<false>(p, work_);
   unpack_bodies(p, work_.bodies);
   return res;
@@ -427,7 +451,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   SolveResult res;
   pack_bodies(p, work_.bodies);
   BodyState* bs = work_.bodies.data();
-  fill_pairs(p, work_);
+  warm_start(p, work_);
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
@@ -496,8 +520,9 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
         ++pops[k];
         ContactRow& c = rows[r];
         double dpn, dpt2;
-        const PopResult pr = p.rolling ? solve_exceeds<true>(c, bs, du_tol2, relax, dpn, dpt2)
-                                       : solve_exceeds<false>(c, bs, du_tol2, relax, dpn, dpt2);
+        const PopResult pr =
+            p.rolling ? solve_exceeds<true>(c, &p.rolling_rows[r], bs, du_tol2, relax, dpn, dpt2)
+                      : solve_exceeds<false>(c, nullptr, bs, du_tol2, relax, dpn, dpt2);
         if (pr == PopResult::exceeded) {
           push_neighbours(r, c, f, k, &pending[k]);
           book.exceeded(r, c, dpn);
@@ -547,8 +572,9 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
       ++pops[src];
       ContactRow& c = rows[r];
       double dpn, dpt2;
-      const PopResult pr = p.rolling ? solve_exceeds<true>(c, bs, du_tol2, relax, dpn, dpt2)
-                                     : solve_exceeds<false>(c, bs, du_tol2, relax, dpn, dpt2);
+      const PopResult pr =
+          p.rolling ? solve_exceeds<true>(c, &p.rolling_rows[r], bs, du_tol2, relax, dpn, dpt2)
+                    : solve_exceeds<false>(c, nullptr, bs, du_tol2, relax, dpn, dpt2);
       if (pr == PopResult::exceeded) {
         push_neighbours(r, c, q[n_regions], -1, nullptr);
         work_left = region_work();
@@ -595,7 +621,9 @@ SolveResult GaussSeidelSolver::solve(const ContactProblem& p) {
       break;
     }
     double worst = 0.0;
-    for (ContactRow& c : p.rows) worst = std::max(worst, solve_contact(c, v, w, im, ii));
+    for (std::size_t r = 0; r < p.rows.size(); ++r)
+      worst = std::max(
+          worst, solve_contact(p.rows[r], p.rolling ? &p.rolling_rows[r] : nullptr, v, w, im, ii));
     worst = std::sqrt(worst);
     ++res.sweeps;
     res.pops += n;

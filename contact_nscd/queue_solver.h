@@ -75,16 +75,22 @@ struct BodyPair {
   float kfac = 1;   ///< 1 + mu W_tt / W_nn
 };
 
+/// A body's drift in the check pass (see DriftBook in queue_solver.cpp): summed |dv| and, with
+/// the friction check, summed |dw| of the pops below the requeue threshold.
+struct BodyDrift {
+  double v = 0, w = 0;
+};
+
 /// Work arrays of the queue solver, kept between solves (no allocation per sub-step).
 struct QueueWork {
   std::vector<Index> queue;         ///< ring buffer of row indices
   std::vector<char> queued;         ///< row is in the queue
   std::vector<char> touched;        ///< body changed by a pop below the tolerance
   std::vector<Index> touched_list;  ///< those bodies
-  std::vector<double> drift;        ///< per body: sum of |dv| of the pops below the tolerance
-  std::vector<double> drift_w;      ///< per body: sum of |dw| of those pops (friction check)
+  std::vector<BodyDrift> drift;     ///< per body: summed |dv|, |dw| of the pops below tol
   std::vector<double> stamp;        ///< per row: drift of its bodies when it was last exact
-  std::vector<BodyPair> pairs;      ///< per row: its bodies (a compact copy for the check pass)
+  std::vector<BodyPair> pairs;      ///< per row: its bodies (a compact copy for the check pass,
+                                    ///< written at the row's pops)
   std::vector<BodyState> bodies;    ///< packed v, w, 1/m, 1/I (copied in and out per solve)
 };
 

@@ -18,6 +18,7 @@ namespace {
 
 struct Local {
   ContactRow row;
+  double w_nn, w_tt;  // the Delassus entries (1/kg)
   Vec3 v, w;
   double im, ii;
 };
@@ -32,11 +33,10 @@ Local make(const Vec3& n, const Vec3& u_free, double mu, double u_target) {
   l.row.b = -1;
   l.row.n = n.normalized();
   l.row.ra = r;
-  l.row.w_nn = l.im;
-  l.row.w_tt = l.im + r * r * l.ii;
-  l.row.inv_w_nn = 1 / l.row.w_nn;
-  l.row.inv_w_tt = 1 / l.row.w_tt;
-  l.row.inv_w_rr = 1 / l.ii;
+  l.w_nn = l.im;
+  l.w_tt = l.im + r * r * l.ii;
+  l.row.inv_w_nn = 1 / l.w_nn;
+  l.row.inv_w_tt = 1 / l.w_tt;
   l.row.mu = mu;
   l.row.u_target = u_target;
   l.v = u_free;
@@ -62,7 +62,7 @@ Vec3 brute_force(const Local& l, const Vec3& u) {
   const Vec3& n = l.row.n;
   const double un = u.dot(n);
   const Vec3 ut = u - un * n;
-  const double wnn = l.row.w_nn, wtt = l.row.w_tt, ut_s = l.row.u_target;
+  const double wnn = l.w_nn, wtt = l.w_tt, ut_s = l.row.u_target;
   auto fn = [&](double p) { return 0.5 * wnn * p * p + (un - ut_s) * p; };
   double pmax = std::max(1e-12, 4 * std::abs(un - ut_s) / wnn);
   double best = 0, fbest = fn(0);
@@ -111,7 +111,7 @@ TEST_CASE("friction cone projection against brute force, regime by regime",
     double u_target = trial % 3 == 0 ? 0.0 : 0.2 * U(rng);
     Local l = make(n, u, mu, u_target);
     const Vec3 u_free = u - l.row.ra * l.w.cross(l.row.n);
-    solve_contact(l.row, &l.v, &l.w, &l.im, &l.ii);
+    solve_contact(l.row, nullptr, &l.v, &l.w, &l.im, &l.ii);
     const Vec3 u_after = relative_velocity(l.row, &l.v, &l.w);
     const Vec3& nn = l.row.n;
     const double pn = l.row.P.dot(nn);
