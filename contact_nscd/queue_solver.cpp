@@ -47,7 +47,7 @@ inline bool checks_friction(const ContactProblem& p) {
 }
 
 /// A row's body pair with the factors of its friction-check bound (rounded up).
-inline BodyPair pair_of(const ContactRow& c, bool friction) {
+[[gnu::always_inline]] inline BodyPair pair_of(const ContactRow& c, bool friction) {
   if (!friction) return BodyPair{c.a, c.b};
   constexpr double up = 1.0 + 1e-6;
   return BodyPair{c.a, c.b, static_cast<float>(up * std::max(c.ra, c.rb)),
@@ -170,8 +170,11 @@ struct DriftBook {
   /// kfac_s (dv_a + dv_b) + lever_s (dw_a + dw_b) with dw = sum of |dP| r / I.
   bool friction;
 
-  [[gnu::always_inline]] void touch(Index body, std::vector<Index>& touched_list) {
-    if (!touched[body]) touched[body] = 1, touched_list.push_back(body);
+  [[gnu::always_inline]] void touch(Index body, TouchedList& touched_list) {
+    // branch-free: the first touch of each body is not predictable
+    touched_list.buf[touched_list.n] = body;
+    touched_list.n += !touched[body];
+    touched[body] = 1;
   }
   [[gnu::always_inline]] double drift_of(const BodyPair& c) const {
     if (!friction) return drift[c.a].v + (c.b >= 0 ? drift[c.b].v : 0.0);
@@ -204,7 +207,7 @@ struct DriftBook {
   /// After row r's pop that changed nothing: r is exact, its bodies did not move (with
   /// mark_unchanged, they are marked touched all the same).
   [[gnu::always_inline]] void unchanged(Index r, const ContactRow& c,
-                                        std::vector<Index>& touched_list) {
+                                        TouchedList& touched_list) {
     stamp[r] = drift_of(refresh(r, c));
     if (mark_unchanged) {
       touch(c.a, touched_list);
@@ -215,18 +218,24 @@ struct DriftBook {
   /// change |dP|/m. Over-relaxed (omega > 1), r is left with a violation of at most
   /// (omega - 1)/omega |dU_n| (dU_n = dP_n W_nn; also when P_n was clamped to 0).
   [[gnu::always_inline]] void below(Index r, const ContactRow& c, const BodyState* bs, double dpn,
-                                    double dpt2, std::vector<Index>& touched_list) {
+                                    double dpt2, TouchedList& touched_list) {
     const double dp = std::sqrt(dpn * dpn + dpt2);
-    drift[c.a].v += bs[c.a].im * dp;
-    if (friction) drift[c.a].w += bs[c.a].ii * c.ra * dp;
+    // drift_of(r) after the update, summed as it sums (without reloading the drifts)
+    BodyDrift& A = drift[c.a];
+    A.v += bs[c.a].im * dp;
+    if (friction) A.w += bs[c.a].ii * c.ra * dp;
+    double sv = A.v, sw = A.w;
     touch(c.a, touched_list);
     if (c.b >= 0) {
-      drift[c.b].v += bs[c.b].im * dp;
-      if (friction) drift[c.b].w += bs[c.b].ii * c.rb * dp;
+      BodyDrift& B = drift[c.b];
+      B.v += bs[c.b].im * dp;
+      if (friction) B.w += bs[c.b].ii * c.rb * dp;
+      sv += B.v;
+      sw += B.w;
       touch(c.b, touched_list);
     }
     const BodyPair pr = refresh(r, c);
-    stamp[r] = drift_of(pr) - residual(pr, c, dpn);
+    stamp[r] = (friction ? pr.kfac * sv + pr.lever * sw : sv) - residual(pr, c, dpn);
   }
   /// The check pass over the rows of the touched bodies: calls push(s) for every row s not
   /// queued whose violation (of the normal law; with `friction`, of both local laws) may
@@ -237,7 +246,7 @@ struct DriftBook {
   /// touched bodies' rows (which reads each row's data twice, at random): the same rows are
   /// evaluated and the same violators pushed, in row order.
   template <class InQueue, class Push>
-  void check(std::vector<Index>& touched_list, const ContactRow* rows, const BodyState* bs,
+  void check(TouchedList& touched_list, const ContactRow* rows, const BodyState* bs,
              const Index* off, const Index* adj, double du_tol, InQueue in_q, Push push,
              Index n_rows = 0, Index n_bodies = 0) {
     if (n_rows > 0 && !mark_unchanged && 4 * static_cast<Index>(touched_list.size()) > n_bodies) {
@@ -277,7 +286,7 @@ struct DriftBook {
 DriftBook start_book(QueueWork& work, Index n_rows, Index n_bodies, double relax_residual,
                      bool mark_unchanged, bool friction) {
   work.touched.assign(n_bodies, 0);
-  work.touched_list.clear();
+  work.touched_list.reset(n_bodies);
   work.drift.assign(n_bodies, BodyDrift{});
   work.pairs.resize(n_rows);
   work.stamp.assign(n_rows, 0.0);
@@ -337,7 +346,7 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   work.queued.assign(n, 1);
   Index* q = work.queue.data();
   char* in_q = work.queued.data();
-  std::vector<Index>& touched_list = work.touched_list;
+  TouchedList& touched_list = work.touched_list;
   const Index* order = p.order.size() == static_cast<std::size_t>(n) ? p.order.data() : nullptr;
   const double relax = p.relax;
   DriftBook book = start_book(work, n, n_bodies, (relax - 1.0) / relax, relax != 1.0,
@@ -462,7 +471,9 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   // the check pass of drain_queue, with a touched list per region (a region's rows only move
   // its own grains, so the parallel phase writes drift and touched flags without races)
   DriftBook book = start_book(work_, n, n_bodies, 0.0, true, checks_friction(p));
-  std::vector<std::vector<Index>> touched_lists(n_regions + 1);
+  std::vector<TouchedList>& touched_lists = work_.region_touched;
+  touched_lists.resize(n_regions + 1);
+  for (TouchedList& tl : touched_lists) tl.reset(n_bodies);
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows
   std::vector<Index> size_of(n_regions + 1, 0);

@@ -81,12 +81,28 @@ struct BodyDrift {
   double v = 0, w = 0;
 };
 
+/// A list of distinct bodies with room for all of them, so that adding a body if it is new is
+/// branch-free (DriftBook::touch).
+struct TouchedList {
+  std::vector<Index> buf;
+  Index n = 0;
+  void reset(Index n_bodies) {
+    if (buf.size() < static_cast<std::size_t>(n_bodies) + 1) buf.resize(n_bodies + 1);
+    n = 0;
+  }
+  Index size() const { return n; }
+  const Index* begin() const { return buf.data(); }
+  const Index* end() const { return buf.data() + n; }
+  void clear() { n = 0; }
+};
+
 /// Work arrays of the queue solver, kept between solves (no allocation per sub-step).
 struct QueueWork {
   std::vector<Index> queue;         ///< ring buffer of row indices
   std::vector<char> queued;         ///< row is in the queue
   std::vector<char> touched;        ///< body changed by a pop below the tolerance
-  std::vector<Index> touched_list;  ///< those bodies
+  TouchedList touched_list;         ///< those bodies
+  std::vector<TouchedList> region_touched;  ///< per region and the interface (region queue)
   std::vector<BodyDrift> drift;     ///< per body: summed |dv|, |dw| of the pops below tol
   std::vector<double> stamp;        ///< per row: drift of its bodies when it was last exact
   std::vector<BodyPair> pairs;      ///< per row: its bodies (a compact copy for the check pass,
