@@ -29,8 +29,12 @@
 // pile measured, and a deep pile does not come to rest with its visiting order.
 //
 // Implementation: the solve works on a packed copy of the bodies (BodyState: v, w, 1/m, 1/I
-// in one cache line, copied in and out once per solve) and prefetches the row four pops ahead
-// and the bodies of the row two pops ahead, so the inner loop waits on memory less. Options
+// in one cache line, copied in and out once per solve). Since every row starts queued, the
+// first pass is a plain sweep over the rows in the initial order (the rows it requeues line up
+// in a ring buffer behind it, the same visiting order as one FIFO), reading the 128-byte rows
+// in sequence and prefetching the bodies of the row two pops ahead; the requeued rows are then
+// drained with the row four pops ahead and the bodies of the row two pops ahead prefetched,
+// so the inner loop waits on memory less. Options
 // (ContactProblem): `relax` over-relaxes the normal impulse (same fixed point), `order` gives
 // the initial queue order (GrainSystem: "bottom_up" along the mean external force).
 //
