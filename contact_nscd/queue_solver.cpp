@@ -55,28 +55,28 @@ inline bool checks_friction(const ContactProblem& p) {
 }
 
 /// apply_warm_start on packed bodies. `Rolling` = false: no rolling torques (the rolling rows
-/// are not read). Rows come grouped by body a (the detection's order): a's changes
-/// are summed over its run of rows and added once, so consecutive rows do not wait on each
-/// other's stores to the same body.
+/// are not read). Rows come grouped by body a (the detection's order): a's changes are summed
+/// over its run of rows and added once, so consecutive rows do not wait on each other's stores
+/// to the same body. The run switch is branch-free (the run lengths vary: a branch on it was
+/// mispredicted once per run): every row adds the sum so far times 0 or 1 to the previous
+/// row's a (adding zeros leaves it unchanged, so the sums are those of a branch).
 template <bool Rolling>
 void warm_start_packed(const ContactProblem& p, BodyState* bs) {
-  Index cur = -1;
+  if (p.rows.empty()) return;
+  Index cur = p.rows[0].a;
   Vec3 dv = Vec3::Zero(), dw = Vec3::Zero();  // summed P and -(ra n x P - M) of cur's rows
-  auto flush = [&] {
-    if (cur < 0) return;
-    BodyState& A = bs[cur];
-    A.v += A.im * dv;
-    A.w += A.ii * dw;
-  };
   const RollingRow* rr = p.rolling_rows.data();
   for (const ContactRow& c : p.rows) {
     const Vec3& M = Rolling ? (rr++)->M : c.P;  // (unused without rolling)
-    if (c.a != cur) {
-      flush();
-      cur = c.a;
-      dv.setZero();
-      dw.setZero();
-    }
+    int next = c.a != cur;
+    asm("" : "+r"(next));  // keep it a value: GCC turns the select into a branch otherwise
+    const double give = next, keep = 1.0 - give;
+    BodyState& A = bs[cur];
+    A.v += A.im * (give * dv);
+    A.w += A.ii * (give * dw);
+    dv *= keep;
+    dw *= keep;
+    cur = c.a;
     const Vec3 nxp = c.n.cross(c.P);
     dv += c.P;
     if (Rolling)
@@ -92,7 +92,9 @@ void warm_start_packed(const ContactProblem& p, BodyState* bs) {
         B.w -= B.ii * (c.rb * nxp);
     }
   }
-  flush();
+  BodyState& A = bs[cur];
+  A.v += A.im * dv;
+  A.w += A.ii * dw;
 }
 
 /// The warm start (when asked) on the packed bodies.
@@ -206,8 +208,7 @@ struct DriftBook {
   }
   /// After row r's pop that changed nothing: r is exact, its bodies did not move (with
   /// mark_unchanged, they are marked touched all the same).
-  [[gnu::always_inline]] void unchanged(Index r, const ContactRow& c,
-                                        TouchedList& touched_list) {
+  [[gnu::always_inline]] void unchanged(Index r, const ContactRow& c, TouchedList& touched_list) {
     stamp[r] = drift_of(refresh(r, c));
     if (mark_unchanged) {
       touch(c.a, touched_list);
