@@ -66,7 +66,7 @@ struct ContactProblem {
                       ///< |dU| h > tol requeues the neighbours
   double max_pops_per_contact = 100;  ///< work budget
   bool warm_start = true;             ///< apply the rows' P and M to v, w first
-  bool rolling = true;                ///< false: no rolling resistance (rolling_rows unused, M = 0)
+  bool rolling = false;  ///< true: rolling resistance (rolling_rows one per row); false: M = 0
   /// Over-relaxation of the normal impulse (-, 1, [1, 2)): the normal update is
   /// P_n = max(0, P_n + omega (u* - U_n)/W_nn). The fixed point (and so the converged
   /// answer) is the same for any omega; omega > 1 damps the slow, long-wavelength error of
