@@ -86,6 +86,11 @@ struct ContactProblem {
   std::span<const Index> order;
 };
 
+/// Row r's rolling resistance, or null when the problem has none.
+inline RollingRow* rolling_row(const ContactProblem& p, std::size_t r) {
+  return p.rolling ? &p.rolling_rows[r] : nullptr;
+}
+
 enum class SolveStatus { converged, budget_exhausted };
 
 struct SolveResult {

@@ -20,10 +20,11 @@ Registry<ContactSolverFactory>& contact_solvers() {
 void apply_warm_start(const ContactProblem& p) {
   Vec3* v = p.v.data();
   Vec3* w = p.w.data();
-  const Vec3 zero = Vec3::Zero();
-  for (std::size_t r = 0; r < p.rows.size(); ++r)
-    apply_impulse(p.rows[r], p.rows[r].P, p.rolling ? p.rolling_rows[r].M : zero, v, w,
-                  p.inv_mass.data(), p.inv_inertia.data());
+  for (std::size_t r = 0; r < p.rows.size(); ++r) {
+    const RollingRow* rr = rolling_row(p, r);
+    apply_impulse(p.rows[r], p.rows[r].P, rr ? rr->M : Vec3::Zero(), v, w, p.inv_mass.data(),
+                  p.inv_inertia.data());
+  }
 }
 
 namespace {
@@ -315,6 +316,14 @@ template <bool Rolling>
              : PopResult::below;
 }
 
+/// solve_exceeds on row r of p, with its rolling resistance if the problem has any.
+inline PopResult solve_row_exceeds(const ContactProblem& p, Index r, BodyState* bs, double du_tol2,
+                                   double relax, double& dpn, double& dpt2) {
+  ContactRow& c = p.rows[r];
+  return p.rolling ? solve_exceeds<true>(c, rolling_row(p, r), bs, du_tol2, relax, dpn, dpt2)
+                   : solve_exceeds<false>(c, nullptr, bs, du_tol2, relax, dpn, dpt2);
+}
+
 /// The serial queue (see queue_solver.h); `Rolling` = false when no row has rolling resistance.
 ///
 /// The check pass is incremental: a row is exact right after its local solve, and its normal
@@ -532,9 +541,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
         ++pops[k];
         ContactRow& c = rows[r];
         double dpn, dpt2;
-        const PopResult pr =
-            p.rolling ? solve_exceeds<true>(c, &p.rolling_rows[r], bs, du_tol2, relax, dpn, dpt2)
-                      : solve_exceeds<false>(c, nullptr, bs, du_tol2, relax, dpn, dpt2);
+        const PopResult pr = solve_row_exceeds(p, r, bs, du_tol2, relax, dpn, dpt2);
         if (pr == PopResult::exceeded) {
           push_neighbours(r, c, f, k, &pending[k]);
           book.exceeded(r, c, dpn);
@@ -584,9 +591,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
       ++pops[src];
       ContactRow& c = rows[r];
       double dpn, dpt2;
-      const PopResult pr =
-          p.rolling ? solve_exceeds<true>(c, &p.rolling_rows[r], bs, du_tol2, relax, dpn, dpt2)
-                    : solve_exceeds<false>(c, nullptr, bs, du_tol2, relax, dpn, dpt2);
+      const PopResult pr = solve_row_exceeds(p, r, bs, du_tol2, relax, dpn, dpt2);
       if (pr == PopResult::exceeded) {
         push_neighbours(r, c, q[n_regions], -1, nullptr);
         work_left = region_work();
@@ -634,8 +639,7 @@ SolveResult GaussSeidelSolver::solve(const ContactProblem& p) {
     }
     double worst = 0.0;
     for (std::size_t r = 0; r < p.rows.size(); ++r)
-      worst = std::max(
-          worst, solve_contact(p.rows[r], p.rolling ? &p.rolling_rows[r] : nullptr, v, w, im, ii));
+      worst = std::max(worst, solve_contact(p.rows[r], rolling_row(p, r), v, w, im, ii));
     worst = std::sqrt(worst);
     ++res.sweeps;
     res.pops += n;
