@@ -13,7 +13,9 @@
 // --order rows|bottom_up|top_down (rows) --regions (the region-parallel queue solve
 // with n >= 2 threads; by default the solve is serial and detection, rows, free velocity and
 // integration run on the n threads) --no-check-friction (the check pass on the normal law
-// only, as before 2026-12-17) --seed n (1: the lattice jitter). cpu/sim and cpu_ns/pop: process CPU
+// only, as before 2026-12-17) --seed n (1: the lattice jitter) --overlap velocity|position
+// (NscdSettings::overlap_correction; velocity, the figures of docs/PERFORMANCE.md before
+// 2026-12-16's sixth session; the grains runner uses position). cpu/sim and cpu_ns/pop: process CPU
 // time per simulated second and the solving thread's CPU time per pop (less sensitive than wall
 // time to other jobs on a shared machine).
 #include <omp.h>
@@ -37,6 +39,7 @@ namespace {
 struct Phase {
   long steps = 0, sweeps = 0, substeps = 0, pops = 0, row_solves = 0, contacts = 0, rows = 0,
        warnings = 0, rebuilds = 0;
+  long position_pops = 0, position_rows = 0;  ///< position correction (--overlap position)
   double wall = 0, cpu = 0, sim = 0, max_pen = 0;
   double t_detect = 0, t_rows = 0, t_solve = 0, t_integrate = 0, cpu_solve = 0;
 };
@@ -62,6 +65,8 @@ Phase run(GrainSystem& sys, double dt, double duration, bool verbose) {
     const auto& d = sys.diagnostics();
     ph.pops += d.pops;
     ph.sweeps += d.sweeps;
+    ph.position_pops += d.position_pops;
+    ph.position_rows += d.position_rows;
     ph.substeps += d.n_substeps;
     ph.row_solves += static_cast<long>(d.n_candidates) * d.n_substeps;
     ph.contacts = d.n_contacts;
@@ -99,10 +104,13 @@ void print(const char* name, const Phase& p) {
 void print_phases(const char* name, const Phase& p) {
   std::printf(
       "%-10s detection %6.1f %%  rows+free velocity %6.1f %%  solve %6.1f %%  "
-      "integrate+diagnostics %6.1f %%  (of %.3f s)  sub-steps %ld  sweeps/sub-step %.1f\n",
+      "integrate+diagnostics %6.1f %%  (of %.3f s)  sub-steps %ld  sweeps/sub-step %.1f  "
+      "position correction: %.2f rows queued and %.2f pops per sub-step\n",
       name, 100 * p.t_detect / p.wall, 100 * p.t_rows / p.wall, 100 * p.t_solve / p.wall,
       100 * p.t_integrate / p.wall, p.wall, p.substeps,
-      static_cast<double>(p.sweeps) / std::max(1L, p.substeps));
+      static_cast<double>(p.sweeps) / std::max(1L, p.substeps),
+      static_cast<double>(p.position_rows) / std::max(1L, p.substeps),
+      static_cast<double>(p.position_pops) / std::max(1L, p.substeps));
 }
 
 }  // namespace
@@ -112,7 +120,7 @@ int main(int argc, char** argv) {
   // tol 1e-5 m = 1e-3 d; slop 0.5 and requeue 0.2 bring the pile to rest (docs/PERFORMANCE.md)
   double settle = 1.0, timed = 0.5, tol = 1e-5;
   int threads = 0;
-  std::string solver = "queue", order = "rows";
+  std::string solver = "queue", order = "rows", overlap = "velocity";
   double relax = 1.0, requeue = 0.2, slop = 0.5;
   bool verbose = false, regions = false, check_friction = true;
   double L = 0.33;
@@ -140,6 +148,8 @@ int main(int argc, char** argv) {
       requeue = std::atof(next());
     else if (a == "--slop")
       slop = std::atof(next());
+    else if (a == "--overlap")
+      overlap = next();
     else if (a == "--base")
       L = std::atof(next());
     else if (a == "--regions")
@@ -156,7 +166,7 @@ int main(int argc, char** argv) {
           "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
           "[--base m] [--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
           "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] "
-          "[--no-check-friction] [--seed n] "
+          "[--no-check-friction] [--seed n] [--overlap velocity|position] "
           "[--verbose]\n");
       return 2;
     }
@@ -169,6 +179,7 @@ int main(int argc, char** argv) {
   s.requeue = requeue;
   s.slop = slop;
   s.queue_order = order;
+  s.overlap_correction = overlap;
   if (regions) s.min_rows_parallel = 1;
   s.check_friction = check_friction;
   if (threads > 0) omp_set_num_threads(threads);
@@ -195,8 +206,9 @@ int main(int argc, char** argv) {
   const double dt = 1e-3;
   std::printf(
       "bench_contact_pile: %d grains, box %.2f x %.2f m, dt %.0e s, tol %.1e m, solver %s, "
-      "relax %.2f, requeue %.2f, slop %.2f, order %s, %d threads%s%s\n",
+      "relax %.2f, requeue %.2f, slop %.2f, order %s, overlaps corrected in the %s, %d threads%s%s\n",
       sys.grains().size(), L, L, dt, tol, solver.c_str(), relax, requeue, slop, order.c_str(),
+      overlap == "position" ? "positions" : "velocities",
       omp_get_max_threads(), regions ? ", region-parallel queue" : "",
       check_friction ? "" : ", friction not checked");
   Phase a = run(sys, dt, settle, verbose);

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <stdexcept>
 
 namespace sortflow::nscd {
 
@@ -58,6 +59,9 @@ void GrainSystem::prepare() {
     solver_ = contact_solvers().get(settings_.solver)();
     solver_name_ = settings_.solver;
   }
+  if (settings_.overlap_correction != "velocity" && settings_.overlap_correction != "position")
+    throw std::invalid_argument("NscdSettings::overlap_correction must be \"velocity\" or "
+                                "\"position\", got \"" + settings_.overlap_correction + "\"");
   if (!obstacles_.finalized()) obstacles_.finalize();
   alert_ = settings_.alert > 0 ? settings_.alert : 0.25 * grains_.min_radius();
 }
@@ -114,7 +118,9 @@ void GrainSystem::substep(double h, double tol, int depth) {
     return;
   }
   if (res.status == SolveStatus::budget_exhausted) ++diag_.n_warnings;
-  finish_substep(h);
+  double pen = finish_substep(h);
+  if (settings_.overlap_correction == "position") pen = correct_positions(tol, pen);
+  diag_.max_interpenetration = std::max(diag_.max_interpenetration, pen);
   integrate(h);
   diag_.time_integrate += now() - t3;
   h_prev_ = h;
@@ -318,6 +324,8 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
   const Vec3* v0 = v0_.data();
   const Vec3* w0 = w0_.data();
   const double slop = settings_.slop * tol;
+  // overlap_correction = "position": overlaps are held here and corrected in the positions
+  const bool push_out = settings_.overlap_correction != "position";
 #pragma omp parallel for schedule(static) if (n_rows > 2048)
   for (Index r = 0; r < n_rows; ++r) {
     ContactRow& c = rows_[r];
@@ -391,7 +399,7 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
       rr->M *= scale;
     }
     // overlaps up to the slop are held (u* = 0), deeper ones pushed back to the slop
-    c.u_target = gap >= 0.0 ? -gap / h : std::max(0.0, -gap - slop) / h;
+    c.u_target = gap >= 0.0 ? -gap / h : push_out ? std::max(0.0, -gap - slop) / h : 0.0;
     if (law.e > 0.0) {
       const double un_free = relative_velocity(c, g.v.data(), g.w.data()).dot(c.n);
       if (gap + h * un_free <= 0.0) {
@@ -432,24 +440,54 @@ SolveResult GrainSystem::solve(double h, double tol) {
   return solver_->solve(p, regions_.n_regions > 1 ? &regions_ : nullptr);
 }
 
-void GrainSystem::finish_substep(double h) {
+double GrainSystem::finish_substep(double h) {
   const Index n_rows = static_cast<Index>(rows_.size());
   double pen = 0.0;
   Index active = 0;
   const Vec3* v = grains_.v.data();
   const Vec3* w = grains_.w.data();
+  end_gap_.resize(n_rows);
+  double* end_gap = end_gap_.data();
 #pragma omp parallel for reduction(max : pen) reduction(+ : active) schedule(static) if (n_rows > 2048)
   for (Index r = 0; r < n_rows; ++r) {
     const ContactRow& c = rows_[r];
-    if (!refs_[r].valid) continue;
+    if (!refs_[r].valid) {
+      end_gap[r] = 1e300;  // inactive (PositionProblem::gap)
+      continue;
+    }
     const double un = relative_velocity(c, v, w).dot(c.n);
-    pen = std::max(pen, -(refs_[r].gap + h * un));
+    end_gap[r] = refs_[r].gap + h * un;
+    pen = std::max(pen, -end_gap[r]);
     if (c.P.dot(c.n) > 0.0) ++active;
   }
   for (Index r : obstacle_rows_) diag_.group_force[refs_[r].group] -= rows_[r].P;
-  diag_.max_interpenetration = std::max(diag_.max_interpenetration, pen);
   diag_.n_candidates = n_rows;
   diag_.n_contacts = active;
+  return pen;
+}
+
+double GrainSystem::correct_positions(double tol, double pen) {
+  PositionProblem pp;
+  pp.rows = rows_;
+  pp.gap = end_gap_;
+  pp.inv_mass = grains_.inv_mass;
+  pp.body_offsets = body_offsets_;
+  pp.body_rows = body_rows_;
+  pp.slop = settings_.slop * tol;
+  pp.tol = 0.1 * (1.0 - settings_.slop) * tol;
+  pp.limit = tol - pp.tol;  // end-of-step overlaps <= limit + accuracy = tol
+  // changes above the accuracy are passed on (a smaller threshold, as requeue < 1 does in the
+  // velocity solve, only spread the corrections further: 1.6x the pops on the bench pile)
+  pp.requeue = 1.0;
+  pp.max_pops_per_contact = settings_.max_pops_per_contact;
+  const PositionResult res = corrector_.solve(pp, end_gap_);
+  diag_.position_pops += res.pops;
+  diag_.position_rows += res.n_seeds;
+  if (res.status == SolveStatus::budget_exhausted) ++diag_.n_warnings;
+  if (corrector_.moved().empty()) return pen;
+  pen = 0.0;
+  for (double g : end_gap_) pen = std::max(pen, -g);
+  return pen;
 }
 
 void GrainSystem::integrate(double h) {
@@ -476,6 +514,8 @@ void GrainSystem::integrate(double h) {
       grains_.q[i] = (dq * grains_.q[i]).normalized();
     }
   }
+  if (settings_.overlap_correction == "position")
+    for (Index i : corrector_.moved()) grains_.x[i] += corrector_.displacement(i);
 }
 
 std::vector<ContactRecord> GrainSystem::contact_network() const {

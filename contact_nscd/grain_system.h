@@ -15,7 +15,8 @@
 //   4. solve v^{n+1} = v^f + M^-1 Σ H_c^T P_c with the chosen solver ("queue" by default);
 //      if the budget runs out: restore, split h in two halves with tol/2 (at most max_splits
 //      times), then accept with a warning;
-//   5. x^{n+1} = x^n + h v^{n+1}; q^{n+1} = exp(h w^{n+1}) q^n.
+//   5. x^{n+1} = x^n + h v^{n+1} (+ dx of the position correction, overlap_correction =
+//      "position"); q^{n+1} = exp(h w^{n+1}) q^n.
 // Grain indices may change during step() (sort by cell; see Grains::index_of); forces are
 // permuted with the grains. Insertion/removal between steps is detected (Grains::revision)
 // and contacts are re-matched by grain id, so warm starts survive.
@@ -62,6 +63,20 @@
 //                       it the slip a pop leaves below the requeue threshold is never corrected:
 //                       at tol 1e-5 none of three 22,000-grain bench piles (seeds 1-3) came to
 //                       rest, with it two did (docs/PERFORMANCE.md contact_pile)
+//   overlap_correction  where the overlaps the tolerance leaves are removed: "velocity"
+//                       (default) pushes an overlap beyond the slop out in the velocity solve
+//                       (u* = (overlap - s tol)/h), so the push-out stays in the grains as a
+//                       velocity ~ tol/h; "position" only holds overlaps there (u* = 0) and, after
+//                       the solve, moves the grains so that every overlap beyond
+//                       L = tol - tol_c is brought back to s tol while the others may deepen up to
+//                       L (PositionCorrector, tol_c = 0.1 (1 - s) tol; the velocities are not
+//                       changed). End-of-step overlaps stay <= tol either way. On the 22,000-grain
+//                       bench pile at tol 1e-5 (slop 0.5, requeue 0.2) "position" kept the settled
+//                       pile near rest for all three lattice seeds (1.04-1.27 pops per row),
+//                       "velocity" rests two of them (1.01-1.02) and not the third (4.1): a
+//                       settled step costs about the same whatever the trajectory
+//                       (docs/PERFORMANCE.md contact_pile). The grains runner uses "position",
+//                       the coupled and jig runners "velocity" (their validations were run with it)
 //   queue_order         initial queue order: "rows" (cell order, default), "bottom_up" (deepest
 //                       rows along the mean external force first), "top_down"; computed at each
 //                       rebuild. The order matters for coming to rest: the 22,000-grain bench
@@ -80,6 +95,7 @@
 #include "contact_nscd/contact_problem.h"
 #include "contact_nscd/grains.h"
 #include "contact_nscd/obstacles.h"
+#include "contact_nscd/position_correction.h"
 #include "contact_nscd/queue_solver.h"
 
 namespace sortflow::nscd {
@@ -100,6 +116,7 @@ struct NscdSettings {
   double slop = 0.0;
   bool check_friction = true;
   std::string queue_order = "rows";
+  std::string overlap_correction = "velocity";
 };
 
 /// Per-step diagnostics (accumulated over the sub-steps of the last step()).
@@ -112,6 +129,9 @@ struct StepDiagnostics {
                            ///< rounds of parallel region phase + serial interface phase)
   double pops_per_contact = 0.0;                ///< pops / (rows * solves)
   double max_interpenetration = 0;              ///< max over rows of -(g + h U_n) at step end (m)
+  long position_pops = 0;   ///< local solves of the position correction, all sub-steps
+  long position_rows = 0;   ///< rows queued at the start of the position corrections (overlap
+                            ///< beyond slop + tol), all sub-steps
   int n_substeps = 0;                           ///< accepted sub-steps (after splitting)
   int n_splits = 0;                             ///< budget failures that split a sub-step
   int n_warnings = 0;                           ///< sub-steps accepted with the budget exhausted
@@ -177,7 +197,11 @@ class GrainSystem {
   /// Whether a law of the table has rolling resistance (the rows then have rolling_ rows).
   bool has_rolling() const;
   SolveResult solve(double h, double tol);
-  void finish_substep(double h);
+  /// Contact count and end-of-sub-step gaps (end_gap_); returns the largest overlap (m).
+  double finish_substep(double h);
+  /// overlap_correction = "position": corrects the overlaps beyond the slop (end_gap_ updated);
+  /// returns the largest overlap after it (pen: the one before).
+  double correct_positions(double tol, double pen);
   void integrate(double h);
   double v_max(double dt) const;
 
@@ -207,6 +231,8 @@ class GrainSystem {
   std::vector<Vec3> p_save_, m_save_;  ///< rows' P, M before update_rows (step splitting;
                                        ///< M with rolling resistance only)
   std::vector<Index> obstacle_rows_;   ///< rows with an obstacle (b < 0), in row order
+  std::vector<double> end_gap_;        ///< per row: gap at the end of the sub-step (m)
+  PositionCorrector corrector_;
   StepDiagnostics diag_;
   double step_dt_ = 0.0;
 };

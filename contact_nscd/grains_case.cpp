@@ -8,6 +8,7 @@
 
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
+#include "contact_nscd/nscd_keys.h"
 #include "core/input_error.h"
 #include "core/mesh.h"
 #include "core/output.h"
@@ -64,16 +65,13 @@ void declare_grains(CaseSchema& s) {
   s.add("fill.*.velocity").reals().lengths({2, 3}).def("[0.0, 0.0, 0.0]").unit("m/s").doc("initial velocity");
   s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step (grain sub-steps inside)");
   s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
-  s.add("nscd.tol").real().positive().def(1e-6).unit("m").doc("interpenetration tolerance");
-  s.add("nscd.slop").real().range(0, 0.9).def(0.5).doc("held overlap, fraction of tol (0: push every overlap out)");
-  s.add("nscd.requeue").real().range(0.05, 1).def(0.2).doc("requeue threshold, fraction of the tolerance");
-  s.add("nscd.check_friction").boolean().def_bool(true).doc("accept a solve only when the Coulomb law holds to tol/h too");
-  s.add("nscd.n_min").integer().min(1).def_int(1).doc("minimum sub-steps per step");
-  s.add("nscd.max_pops_per_contact").real().positive().def(400.0).doc("work budget per sub-step");
-  s.add("nscd.max_splits").integer().non_negative().def_int(3).doc("step splittings before a warning");
-  s.add("nscd.solver").string().choices(contact_solvers().names()).def_str("queue").doc("contact solver");
-  s.add("nscd.threads").integer().non_negative().def_int(1).doc("OpenMP threads (0: all cores)");
-  s.add("nscd.alert").real().non_negative().def(0.0).unit("m").doc("alert distance (0: r_min / 4)");
+  NscdKeyDefaults nd;
+  nd.slop = 0.5;
+  nd.requeue = 0.2;
+  nd.overlap_correction = "position";
+  nd.max_pops_per_contact = 400.0;
+  nd.splits_and_alert = true;
+  declare_nscd_keys(s, "nscd.", nd);
   s.add("output.grains").boolean().def_bool(true).doc("write grains.xdmf");
   s.add("output.contacts").boolean().def_bool(false).doc("write contacts.csv (the contact network)");
 }
@@ -244,20 +242,7 @@ void build_system(const Case& c, const std::optional<Mesh>& mesh, GrainSystem& s
   }
 }
 
-NscdSettings nscd_settings(const Case& c) {
-  NscdSettings ns;
-  ns.tol = c.real("nscd.tol");
-  ns.slop = c.real("nscd.slop");
-  ns.requeue = c.real("nscd.requeue");
-  ns.check_friction = c.boolean("nscd.check_friction");
-  ns.n_min = static_cast<int>(c.integer("nscd.n_min"));
-  ns.max_pops_per_contact = c.real("nscd.max_pops_per_contact");
-  ns.max_splits = static_cast<int>(c.integer("nscd.max_splits"));
-  ns.solver = c.string("nscd.solver");
-  ns.n_threads = static_cast<int>(c.integer("nscd.threads"));
-  ns.alert = c.real("nscd.alert");
-  return ns;
-}
+NscdSettings nscd_settings(const Case& c) { return read_nscd_keys(c, "nscd.", true); }
 
 /// Per-step scalars of the grains (heights along -gravity).
 struct GrainStats {

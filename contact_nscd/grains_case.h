@@ -21,8 +21,10 @@
 //                  jitter (m, 0), count (0: fill the box), velocity (m/s, 0), seed offset
 //                  (case.seed + k-th fill)
 //   [time]         dt (s, 1e-3: the step; sub-steps inside), end (s, 1)
-//   [nscd]         tol (m, 1e-6), n_min (1), max_pops_per_contact (400), max_splits (3),
-//                  solver (queue | gauss_seidel), threads (1; 0: all cores), alert (m, 0: auto)
+//   [nscd]         the solver keys of nscd_keys.h: tol (m, 1e-6), slop (0.5), requeue (0.2),
+//                  check_friction (true), overlap_correction (position), n_min (1),
+//                  max_pops_per_contact (400), solver (queue | gauss_seidel), threads (1; 0:
+//                  all cores), max_splits (3), alert (m, 0: auto)
 //   [output]       interval (s), grains (true: grains.xdmf), contacts (false: contacts.csv,
 //                  the contact network at every output time)
 // --smoke: at most 250 steps.

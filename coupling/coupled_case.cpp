@@ -7,6 +7,7 @@
 
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
+#include "contact_nscd/nscd_keys.h"
 #include "core/input_error.h"
 #include "core/output.h"
 #include "core/parallel.h"
@@ -43,14 +44,8 @@ void declare_coupled(CaseSchema& s) {
   s.add("grains.fixed").boolean().def_bool(false).doc("hold the grains in place (a fixed packed bed)");
   s.add("grains.obstacle_groups").strings().def("[]").doc(
       "mesh boundary groups the grains collide with (empty: all)");
-  s.add("grains.tol").real().positive().def(1e-6).unit("m").doc("NSCD interpenetration tolerance");
-  s.add("grains.slop").real().range(0, 0.9).def(0.0).doc("held overlap, fraction of tol (0: push every overlap out)");
-  s.add("grains.requeue").real().range(0.05, 1).def(1.0).doc("requeue threshold, fraction of the tolerance");
-  s.add("grains.check_friction").boolean().def_bool(true).doc("accept a solve only when the Coulomb law holds to tol/h too");
-  s.add("grains.n_min").integer().min(1).def_int(1).doc("minimum grain sub-steps per fluid step");
-  s.add("grains.solver").string().choices({"queue", "gauss_seidel"}).def_str("queue").doc("contact solver");
-  s.add("grains.max_pops_per_contact").real().positive().def(100.0).doc("work budget per sub-step");
-  s.add("grains.threads").integer().non_negative().def_int(1).doc("OpenMP threads (0: all cores)");
+  nscd::NscdKeyDefaults nd;
+  nscd::declare_nscd_keys(s, "grains.", nd);
   s.add("coupling.drag_law").string().choices(drag_laws().names()).def_str("dallavalle").doc("drag law");
   s.add("coupling.drag_multiplier").real().positive().def(1.0).doc("C_d");
   s.add("coupling.beta").real().range(0, 10).def(1.8).doc("dallavalle porosity exponent");
@@ -234,18 +229,7 @@ CouplingSettings coupling_settings(const Case& c, const fluid::FluidProblem& pb)
   return cs;
 }
 
-nscd::NscdSettings nscd_settings(const Case& c) {
-  nscd::NscdSettings ns;
-  ns.tol = c.real("grains.tol");
-  ns.slop = c.real("grains.slop");
-  ns.requeue = c.real("grains.requeue");
-  ns.check_friction = c.boolean("grains.check_friction");
-  ns.n_min = static_cast<int>(c.integer("grains.n_min"));
-  ns.solver = c.string("grains.solver");
-  ns.max_pops_per_contact = c.real("grains.max_pops_per_contact");
-  ns.n_threads = static_cast<int>(c.integer("grains.threads"));
-  return ns;
-}
+nscd::NscdSettings nscd_settings(const Case& c) { return nscd::read_nscd_keys(c, "grains.", false); }
 
 int run_coupled(const Case& c, const RunContext& ctx) {
   fluid::ensure_petsc_initialized();

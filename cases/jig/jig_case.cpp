@@ -8,6 +8,7 @@
 
 #include "cases/jig/jig_metrics.h"
 #include "cases/jig/jig_pile.h"
+#include "contact_nscd/nscd_keys.h"
 #include "core/input_error.h"
 #include "core/output.h"
 #include "core/parallel.h"
@@ -85,14 +86,10 @@ void declare_jig(CaseSchema& s) {
   s.add("coupling.drag_multiplier").real().positive().def(1.0).doc("C_d");
   s.add("coupling.beta").real().range(0, 10).def(1.8).doc("dallavalle porosity exponent");
   s.add("coupling.porosity_floor").real().range(0.05, 0.95).def(0.3).doc("lowest porosity");
-  s.add("grains.tol").real().positive().def(1e-5).unit("m").doc("NSCD interpenetration tolerance");
-  s.add("grains.slop").real().range(0, 0.9).def(0.0).doc("held overlap, fraction of tol (0: push every overlap out)");
-  s.add("grains.requeue").real().range(0.05, 1).def(1.0).doc("requeue threshold, fraction of the tolerance");
-  s.add("grains.check_friction").boolean().def_bool(true).doc("accept a solve only when the Coulomb law holds to tol/h too");
-  s.add("grains.n_min").integer().min(1).def_int(1).doc("minimum grain sub-steps per fluid step");
-  s.add("grains.solver").string().choices({"queue", "gauss_seidel"}).def_str("queue").doc("contact solver");
-  s.add("grains.max_pops_per_contact").real().positive().def(100.0).doc("work budget per sub-step");
-  s.add("grains.threads").integer().non_negative().def_int(0).doc("OpenMP threads (0: all cores)");
+  nscd::NscdKeyDefaults nd;
+  nd.tol = 1e-5;
+  nd.threads = 0;
+  nscd::declare_nscd_keys(s, "grains.", nd);
   s.add("output.fluid").boolean().def_bool(true).doc("write fluid.xdmf");
   s.add("output.grains").boolean().def_bool(true).doc("write grains.xdmf");
 }
@@ -336,18 +333,7 @@ void hydrostatic_start(const Mesh& mesh, const fluid::FluidProblem& problem, flu
   fluid.set_state(u, p);
 }
 
-nscd::NscdSettings nscd_settings(const Case& c) {
-  nscd::NscdSettings ns;
-  ns.tol = c.real("grains.tol");
-  ns.slop = c.real("grains.slop");
-  ns.requeue = c.real("grains.requeue");
-  ns.check_friction = c.boolean("grains.check_friction");
-  ns.n_min = static_cast<int>(c.integer("grains.n_min"));
-  ns.solver = c.string("grains.solver");
-  ns.max_pops_per_contact = c.real("grains.max_pops_per_contact");
-  ns.n_threads = static_cast<int>(c.integer("grains.threads"));
-  return ns;
-}
+nscd::NscdSettings nscd_settings(const Case& c) { return nscd::read_nscd_keys(c, "grains.", false); }
 
 coupling::CouplingSettings coupling_settings(const Case& c, const fluid::FluidProblem& problem) {
   coupling::CouplingSettings cs;

@@ -1,3 +1,5 @@
 # unit tests of contact_nscd
 sortflow_test(test_contact_nscd_units LABEL unit SOURCES test_contact_nscd_units.cpp
   DEPS sortflow_contact_nscd)
+sortflow_test(test_position_correction LABEL unit SOURCES test_position_correction.cpp
+  DEPS sortflow_contact_nscd)

@@ -66,16 +66,23 @@ void apply_gravity(Grains& g) {
 }  // namespace
 
 TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verification][pile]") {
-  // default, and with held overlaps (slop) and a tighter requeue threshold: the end-of-step
-  // interpenetration must stay within tol either way
-  for (auto [slop, requeue] : {std::pair{0.0, 1.0}, std::pair{0.5, 0.6}}) {
-    INFO("slop " << slop << " requeue " << requeue);
+  // default, with held overlaps (slop) and a tighter requeue threshold, and with the overlaps
+  // corrected in the positions: the end-of-step interpenetration must stay within tol, and
+  // the impulses carry the weight, in every variant
+  struct Variant {
+    double slop, requeue;
+    const char* overlaps;
+  };
+  for (auto [slop, requeue, overlaps] :
+       {Variant{0.0, 1.0, "velocity"}, Variant{0.5, 0.6, "velocity"}, Variant{0.5, 0.2, "position"}}) {
+    INFO("slop " << slop << " requeue " << requeue << " overlaps corrected in the " << overlaps);
     const int dim = 3;
     const double tol = 1e-7;
     Pile p = make_pile(dim, 0.5, "queue", 150, tol);
     GrainSystem& sys = *p.sys;
     sys.settings().slop = slop;
     sys.settings().requeue = requeue;
+    sys.settings().overlap_correction = overlaps;
     const double dt = 1e-3;
     const double weight = sys.grains().total_mass() * 9.81;
     int warnings = 0;
@@ -104,7 +111,7 @@ TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verif
     CHECK(ke_trans < 1e-6 * weight * 0.01);  // mean speed < ~1e-3 m/s
     CHECK(warnings == 0);
     CHECK(sys.diagnostics().n_contacts > sys.grains().size());
-    WARN("slop " << slop << " requeue " << requeue << ", dim " << dim
+    WARN("slop " << slop << " requeue " << requeue << ", " << overlaps << ", dim " << dim
                  << ": mean floor force / weight - 1 = " << (-floor_force.y() / weight - 1)
                  << ", max interpenetration " << pen << " m, pops/contact " << ppc << ", contacts "
                  << sys.diagnostics().n_contacts << ", KE " << ke_trans);

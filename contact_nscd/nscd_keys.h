@@ -1,0 +1,43 @@
+// The NSCD solver keys of a case file (NscdSettings), declared and read in one place for the
+// three runners that advance grains: the grains runner under [nscd], the coupled and jig
+// runners under [grains]. Only the defaults differ (NscdKeyDefaults).
+//
+// Keys (prefix "nscd." or "grains."; unit, default of the grains / coupled / jig runner):
+//   tol                  interpenetration tolerance (m; 1e-6 / 1e-6 / 1e-5)
+//   slop                 held overlap as a fraction of tol ([0, 0.9]; 0.5 / 0 / 0)
+//   requeue              requeue threshold as a fraction of the tolerance ([0.05, 1]; 0.2 / 1 / 1)
+//   check_friction       accept a solve only when the Coulomb law holds too (true)
+//   overlap_correction   "velocity" | "position" (position / velocity / velocity)
+//   n_min                minimum sub-steps per step (1)
+//   max_pops_per_contact work budget per sub-step (400 / 100 / 100)
+//   solver               a name of contact_solvers() (queue)
+//   threads              OpenMP threads, 0: all cores (1 / 1 / 0)
+//   max_splits, alert    (with `splits_and_alert`: the grains runner) step splittings before
+//                        a warning (3), alert distance (m, 0: r_min / 4)
+// See NscdSettings (grain_system.h) for what each one does.
+#pragma once
+
+#include <string>
+
+#include "contact_nscd/grain_system.h"
+#include "core/case_file.h"
+#include "core/case_schema.h"
+
+namespace sortflow::nscd {
+
+struct NscdKeyDefaults {
+  double tol = 1e-6;
+  double slop = 0.0;
+  double requeue = 1.0;
+  std::string overlap_correction = "velocity";
+  double max_pops_per_contact = 100.0;
+  int threads = 1;
+  bool splits_and_alert = false;  ///< also declare max_splits and alert
+};
+
+/// Declare the keys under `prefix` ("nscd." or "grains.").
+void declare_nscd_keys(CaseSchema& s, const std::string& prefix, const NscdKeyDefaults& d);
+/// Read them back (the ones declared with the same `splits_and_alert`).
+NscdSettings read_nscd_keys(const Case& c, const std::string& prefix, bool splits_and_alert);
+
+}  // namespace sortflow::nscd

@@ -1,0 +1,149 @@
+#include "contact_nscd/position_correction.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace sortflow::nscd {
+
+namespace {
+
+constexpr double kInactive = 1e300;
+
+/// d*: the least normal separation change a row asks of the correction (m).
+inline double target_of(double g, double slop, double limit) {
+  return g < -limit ? -g - slop : -g - limit;
+}
+
+/// d = (dx_a - dx_b) . n of a row.
+inline double separation(const ContactRow& c, const Vec3* dx) {
+  const Vec3 d = c.b >= 0 ? Vec3(dx[c.a] - dx[c.b]) : dx[c.a];
+  return d.dot(c.n);
+}
+
+}  // namespace
+
+PositionResult PositionCorrector::solve(const PositionProblem& p, std::span<double> gap) {
+  PositionResult res;
+  const Index n = static_cast<Index>(p.rows.size());
+  const Index n_bodies = static_cast<Index>(p.inv_mass.size());
+  // the previous solve's displacements are forgotten; the other arrays are zero between solves
+  for (Index i : moved_) {
+    dx_[i].setZero();
+    moved_flag_[i] = 0;
+  }
+  moved_.clear();
+  dx_.resize(n_bodies, Vec3::Zero());
+  moved_flag_.resize(n_bodies, 0);
+  lambda_.resize(n, 0.0);
+  queued_.resize(n, 0);
+  row_seen_.resize(n, 0);
+  queue_.resize(std::max<Index>(n, 1));
+  if (n == 0) return res;
+
+  const ContactRow* rows = p.rows.data();
+  const double* g = gap.data();
+  const double* im = p.inv_mass.data();
+  const Index* off = p.body_offsets.data();
+  const Index* adj = p.body_rows.data();
+  Vec3* dx = dx_.data();
+  std::size_t head = 0, count = 0;
+  const std::size_t cap = queue_.size();
+  auto push = [&](Index s) {
+    queued_[s] = 1;
+    std::size_t tail = head + count;
+    if (tail >= cap) tail -= cap;
+    queue_[tail] = s;
+    ++count;
+  };
+  for (Index r = 0; r < n; ++r)
+    if (g[r] < -p.limit) push(r);
+  res.n_seeds = static_cast<Index>(count);
+  if (count == 0) return res;
+
+  // bodies moved since the last check pass (moved_flag_ bit 2), and the rows popped (lambda)
+  std::vector<Index>& touched = checked_;
+  touched.clear();
+  rows_seen_.clear();
+  auto move = [&](Index i, const Vec3& d) {
+    dx[i] += d;
+    if (!(moved_flag_[i] & 1)) moved_.push_back(i);
+    if (!(moved_flag_[i] & 2)) touched.push_back(i);
+    moved_flag_[i] |= 3;
+  };
+  const double requeue_len = p.requeue * p.tol;
+  const long budget = static_cast<long>(p.max_pops_per_contact * n);
+  for (;;) {
+    while (count > 0) {
+      if (res.pops >= budget) {
+        res.status = SolveStatus::budget_exhausted;
+        break;
+      }
+      const Index r = queue_[head];
+      head = head + 1 == cap ? 0 : head + 1;
+      --count;
+      queued_[r] = 0;
+      ++res.pops;
+      const ContactRow& c = rows[r];
+      const double lam = lambda_[r];
+      const double lam1 =
+          std::max(0.0, lam + (target_of(g[r], p.slop, p.limit) - separation(c, dx)) * c.inv_w_nn);
+      const double dl = lam1 - lam;
+      if (dl == 0.0) continue;
+      if (!row_seen_[r]) {
+        row_seen_[r] = 1;
+        rows_seen_.push_back(r);
+      }
+      lambda_[r] = lam1;
+      move(c.a, (im[c.a] * dl) * c.n);
+      if (c.b >= 0) move(c.b, (-im[c.b] * dl) * c.n);
+      if (std::abs(dl) / c.inv_w_nn > requeue_len)
+        for (Index body : {c.a, c.b}) {
+          if (body < 0) continue;
+          for (Index k = off[body]; k < off[body + 1]; ++k)
+            if (adj[k] != r && !queued_[adj[k]]) push(adj[k]);
+        }
+    }
+    if (res.status == SolveStatus::budget_exhausted) break;
+    // check pass: the rows of the bodies moved since the last one
+    for (Index i : touched) {
+      moved_flag_[i] &= ~2;
+      for (Index k = off[i]; k < off[i + 1]; ++k) {
+        const Index s = adj[k];
+        if (queued_[s] || g[s] >= kInactive) continue;
+        const double viol = target_of(g[s], p.slop, p.limit) - separation(rows[s], dx);
+        if (viol > p.tol || (lambda_[s] > 0.0 && -viol > p.tol)) push(s);
+      }
+    }
+    touched.clear();
+    if (count == 0) break;
+  }
+  // end-of-sub-step gaps of the rows of the moved bodies; forget lambda and the flags
+  for (Index r : rows_seen_) {
+    lambda_[r] = 0.0;
+    row_seen_[r] = 0;
+  }
+  rows_seen_.clear();
+  for (Index i : moved_) {
+    for (Index k = off[i]; k < off[i + 1]; ++k) {
+      const Index s = adj[k];
+      if (row_seen_[s] || gap[s] >= kInactive) continue;
+      row_seen_[s] = 1;
+      rows_seen_.push_back(s);
+      gap[s] += separation(rows[s], dx);
+    }
+  }
+  for (Index r : rows_seen_) row_seen_[r] = 0;
+  rows_seen_.clear();
+  for (Index i : touched) moved_flag_[i] &= ~2;
+  touched.clear();
+  // leave the queue flags clear (a budget stop leaves rows queued)
+  while (count > 0) {
+    queued_[queue_[head]] = 0;
+    head = head + 1 == cap ? 0 : head + 1;
+    --count;
+  }
+  return res;
+}
+
+}  // namespace sortflow::nscd

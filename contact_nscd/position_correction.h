@@ -1,0 +1,78 @@
+// Split position correction (pseudo-velocities) of the overlaps the velocity solve leaves.
+//
+// The contact solve is accurate to tol: at the end of a sub-step a contact may overlap by up to
+// tol. Pushing such an overlap out in the velocity solve (u* = overlap/h) leaves that push-out
+// in the grains as kinetic energy, a velocity ~ tol/h that a resting pile then dissipates in
+// the next contacts it closes, and at a coarse tolerance (tol/h ~ g h) the pile never comes to
+// rest ("boils"). The split scheme (the split impulse of Catto's rigid-body solvers, the
+// pseudo-velocities of Cirak & West 2005) removes overlaps in the positions instead: the
+// velocity solve only holds them (u* = 0 for an overlapping contact) and, after it, this
+// correction moves the grains by displacements dx that bring every overlap back to the slop,
+// and then forgets them (the velocities are not changed).
+//
+// Problem (per row c, with the gap g_c predicted at the end of the sub-step from the solved
+// velocities, g_c = g_c(t) + h U_n): find dx with, for every row,
+//   d_c = (dx_a - dx_b) . n_c >= d*_c,   lambda_c >= 0,   lambda_c (d_c - d*_c) = 0,
+//   d*_c = -g_c - s   (g_c < -L: an overlap beyond the limit L is brought back to the slop s),
+//   d*_c = -g_c - L   (otherwise: the row may approach until it overlaps by L),
+//   dx_i = (1/m_i) sum_c (+-) lambda_c n_c        (frictionless, so no rotation),
+// the normal part of the contact problem on displacements. Letting the other rows deepen up
+// to L is what keeps the correction local: in a pile at rest most loaded contacts overlap by
+// about s, and with d* = -g_c for them each correction pushed a whole column of grains up to
+// the free surface (the 3,000-grain pile of bench_contact_pile: ~2,000 pops per sub-step for
+// two rows corrected, against ~50 with the limit). It is solved by the same queue of exact
+// local solves as the velocity problem: only the rows beyond L start queued; a pop whose change
+// exceeds requeue * tol requeues the rows of its bodies, and when the queue is empty the rows
+// of the bodies moved are checked (converged when none violates by more than tol). So a pile
+// at rest costs nothing here, and a few overlaps cost the rows around them.
+//
+// Parameters (PositionProblem): slop s (m, >= 0), limit L (m, > s; GrainSystem: tol - tol_c),
+// tol (m, > 0, the accuracy tol_c; GrainSystem 0.1 (1 - slop) tol, so the end-of-step overlap
+// stays <= L + tol_c = tol), requeue (-, (0, 1]), max_pops_per_contact (budget as pops per row
+// of the problem, > 0).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "contact_nscd/contact_problem.h"
+
+namespace sortflow::nscd {
+
+struct PositionProblem {
+  std::span<const ContactRow> rows;  ///< a, b, n and inv_w_nn are read
+  std::span<const double> gap;       ///< predicted end-of-sub-step gap per row (m); rows with
+                                     ///< gap >= 1e300 are inactive
+  std::span<const double> inv_mass;
+  std::span<const Index> body_offsets, body_rows;  ///< body -> rows (CSR)
+  double slop = 0.0;    ///< overlap a corrected row is brought back to (m)
+  double limit = 1e-6;  ///< overlap beyond which a row is corrected; others may deepen to it (m)
+  double tol = 1e-7;    ///< accuracy of the corrected gaps (m)
+  double requeue = 1.0;
+  double max_pops_per_contact = 400.0;
+};
+
+struct PositionResult {
+  long pops = 0;
+  Index n_seeds = 0;  ///< rows queued at the start (overlap beyond slop + tol)
+  SolveStatus status = SolveStatus::converged;
+};
+
+class PositionCorrector {
+ public:
+  /// Solve p; afterwards displacement(i) is body i's dx (m) and moved() the bodies with a
+  /// nonzero one (each once). `gap` is updated in place for the rows of the moved bodies (their
+  /// end-of-sub-step gaps after the correction).
+  PositionResult solve(const PositionProblem& p, std::span<double> gap);
+  // (p.gap and gap are the same array in GrainSystem: the targets are read before any update)
+  const Vec3& displacement(Index i) const { return dx_[i]; }
+  const std::vector<Index>& moved() const { return moved_; }
+
+ private:
+  std::vector<Vec3> dx_;
+  std::vector<double> lambda_;  ///< per row, zero outside a solve
+  std::vector<char> queued_, moved_flag_, row_seen_;
+  std::vector<Index> queue_, moved_, rows_seen_, checked_;
+};
+
+}  // namespace sortflow::nscd

@@ -1,0 +1,130 @@
+// Unit tests of the split position correction (contact_nscd/position_correction.h) on small
+// hand-built problems with closed-form answers: a pair pushed back to the slop with the
+// displacements split by the inverse masses (the centre of mass stays), a grain on a floor, a
+// column whose other contacts absorb the correction within their allowance (so it does not
+// propagate), and a problem without overlap beyond the limit (nothing moves).
+#include <catch2/catch.hpp>
+
+#include <vector>
+
+#include "contact_nscd/position_correction.h"
+
+using namespace sortflow;
+using namespace sortflow::nscd;
+
+namespace {
+
+/// Rows along y between the listed body pairs (b = -1: a floor below a), with the CSR
+/// adjacency and W_nn from the inverse masses.
+struct Chain {
+  std::vector<ContactRow> rows;
+  std::vector<double> inv_mass, gap;
+  std::vector<Index> off, adj;
+  Chain(std::vector<double> im, std::vector<std::pair<Index, Index>> pairs, std::vector<double> g)
+      : inv_mass(std::move(im)), gap(std::move(g)) {
+    for (auto [a, b] : pairs) {
+      ContactRow c;
+      c.a = a;
+      c.b = b;
+      c.n = Vec3::UnitY();  // from b (below) to a (above)
+      c.inv_w_nn = 1.0 / (inv_mass[a] + (b >= 0 ? inv_mass[b] : 0.0));
+      rows.push_back(c);
+    }
+    const Index n_bodies = static_cast<Index>(inv_mass.size());
+    off.assign(n_bodies + 1, 0);
+    for (const auto& c : rows) {
+      ++off[c.a + 1];
+      if (c.b >= 0) ++off[c.b + 1];
+    }
+    for (Index i = 0; i < n_bodies; ++i) off[i + 1] += off[i];
+    adj.resize(off[n_bodies]);
+    std::vector<Index> fill(off.begin(), off.end() - 1);
+    for (Index r = 0; r < static_cast<Index>(rows.size()); ++r) {
+      adj[fill[rows[r].a]++] = r;
+      if (rows[r].b >= 0) adj[fill[rows[r].b]++] = r;
+    }
+  }
+  PositionProblem problem(double slop, double limit, double tol) const {
+    PositionProblem p;
+    p.rows = rows;
+    p.gap = gap;
+    p.inv_mass = inv_mass;
+    p.body_offsets = off;
+    p.body_rows = adj;
+    p.slop = slop;
+    p.limit = limit;
+    p.tol = tol;
+    p.requeue = 1.0;
+    return p;
+  }
+};
+
+constexpr double kSlop = 2e-6, kLimit = 9e-6, kTol = 1e-8;
+
+}  // namespace
+
+TEST_CASE("position correction: a pair beyond the limit is pushed back to the slop",
+          "[unit][nscd]") {
+  // body 0 (m = 2) above body 1 (m = 1), overlap 1.5e-5 > limit
+  Chain ch({0.5, 1.0}, {{0, 1}}, {-1.5e-5});
+  std::vector<double> gap = ch.gap;
+  PositionCorrector pc;
+  const PositionResult res = pc.solve(ch.problem(kSlop, kLimit, kTol), gap);
+  CHECK(res.status == SolveStatus::converged);
+  CHECK(res.n_seeds == 1);
+  const double d = 1.5e-5 - kSlop;  // separation the correction makes
+  CHECK(gap[0] == Approx(-kSlop).margin(kTol));
+  // displacements along n in the ratio of the inverse masses; the centre of mass stays
+  CHECK(pc.displacement(0).y() == Approx(d / 3.0).epsilon(1e-12));
+  CHECK(pc.displacement(1).y() == Approx(-2.0 * d / 3.0).epsilon(1e-12));
+  CHECK(std::abs(2.0 * pc.displacement(0).y() + pc.displacement(1).y()) < 1e-20);
+  CHECK(pc.displacement(0).x() == 0.0);
+  CHECK(pc.moved().size() == 2);
+}
+
+TEST_CASE("position correction: a grain in the floor moves up by overlap - slop",
+          "[unit][nscd]") {
+  Chain ch({1.0}, {{0, -1}}, {-3e-5});
+  std::vector<double> gap = ch.gap;
+  PositionCorrector pc;
+  pc.solve(ch.problem(kSlop, kLimit, kTol), gap);
+  CHECK(pc.displacement(0).y() == Approx(3e-5 - kSlop).epsilon(1e-12));
+  CHECK(gap[0] == Approx(-kSlop).margin(kTol));
+}
+
+TEST_CASE("position correction: neighbours absorb the correction within the limit",
+          "[unit][nscd]") {
+  // floor - 0 - 1 - 2 (equal masses): 0-1 overlaps by 1.2e-5 > limit, the floor contact
+  // touches (gap 0) and 1-2 overlaps by 3e-6. The separation of 1e-5 is shared by 0 (down
+  // 5e-6) and 1 (up 5e-6); 0 may sink into the floor and 1 into 2 up to the limit (9e-6), so
+  // 2 does not move.
+  Chain ch({1.0, 1.0, 1.0}, {{0, -1}, {1, 0}, {2, 1}}, {0.0, -1.2e-5, -3e-6});
+  std::vector<double> gap = ch.gap;
+  PositionCorrector pc;
+  const PositionResult res = pc.solve(ch.problem(kSlop, kLimit, kTol), gap);
+  CHECK(res.status == SolveStatus::converged);
+  CHECK(gap[1] == Approx(-kSlop).margin(kTol));  // the seed, at the slop
+  CHECK(gap[0] == Approx(-5e-6).margin(kTol));                  // sunk within the limit
+  CHECK(gap[2] == Approx(-8e-6).margin(kTol));                  // deepened within the limit
+  CHECK(pc.displacement(2).norm() == 0.0);                      // not propagated
+  CHECK(pc.displacement(0).y() == Approx(-5e-6).margin(kTol));
+  CHECK(pc.displacement(1).y() == Approx(5e-6).margin(kTol));
+}
+
+TEST_CASE("position correction: nothing beyond the limit, nothing moves", "[unit][nscd]") {
+  Chain ch({1.0, 1.0}, {{0, -1}, {1, 0}}, {-8e-6, 1e-3});
+  std::vector<double> gap = ch.gap;
+  PositionCorrector pc;
+  const PositionResult res = pc.solve(ch.problem(kSlop, kLimit, kTol), gap);
+  CHECK(res.pops == 0);
+  CHECK(pc.moved().empty());
+  CHECK(gap == ch.gap);
+  // a second solve forgets the first one's displacements
+  Chain ch2({1.0}, {{0, -1}}, {-2e-5});
+  std::vector<double> gap2 = ch2.gap;
+  pc.solve(ch2.problem(kSlop, kLimit, kTol), gap2);
+  REQUIRE(pc.moved().size() == 1);
+  pc.solve(ch2.problem(kSlop, 1.0, kTol), gap2);  // limit 1 m: nothing to correct
+  CHECK(pc.moved().empty());
+  CHECK(pc.displacement(0).norm() == 0.0);
+}
