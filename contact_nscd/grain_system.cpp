@@ -475,7 +475,7 @@ double GrainSystem::correct_positions(double tol, double pen) {
   pp.body_rows = body_rows_;
   pp.slop = settings_.slop * tol;
   pp.tol = 0.1 * (1.0 - settings_.slop) * tol;
-  pp.limit = tol - pp.tol;  // end-of-step overlaps <= limit + accuracy = tol
+  pp.limit = tol - 2.0 * pp.tol;  // end-of-step overlaps <= limit + accuracy < tol
   // changes above the accuracy are passed on (a smaller threshold, as requeue < 1 does in the
   // velocity solve, only spread the corrections further: 1.6x the pops on the bench pile)
   pp.requeue = 1.0;

@@ -68,9 +68,9 @@
 //                       (u* = (overlap - s tol)/h), so the push-out stays in the grains as a
 //                       velocity ~ tol/h; "position" only holds overlaps there (u* = 0) and, after
 //                       the solve, moves the grains so that every overlap beyond
-//                       L = tol - tol_c is brought back to s tol while the others may deepen up to
-//                       L (PositionCorrector, tol_c = 0.1 (1 - s) tol; the velocities are not
-//                       changed). End-of-step overlaps stay <= tol either way. On the 22,000-grain
+//                       L = tol - 2 tol_c is brought back to s tol while the others may deepen up
+//                       to L (PositionCorrector, accuracy tol_c = 0.1 (1 - s) tol; the velocities
+//                       are not changed). End-of-step overlaps stay <= tol either way. On the 22,000-grain
 //                       bench pile at tol 1e-5 (slop 0.5, requeue 0.2) "position" kept the settled
 //                       pile near rest for all three lattice seeds (1.04-1.27 pops per row),
 //                       "velocity" rests two of them (1.01-1.02) and not the third (4.1): a

@@ -26,9 +26,9 @@
 // of the bodies moved are checked (converged when none violates by more than tol). So a pile
 // at rest costs nothing here, and a few overlaps cost the rows around them.
 //
-// Parameters (PositionProblem): slop s (m, >= 0), limit L (m, > s; GrainSystem: tol - tol_c),
+// Parameters (PositionProblem): slop s (m, >= 0), limit L (m, > s; GrainSystem: tol - 2 tol_c),
 // tol (m, > 0, the accuracy tol_c; GrainSystem 0.1 (1 - slop) tol, so the end-of-step overlap
-// stays <= L + tol_c = tol), requeue (-, (0, 1]), max_pops_per_contact (budget as pops per row
+// stays <= L + tol_c < tol), requeue (-, (0, 1]), max_pops_per_contact (budget as pops per row
 // of the problem, > 0).
 #pragma once
 
