@@ -480,7 +480,7 @@ double GrainSystem::correct_positions(double tol, double pen) {
   // velocity solve, only spread the corrections further: 1.6x the pops on the bench pile)
   pp.requeue = 1.0;
   pp.max_pops_per_contact = settings_.max_pops_per_contact;
-  const PositionResult res = corrector_.solve(pp, end_gap_);
+  const PositionResult res = corrector_.solve(pp);
   diag_.position_pops += res.pops;
   diag_.position_rows += res.n_seeds;
   if (res.status == SolveStatus::budget_exhausted) ++diag_.n_warnings;

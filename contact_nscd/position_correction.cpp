@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 
 namespace sortflow::nscd {
 
@@ -23,7 +22,7 @@ inline double separation(const ContactRow& c, const Vec3* dx) {
 
 }  // namespace
 
-PositionResult PositionCorrector::solve(const PositionProblem& p, std::span<double> gap) {
+PositionResult PositionCorrector::solve(const PositionProblem& p) {
   PositionResult res;
   const Index n = static_cast<Index>(p.rows.size());
   const Index n_bodies = static_cast<Index>(p.inv_mass.size());
@@ -42,7 +41,9 @@ PositionResult PositionCorrector::solve(const PositionProblem& p, std::span<doub
   if (n == 0) return res;
 
   const ContactRow* rows = p.rows.data();
-  const double* g = gap.data();
+  // targets from the gaps of the start (the gaps are updated only at the end)
+  double* gap = p.gap.data();
+  const double* g = gap;
   const double* im = p.inv_mass.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();

@@ -41,8 +41,9 @@ namespace sortflow::nscd {
 
 struct PositionProblem {
   std::span<const ContactRow> rows;  ///< a, b, n and inv_w_nn are read
-  std::span<const double> gap;       ///< predicted end-of-sub-step gap per row (m); rows with
-                                     ///< gap >= 1e300 are inactive
+  /// In: the predicted end-of-sub-step gap per row (m; rows with gap >= 1e300 are inactive);
+  /// out: the rows of the moved bodies get their gaps after the correction.
+  std::span<double> gap;
   std::span<const double> inv_mass;
   std::span<const Index> body_offsets, body_rows;  ///< body -> rows (CSR)
   double slop = 0.0;    ///< overlap a corrected row is brought back to (m)
@@ -61,10 +62,8 @@ struct PositionResult {
 class PositionCorrector {
  public:
   /// Solve p; afterwards displacement(i) is body i's dx (m) and moved() the bodies with a
-  /// nonzero one (each once). `gap` is updated in place for the rows of the moved bodies (their
-  /// end-of-sub-step gaps after the correction).
-  PositionResult solve(const PositionProblem& p, std::span<double> gap);
-  // (p.gap and gap are the same array in GrainSystem: the targets are read before any update)
+  /// nonzero one (each once), and p.gap holds the corrected gaps.
+  PositionResult solve(const PositionProblem& p);
   const Vec3& displacement(Index i) const { return dx_[i]; }
   const std::vector<Index>& moved() const { return moved_; }
 

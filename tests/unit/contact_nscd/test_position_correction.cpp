@@ -44,10 +44,11 @@ struct Chain {
       if (rows[r].b >= 0) adj[fill[rows[r].b]++] = r;
     }
   }
-  PositionProblem problem(double slop, double limit, double tol) const {
+  /// The problem on `g` (in: predicted gaps; out: corrected).
+  PositionProblem problem(std::vector<double>& g, double slop, double limit, double tol) const {
     PositionProblem p;
     p.rows = rows;
-    p.gap = gap;
+    p.gap = g;
     p.inv_mass = inv_mass;
     p.body_offsets = off;
     p.body_rows = adj;
@@ -69,7 +70,7 @@ TEST_CASE("position correction: a pair beyond the limit is pushed back to the sl
   Chain ch({0.5, 1.0}, {{0, 1}}, {-1.5e-5});
   std::vector<double> gap = ch.gap;
   PositionCorrector pc;
-  const PositionResult res = pc.solve(ch.problem(kSlop, kLimit, kTol), gap);
+  const PositionResult res = pc.solve(ch.problem(gap, kSlop, kLimit, kTol));
   CHECK(res.status == SolveStatus::converged);
   CHECK(res.n_seeds == 1);
   const double d = 1.5e-5 - kSlop;  // separation the correction makes
@@ -87,7 +88,7 @@ TEST_CASE("position correction: a grain in the floor moves up by overlap - slop"
   Chain ch({1.0}, {{0, -1}}, {-3e-5});
   std::vector<double> gap = ch.gap;
   PositionCorrector pc;
-  pc.solve(ch.problem(kSlop, kLimit, kTol), gap);
+  pc.solve(ch.problem(gap, kSlop, kLimit, kTol));
   CHECK(pc.displacement(0).y() == Approx(3e-5 - kSlop).epsilon(1e-12));
   CHECK(gap[0] == Approx(-kSlop).margin(kTol));
 }
@@ -101,7 +102,7 @@ TEST_CASE("position correction: neighbours absorb the correction within the limi
   Chain ch({1.0, 1.0, 1.0}, {{0, -1}, {1, 0}, {2, 1}}, {0.0, -1.2e-5, -3e-6});
   std::vector<double> gap = ch.gap;
   PositionCorrector pc;
-  const PositionResult res = pc.solve(ch.problem(kSlop, kLimit, kTol), gap);
+  const PositionResult res = pc.solve(ch.problem(gap, kSlop, kLimit, kTol));
   CHECK(res.status == SolveStatus::converged);
   CHECK(gap[1] == Approx(-kSlop).margin(kTol));  // the seed, at the slop
   CHECK(gap[0] == Approx(-5e-6).margin(kTol));                  // sunk within the limit
@@ -115,16 +116,16 @@ TEST_CASE("position correction: nothing beyond the limit, nothing moves", "[unit
   Chain ch({1.0, 1.0}, {{0, -1}, {1, 0}}, {-8e-6, 1e-3});
   std::vector<double> gap = ch.gap;
   PositionCorrector pc;
-  const PositionResult res = pc.solve(ch.problem(kSlop, kLimit, kTol), gap);
+  const PositionResult res = pc.solve(ch.problem(gap, kSlop, kLimit, kTol));
   CHECK(res.pops == 0);
   CHECK(pc.moved().empty());
   CHECK(gap == ch.gap);
   // a second solve forgets the first one's displacements
   Chain ch2({1.0}, {{0, -1}}, {-2e-5});
   std::vector<double> gap2 = ch2.gap;
-  pc.solve(ch2.problem(kSlop, kLimit, kTol), gap2);
+  pc.solve(ch2.problem(gap2, kSlop, kLimit, kTol));
   REQUIRE(pc.moved().size() == 1);
-  pc.solve(ch2.problem(kSlop, 1.0, kTol), gap2);  // limit 1 m: nothing to correct
+  pc.solve(ch2.problem(gap2, kSlop, 1.0, kTol));  // limit 1 m: nothing to correct
   CHECK(pc.moved().empty());
   CHECK(pc.displacement(0).norm() == 0.0);
 }
