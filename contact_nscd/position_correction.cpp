@@ -37,7 +37,6 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
   lambda_.resize(n, 0.0);
   queued_.resize(n, 0);
   row_seen_.resize(n, 0);
-  queue_.resize(std::max<Index>(n, 1));
   if (n == 0) return res;
 
   const ContactRow* rows = p.rows.data();
@@ -48,19 +47,16 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
   Vec3* dx = dx_.data();
-  std::size_t head = 0, count = 0;
-  const std::size_t cap = queue_.size();
+  RowFifo& q = queue_;
+  q.reset(n);
   auto push = [&](Index s) {
     queued_[s] = 1;
-    std::size_t tail = head + count;
-    if (tail >= cap) tail -= cap;
-    queue_[tail] = s;
-    ++count;
+    q.push(s);
   };
   for (Index r = 0; r < n; ++r)
     if (g[r] < -p.limit) push(r);
-  res.n_seeds = static_cast<Index>(count);
-  if (count == 0) return res;
+  res.n_seeds = static_cast<Index>(q.count);
+  if (q.empty()) return res;
 
   // bodies moved since the last check pass (moved_flag_ bit 2), and the rows popped (lambda)
   std::vector<Index>& touched = checked_;
@@ -75,14 +71,12 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
   const double requeue_len = p.requeue * p.tol;
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
   for (;;) {
-    while (count > 0) {
+    while (!q.empty()) {
       if (res.pops >= budget) {
         res.status = SolveStatus::budget_exhausted;
         break;
       }
-      const Index r = queue_[head];
-      head = head + 1 == cap ? 0 : head + 1;
-      --count;
+      const Index r = q.pop();
       queued_[r] = 0;
       ++res.pops;
       const ContactRow& c = rows[r];
@@ -117,7 +111,7 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
       }
     }
     touched.clear();
-    if (count == 0) break;
+    if (q.empty()) break;
   }
   // end-of-sub-step gaps of the rows of the moved bodies; forget lambda and the flags
   for (Index r : rows_seen_) {
@@ -139,11 +133,7 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
   for (Index i : touched) moved_flag_[i] &= ~2;
   touched.clear();
   // leave the queue flags clear (a budget stop leaves rows queued)
-  while (count > 0) {
-    queued_[queue_[head]] = 0;
-    head = head + 1 == cap ? 0 : head + 1;
-    --count;
-  }
+  while (!q.empty()) queued_[q.pop()] = 0;
   return res;
 }
 

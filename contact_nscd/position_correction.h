@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "contact_nscd/contact_problem.h"
+#include "contact_nscd/row_fifo.h"
 
 namespace sortflow::nscd {
 
@@ -71,7 +72,8 @@ class PositionCorrector {
   std::vector<Vec3> dx_;
   std::vector<double> lambda_;  ///< per row, zero outside a solve
   std::vector<char> queued_, moved_flag_, row_seen_;
-  std::vector<Index> queue_, moved_, rows_seen_, checked_;
+  RowFifo queue_;
+  std::vector<Index> moved_, rows_seen_, checked_;
 };
 
 }  // namespace sortflow::nscd

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "contact_nscd/row_fifo.h"
+
 namespace sortflow::nscd {
 
 Registry<ContactSolverFactory>& contact_solvers() {
@@ -107,34 +109,7 @@ void warm_start(const ContactProblem& p, QueueWork& work) {
     warm_start_packed<false>(p, work.bodies.data());
 }
 
-/// A FIFO of row indices with capacity n (each row is in it at most once).
-struct Fifo {
-  std::vector<Index> buf;
-  std::size_t head = 0, count = 0;
-  void reset(std::size_t n) {
-    buf.resize(std::max<std::size_t>(n, 1));
-    head = count = 0;
-  }
-  void push(Index r) {
-    std::size_t tail = head + count;
-    if (tail >= buf.size()) tail -= buf.size();
-    buf[tail] = r;
-    ++count;
-  }
-  Index pop() {
-    Index r = buf[head];
-    if (++head == buf.size()) head = 0;
-    --count;
-    return r;
-  }
-  /// The row k places behind the head (k < count).
-  Index peek(std::size_t k) const {
-    std::size_t i = head + k;
-    if (i >= buf.size()) i -= buf.size();
-    return buf[i];
-  }
-  bool empty() const { return count == 0; }
-};
+using Fifo = RowFifo;
 
 /// Prefetch the row four pops ahead and the bodies of the row two pops ahead.
 inline void prefetch_ahead(const Fifo& f, const ContactRow* rows, const BodyState* bs) {
