@@ -398,7 +398,8 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
       rr->mu_r_len = law.mu_r > 0 ? law.mu_r * (c.b >= 0 ? ra * rb / (ra + rb) : ra) : 0.0;
       rr->M *= scale;
     }
-    // overlaps up to the slop are held (u* = 0), deeper ones pushed back to the slop
+    // overlaps up to the slop are held (u* = 0), deeper ones pushed back to the slop (or, with
+    // overlap_correction = "position", held too and corrected after the solve)
     c.u_target = gap >= 0.0 ? -gap / h : push_out ? std::max(0.0, -gap - slop) / h : 0.0;
     if (law.e > 0.0) {
       const double un_free = relative_velocity(c, g.v.data(), g.w.data()).dot(c.n);
