@@ -119,7 +119,7 @@ void GrainSystem::substep(double h, double tol, int depth) {
   }
   if (res.status == SolveStatus::budget_exhausted) ++diag_.n_warnings;
   double pen = finish_substep(h);
-  if (settings_.overlap_correction == "position") pen = correct_positions(tol, pen);
+  if (corrects_positions()) pen = correct_positions(tol, pen);
   diag_.max_interpenetration = std::max(diag_.max_interpenetration, pen);
   integrate(h);
   diag_.time_integrate += now() - t3;
@@ -325,7 +325,7 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
   const Vec3* w0 = w0_.data();
   const double slop = settings_.slop * tol;
   // overlap_correction = "position": overlaps are held here and corrected in the positions
-  const bool push_out = settings_.overlap_correction != "position";
+  const bool push_out = !corrects_positions();
 #pragma omp parallel for schedule(static) if (n_rows > 2048)
   for (Index r = 0; r < n_rows; ++r) {
     ContactRow& c = rows_[r];
@@ -515,7 +515,7 @@ void GrainSystem::integrate(double h) {
       grains_.q[i] = (dq * grains_.q[i]).normalized();
     }
   }
-  if (settings_.overlap_correction == "position")
+  if (corrects_positions())
     for (Index i : corrector_.moved()) grains_.x[i] += corrector_.displacement(i);
 }
 

@@ -72,8 +72,8 @@
 //                       to L (PositionCorrector, accuracy tol_c = 0.1 (1 - s) tol; the velocities
 //                       are not changed). End-of-step overlaps stay <= tol either way. On the 22,000-grain
 //                       bench pile at tol 1e-5 (slop 0.5, requeue 0.2) "position" kept the settled
-//                       pile near rest for all three lattice seeds (1.04-1.27 pops per row),
-//                       "velocity" rests two of them (1.01-1.02) and not the third (4.1): a
+//                       pile near rest for all three lattice seeds (1.12-1.28 pops per row),
+//                       "velocity" rests two of them (1.01-1.02) and not the third (4.2): a
 //                       settled step costs about the same whatever the trajectory
 //                       (docs/PERFORMANCE.md contact_pile). The grains runner uses "position",
 //                       the coupled and jig runners "velocity" (their validations were run with it)
@@ -131,7 +131,7 @@ struct StepDiagnostics {
   double max_interpenetration = 0;              ///< max over rows of -(g + h U_n) at step end (m)
   long position_pops = 0;   ///< local solves of the position correction, all sub-steps
   long position_rows = 0;   ///< rows queued at the start of the position corrections (overlap
-                            ///< beyond slop + tol), all sub-steps
+                            ///< beyond the limit L), all sub-steps
   int n_substeps = 0;                           ///< accepted sub-steps (after splitting)
   int n_splits = 0;                             ///< budget failures that split a sub-step
   int n_warnings = 0;                           ///< sub-steps accepted with the budget exhausted
@@ -199,9 +199,10 @@ class GrainSystem {
   SolveResult solve(double h, double tol);
   /// Contact count and end-of-sub-step gaps (end_gap_); returns the largest overlap (m).
   double finish_substep(double h);
-  /// overlap_correction = "position": corrects the overlaps beyond the slop (end_gap_ updated);
-  /// returns the largest overlap after it (pen: the one before).
+  /// overlap_correction = "position": corrects the overlaps beyond the limit (end_gap_
+  /// updated); returns the largest overlap after it (pen: the one before).
   double correct_positions(double tol, double pen);
+  bool corrects_positions() const { return settings_.overlap_correction == "position"; }
   void integrate(double h);
   double v_max(double dt) const;
 
