@@ -426,6 +426,89 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
 
 }  // namespace
 
+namespace {
+
+/// One region's drain in the parallel phase of solve_regions: pops the region's queue f until
+/// it is empty or `pops` reaches `budget`; a pop above the requeue threshold queues the region
+/// rows of its bodies in f and appends their interface rows not queued to `pend` (the serial
+/// phase queues them). Everything a pop writes (the queue's head and count, the counters) is a
+/// local: side by side in the solver's vectors, the threads' heads, counts and sizes share
+/// cache lines, and writing them at every pop cost ~4x the pop (a 3,000-grain pile on 2
+/// threads: 171 ns per pop against 47 serial).
+template <bool Rolling>
+void drain_region(const ContactProblem& p, BodyState* bs, const int* reg, char* queued,
+                  DriftBook& book_ref, RowFifo& f, TouchedList& tl, std::vector<Index>& pend,
+                  long& pops, long budget, double du_tol2) {
+  DriftBook book = book_ref;
+  ContactRow* rows = p.rows.data();
+  const Index* off = p.body_offsets.data();
+  const Index* adj = p.body_rows.data();
+  Index* qb = f.buf.data();
+  const std::size_t cap = f.buf.size();
+  std::size_t head = f.head, count = f.count;
+  long pk = pops;
+  auto push = [&](Index s) {
+    std::size_t tail = head + count;
+    if (tail >= cap) tail -= cap;
+    qb[tail] = s;
+    ++count;
+  };
+  auto push_rows_of = [&](Index body) {
+    for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
+      const Index s = adj[k];
+      if (queued[s]) continue;
+      if (reg[s] < 0) {  // interface row: deferred to the serial phase
+        pend.push_back(s);
+        continue;
+      }
+      queued[s] = 1;
+      push(s);
+    }
+  };
+  while (count > 0 && pk < budget) {
+    // prefetch: the row four pops ahead, the bodies of the row two pops ahead
+    if (count > 4) {
+      std::size_t k2 = head + 4;
+      if (k2 >= cap) k2 -= cap;
+      const ContactRow* r2 = rows + qb[k2];
+      __builtin_prefetch(r2, 1);
+      __builtin_prefetch(reinterpret_cast<const char*>(r2) + 64, 1);
+    }
+    if (count > 2) {
+      std::size_t k1 = head + 2;
+      if (k1 >= cap) k1 -= cap;
+      const ContactRow& r1 = rows[qb[k1]];
+      __builtin_prefetch(bs + r1.a, 1);
+      if (r1.b >= 0) __builtin_prefetch(bs + r1.b, 1);
+    }
+    const Index r = qb[head];
+    head = head + 1 == cap ? 0 : head + 1;
+    --count;
+    ++pk;
+    ContactRow& c = rows[r];
+    double dpn, dpt2;
+    RollingRow* rr = Rolling ? p.rolling_rows.data() + r : nullptr;
+    // no over-relaxation in the region queue (see solve_regions)
+    const PopResult pr = solve_exceeds<Rolling>(c, rr, bs, du_tol2, 1.0, dpn, dpt2);
+    if (pr == PopResult::exceeded) {
+      // r stays marked while its neighbours are pushed, so it is not pushed again
+      push_rows_of(c.a);
+      if (c.b >= 0) push_rows_of(c.b);
+      book.exceeded(r, c, dpn);
+    } else if (pr == PopResult::below) {
+      book.below(r, c, bs, dpn, dpt2, tl);
+    } else {
+      book.unchanged(r, c, tl);
+    }
+    queued[r] = 0;
+  }
+  f.head = head;
+  f.count = count;
+  pops = pk;
+}
+
+}  // namespace
+
 SolveResult QueueSolver::solve(const ContactProblem& p) {
   if (p.rows.empty()) {
     if (p.warm_start) apply_warm_start(p);
@@ -443,32 +526,74 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   const Index n = static_cast<Index>(p.rows.size());
   if (n_regions <= 1 || n == 0) return solve(p);
   SolveResult res;
-  pack_bodies(p, work_.bodies);
+  const Index n_bodies = static_cast<Index>(p.v.size());
+  const int n_threads = std::min(n_regions, omp_get_max_threads());
+  const int* reg = region_of_row.data();
+  // the rows of each region and the interface rows (group n_regions), in the initial order
+  std::vector<Index>& group_off = work_.group_offsets;
+  std::vector<Index>& group = work_.group_rows;
+  group_off.assign(n_regions + 2, 0);
+  for (Index r = 0; r < n; ++r) ++group_off[(reg[r] < 0 ? n_regions : reg[r]) + 1];
+  for (int k = 0; k <= n_regions; ++k) group_off[k + 1] += group_off[k];
+  group.resize(n);
+  {
+    std::vector<Index> fill(group_off.begin(), group_off.end() - 1);
+    const bool ordered = p.order.size() == static_cast<std::size_t>(n);
+    for (Index k = 0; k < n; ++k) {
+      const Index r = ordered ? p.order[k] : k;
+      group[fill[reg[r] < 0 ? n_regions : reg[r]]++] = r;
+    }
+  }
+  auto group_begin = [&](int k) { return group.data() + group_off[k]; };
+  auto group_size = [&](int k) { return group_off[k + 1] - group_off[k]; };
+
+  work_.bodies.resize(n_bodies);
   BodyState* bs = work_.bodies.data();
-  warm_start(p, work_);
+#pragma omp parallel for schedule(static) num_threads(n_threads)
+  for (Index i = 0; i < n_bodies; ++i)
+    bs[i] = BodyState{p.v[i], p.w[i], p.inv_mass[i], p.inv_inertia[i]};
+  // the warm start: a region's rows move only its own grains (in parallel), then the
+  // interface rows
+  auto warm_group = [&](int k) {
+    if (!p.warm_start) return;
+    const Index* list = group_begin(k);
+    for (Index j = 0, e = group_size(k); j < e; ++j) {
+      const ContactRow& c = p.rows[list[j]];
+      const RollingRow* rr = rolling_row(p, list[j]);
+      const Vec3 nxp = c.n.cross(c.P);
+      const Vec3 M = rr ? rr->M : Vec3::Zero();
+      BodyState& A = bs[c.a];
+      A.v += A.im * c.P;
+      A.w += A.ii * (M - c.ra * nxp);
+      if (c.b >= 0) {
+        BodyState& B = bs[c.b];
+        B.v -= B.im * c.P;
+        B.w -= B.ii * (M + c.rb * nxp);
+      }
+    }
+  };
+#pragma omp parallel for schedule(static, 1) num_threads(n_threads)
+  for (int k = 0; k < n_regions; ++k) warm_group(k);
+  warm_group(n_regions);
+
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
   const double du_tol = p.tol / p.h;
   const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
-  const int* reg = region_of_row.data();
-  const Index n_bodies = static_cast<Index>(p.v.size());
   // the check pass of drain_queue, with a touched list per region (a region's rows only move
   // its own grains, so the parallel phase writes drift and touched flags without races)
   DriftBook book = start_book(work_, n, n_bodies, 0.0, true, checks_friction(p));
   std::vector<TouchedList>& touched_lists = work_.region_touched;
   touched_lists.resize(n_regions + 1);
   for (TouchedList& tl : touched_lists) tl.reset(n_bodies);
+  work_.queued.assign(n, 1);
+  char* queued = work_.queued.data();
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows
-  std::vector<Index> size_of(n_regions + 1, 0);
-  for (Index r = 0; r < n; ++r) ++size_of[reg[r] < 0 ? n_regions : reg[r]];
-  for (int k = 0; k <= n_regions; ++k) q[k].reset(size_of[k]);
-  work_.queued.assign(n, 1);
-  const bool ordered = p.order.size() == static_cast<std::size_t>(n);
-  for (Index k = 0; k < n; ++k) {
-    const Index r = ordered ? p.order[k] : k;
-    q[reg[r] < 0 ? n_regions : reg[r]].push(r);
+  for (int k = 0; k <= n_regions; ++k) {
+    q[k].reset(group_size(k));
+    for (Index j = 0, e = group_size(k); j < e; ++j) q[k].push(group_begin(k)[j]);
   }
   // No over-relaxation here: with friction the relaxed iteration is not guaranteed to converge
   // for every visiting order, and with omega = 1.5 this interleaving of regions and interface
@@ -479,59 +604,81 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   // each queue (regions, interface) may use the whole budget of the problem: the interface
   // queue holds few rows but is drained many times (a budget per queue's own size exhausted
   // it on test_contact_pile at tol 1e-13, where the region queue needs ~25x the pops of GS)
-  std::vector<long> budget(n_regions + 1, static_cast<long>(p.max_pops_per_contact * n));
+  const long budget = static_cast<long>(p.max_pops_per_contact * n);
   bool exhausted = false;
-  auto push_neighbours = [&](Index r, const ContactRow& c, Fifo& own, int own_region,
-                             std::vector<Index>* iface) {
+  // the serial phase's requeue: a row into its region's queue or the interface queue
+  auto push_neighbours = [&](Index r, const ContactRow& c) {
     for (Index body : {c.a, c.b}) {
       if (body < 0) continue;
       for (Index k = off[body]; k < off[body + 1]; ++k) {
-        Index s = adj[k];
-        if (s == r) continue;
-        int rs = reg[s];
-        if (iface && rs < 0) {  // region phase: defer interface rows
-          iface->push_back(s);
-          continue;
-        }
-        if (work_.queued[s]) continue;
-        work_.queued[s] = 1;
-        if (rs == own_region)
-          own.push(s);
-        else
-          q[rs < 0 ? n_regions : rs].push(s);
+        const Index s = adj[k];
+        if (s == r || queued[s]) continue;
+        queued[s] = 1;
+        q[reg[s] < 0 ? n_regions : reg[s]].push(s);
       }
     }
   };
+  // The check of one group's rows (drain_queue's check pass): a region's rows in parallel, the
+  // interface rows after them. The rows evaluated are those whose drift bound exceeds du_tol:
+  // of the region's touched bodies, or, when more than a quarter of the region's share of the
+  // bodies is touched (a settled pile), a sweep over all the region's rows (the same rows, in
+  // row order); the interface group is always swept. Returns whether a row was pushed.
+  auto check_row = [&](Index s, Fifo& f) {
+    if (queued[s]) return false;
+    const double ds = book.drift_of(s);
+    if (ds - book.stamp[s] <= du_tol) return false;
+    const double viol = book.violation(rows[s], bs);
+    if (viol <= du_tol) {
+      book.stamp[s] = ds - viol;
+      return false;
+    }
+    queued[s] = 1;
+    f.push(s);
+    return true;
+  };
+  auto check_group = [&](int k, Fifo& f) {
+    bool any = false;
+    TouchedList& tl = touched_lists[k];
+    if (k == n_regions || 4 * static_cast<Index>(tl.size()) * n_regions > n_bodies) {
+      for (Index body : tl) book.touched[body] = 0;
+      tl.clear();
+      const Index* list = group_begin(k);
+      for (Index j = 0, e = group_size(k); j < e; ++j) any |= check_row(list[j], f);
+      return any;
+    }
+    for (Index body : tl) {
+      book.touched[body] = 0;
+      for (Index j = off[body], e = off[body + 1]; j < e; ++j)
+        if (reg[adj[j]] == k) any |= check_row(adj[j], f);
+    }
+    tl.clear();
+    return any;
+  };
+  std::vector<char> found(n_regions + 1, 0);
   while (!exhausted) {
     // rounds of (parallel region phase, serial interface phase)
     ++res.sweeps;
-    // Parallel phase: each region drains its own queue.
-#pragma omp parallel for schedule(static, 1) num_threads(std::min(n_regions, omp_get_max_threads()))
+    // Parallel phase: each region drains its own queue (drain_region).
+#pragma omp parallel for schedule(static, 1) num_threads(n_threads)
     for (int k = 0; k < n_regions; ++k) {
-      Fifo& f = q[k];
-      while (!f.empty() && pops[k] < budget[k]) {
-        prefetch_ahead(f, rows, bs);
-        Index r = f.pop();
-        work_.queued[r] = 0;
-        ++pops[k];
-        ContactRow& c = rows[r];
-        double dpn, dpt2;
-        const PopResult pr = solve_row_exceeds(p, r, bs, du_tol2, relax, dpn, dpt2);
-        if (pr == PopResult::exceeded) {
-          push_neighbours(r, c, f, k, &pending[k]);
-          book.exceeded(r, c, dpn);
-        } else if (pr == PopResult::below) {
-          book.below(r, c, bs, dpn, dpt2, touched_lists[k]);
-        } else {
-          book.unchanged(r, c, touched_lists[k]);
-        }
-      }
+      Fifo f = std::move(q[k]);
+      TouchedList tl = std::move(touched_lists[k]);
+      std::vector<Index> pend = std::move(pending[k]);
+      long pk = pops[k];
+      if (p.rolling)
+        drain_region<true>(p, bs, reg, queued, book, f, tl, pend, pk, budget, du_tol2);
+      else
+        drain_region<false>(p, bs, reg, queued, book, f, tl, pend, pk, budget, du_tol2);
+      q[k] = std::move(f);
+      touched_lists[k] = std::move(tl);
+      pending[k] = std::move(pend);
+      pops[k] = pk;
     }
     for (int k = 0; k < n_regions; ++k) {
       if (!q[k].empty()) exhausted = true;
       for (Index s : pending[k])
-        if (!work_.queued[s]) {
-          work_.queued[s] = 1;
+        if (!queued[s]) {
+          queued[s] = 1;
           q[n_regions].push(s);
         }
       pending[k].clear();
@@ -539,7 +686,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
     // Serial phase: the interface rows, and also the regions' rows while the regions hold
     // too little work to pay for a parallel phase (the tail of a solve is many short waves
     // across the interface: a fork/join per wave cost more than the wave itself).
-    constexpr std::size_t kMinParallelWork = 2048;  // queued region rows
+    constexpr std::size_t kMinParallelWork = 256;  // queued region rows
     auto region_work = [&] {
       std::size_t w = 0;
       for (int k = 0; k < n_regions; ++k) w += q[k].count;
@@ -555,20 +702,20 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
         src = next_region;
       }
       Fifo& f = q[src];
-      if (pops[src] >= budget[src]) {
+      if (pops[src] >= budget) {
         exhausted = true;
         break;
       }
       prefetch_ahead(f, rows, bs);
       Index r = f.pop();
       if (src < n_regions) --work_left;
-      work_.queued[r] = 0;
+      queued[r] = 0;
       ++pops[src];
       ContactRow& c = rows[r];
       double dpn, dpt2;
       const PopResult pr = solve_row_exceeds(p, r, bs, du_tol2, relax, dpn, dpt2);
       if (pr == PopResult::exceeded) {
-        push_neighbours(r, c, q[n_regions], -1, nullptr);
+        push_neighbours(r, c);
         work_left = region_work();
         book.exceeded(r, c, dpn);
       } else if (pr == PopResult::below) {
@@ -577,21 +724,35 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
         book.unchanged(r, c, touched_lists[n_regions]);
       }
     }
+    if (exhausted) break;
     bool any = false;
     for (int k = 0; k <= n_regions; ++k) any = any || !q[k].empty();
     if (!any) {
-      for (auto& tl : touched_lists)
-        book.check(
-            tl, rows, bs, off, adj, du_tol, [&](Index s) { return work_.queued[s] != 0; },
-            [&](Index s) {
-              work_.queued[s] = 1;
-              q[reg[s] < 0 ? n_regions : reg[s]].push(s);
-              any = true;
-            });
+      // Empty queues: the check pass. First the region rows of the bodies the interface pops
+      // moved (serially: those bodies belong to any region), then the regions' rows in
+      // parallel (each pushes only into its own queue), then the interface rows.
+      for (Index body : touched_lists[n_regions]) {
+        book.touched[body] = 0;
+        for (Index j = off[body], e = off[body + 1]; j < e; ++j)
+          if (reg[adj[j]] >= 0) any |= check_row(adj[j], q[reg[adj[j]]]);
+      }
+      touched_lists[n_regions].clear();
+#pragma omp parallel for schedule(static, 1) num_threads(n_threads)
+      for (int k = 0; k < n_regions; ++k) {
+        Fifo f = std::move(q[k]);
+        found[k] = check_group(k, f);
+        q[k] = std::move(f);
+      }
+      found[n_regions] = check_group(n_regions, q[n_regions]);
+      for (char f : found) any = any || f != 0;
       if (!any) break;
     }
   }
-  unpack_bodies(p, work_.bodies);
+#pragma omp parallel for schedule(static) num_threads(n_threads)
+  for (Index i = 0; i < n_bodies; ++i) {
+    p.v[i] = bs[i].v;
+    p.w[i] = bs[i].w;
+  }
   for (long x : pops) res.pops += x;
   if (exhausted) res.status = SolveStatus::budget_exhausted;
   return res;

@@ -107,6 +107,8 @@ struct QueueWork {
   std::vector<char> touched;        ///< body changed by a pop below the tolerance
   TouchedList touched_list;         ///< those bodies
   std::vector<TouchedList> region_touched;  ///< per region and the interface (region queue)
+  std::vector<Index> group_offsets, group_rows;  ///< region queue: rows of each region and the
+                                                 ///< interface rows (last group), CSR
   std::vector<BodyDrift> drift;     ///< per body: summed |dv|, |dw| of the pops below tol
   std::vector<double> stamp;        ///< per row: drift of its bodies when it was last exact
   std::vector<BodyPair> pairs;      ///< per row: its bodies (a compact copy for the check pass,
