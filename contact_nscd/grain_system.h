@@ -36,9 +36,15 @@
 //   sort_by_cell        reorder grains by cell at each rebuild (true)
 //   n_threads           OpenMP threads (0: OpenMP default): detection, rows, free velocities,
 //                       integration and diagnostics run in parallel, the queue solve serially
-//   min_rows_parallel   the region-parallel queue solve from this many rows when n_threads
-//                       >= 2 (default: never; on every pile measured it lost to the serial
-//                       queue, docs/PERFORMANCE.md contact_pile; test_contact_pile covers it)
+//                       unless min_rows_parallel says otherwise
+//   min_rows_parallel   the region-parallel queue solve (one slab of grains per thread) from
+//                       this many rows when n_threads >= 2 (default: never; case key
+//                       parallel_solve = "regions": kParallelSolveRows, nscd_keys.h). The
+//                       22,000-grain bench pile on 2 threads, position mode: 8.1 against 12.4
+//                       s per simulated second serial; in velocity mode the pile does not come
+//                       to rest in the regions' visiting order (4.2 pops per row). The answer
+//                       depends on the number of threads (the visiting order does), not on
+//                       timing (docs/PERFORMANCE.md contact_pile; test_contact_pile covers it)
 //   relax               over-relaxation omega of the normal impulse in the serial queue solver
 //                       (-, 1, [1, 2); the region-parallel queue uses 1); same fixed point, fewer
 //                       pops at tight tolerances (test_contact_pile: -45 % at tol 1e-13; the

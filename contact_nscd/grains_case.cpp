@@ -70,6 +70,8 @@ void declare_grains(CaseSchema& s) {
   nd.requeue = 0.2;
   nd.overlap_correction = "position";
   nd.max_pops_per_contact = 400.0;
+  nd.threads = 0;
+  nd.parallel_solve = "regions";
   nd.splits_and_alert = true;
   declare_nscd_keys(s, "nscd.", nd);
   s.add("output.grains").boolean().def_bool(true).doc("write grains.xdmf");

@@ -11,7 +11,10 @@
 //   n_min                minimum sub-steps per step (1)
 //   max_pops_per_contact work budget per sub-step (400 / 100 / 100)
 //   solver               a name of contact_solvers() (queue)
-//   threads              OpenMP threads, 0: all cores (1 / 1 / 0)
+//   threads              OpenMP threads, 0: all cores (0 / 1 / 0)
+//   parallel_solve       "serial" | "regions": the contact solve on one thread, or in one
+//                        spatial region per thread from kParallelSolveRows rows on (regions /
+//                        serial / serial)
 //   max_splits, alert    (with `splits_and_alert`: the grains runner) step splittings before
 //                        a warning (3), alert distance (m, 0: r_min / 4)
 // See NscdSettings (grain_system.h) for what each one does.
@@ -25,6 +28,11 @@
 
 namespace sortflow::nscd {
 
+/// The fewest contact rows for which parallel_solve = "regions" splits the solve: below it
+/// the serial queue is faster (a 1,200-grain pile, 4,300 rows: 0.54 against 1.18 s per
+/// simulated second on 2 threads; 3,000 grains, 11,000 rows: 0.98 against 1.05).
+inline constexpr Index kParallelSolveRows = 8192;
+
 struct NscdKeyDefaults {
   double tol = 1e-6;
   double slop = 0.0;
@@ -32,6 +40,7 @@ struct NscdKeyDefaults {
   std::string overlap_correction = "velocity";
   double max_pops_per_contact = 100.0;
   int threads = 1;
+  std::string parallel_solve = "serial";
   bool splits_and_alert = false;  ///< also declare max_splits and alert
 };
 

@@ -24,9 +24,12 @@
 // interface row; a grain-obstacle row belongs to the grain's region), the regions drain
 // their own queues in parallel and the interface rows are drained serially between parallel
 // phases: every row is solved with the latest velocities of its bodies, so the fixed point is
-// the same as the serial solver's (rows are just visited in another order). GrainSystem uses
-// it only when asked (NscdSettings::min_rows_parallel): it lost to the serial queue on every
-// pile measured, and a deep pile does not come to rest with its visiting order.
+// the same as the serial solver's (rows are just visited in another order). The packing, the
+// warm start and the check pass run by region in parallel too (the interface rows after
+// them); a region's drain keeps its queue and counters in thread locals (shared cache lines
+// made each pop ~4x dearer). GrainSystem uses it when asked (NscdSettings::min_rows_parallel):
+// the 22,000-grain pile on 2 threads settles 1.5x faster than with the serial queue; in the
+// velocity overlap mode it does not come to rest in this visiting order.
 //
 // Implementation: the solve works on a packed copy of the bodies (BodyState: v, w, 1/m, 1/I
 // in one cache line, copied in and out once per solve). Since every row starts queued, the

@@ -1,0 +1,59 @@
+// The NSCD case keys (nscd_keys.h): read back into NscdSettings, the runners' defaults, and a
+// bad value stopped with the key, the value and file:line.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "contact_nscd/nscd_keys.h"
+
+using namespace sortflow;
+using namespace sortflow::nscd;
+
+namespace {
+
+Case load(const std::string& text, const NscdKeyDefaults& d) {
+  auto dir = std::filesystem::temp_directory_path() / "sortflow_test_nscd_keys";
+  std::filesystem::create_directories(dir);
+  auto p = dir / "c.toml";
+  std::ofstream(p) << text;
+  CaseSchema s;
+  declare_nscd_keys(s, "nscd.", d);
+  Case c = Case::parse(p, {});
+  c.validate(s);
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("parallel_solve selects the region-parallel queue from kParallelSolveRows rows",
+          "[nscd_keys]") {
+  NscdKeyDefaults serial;  // the library's defaults: serial solve
+  NscdSettings ns = read_nscd_keys(load("[nscd]\n", serial), "nscd.", false);
+  CHECK(ns.min_rows_parallel == std::numeric_limits<Index>::max());
+
+  ns = read_nscd_keys(load("[nscd]\nparallel_solve = \"regions\"\nthreads = 2\n", serial),
+                      "nscd.", false);
+  CHECK(ns.min_rows_parallel == kParallelSolveRows);
+  CHECK(ns.n_threads == 2);
+
+  NscdKeyDefaults regions;
+  regions.parallel_solve = "regions";
+  ns = read_nscd_keys(load("[nscd]\n", regions), "nscd.", false);
+  CHECK(ns.min_rows_parallel == kParallelSolveRows);
+  ns = read_nscd_keys(load("[nscd]\nparallel_solve = \"serial\"\n", regions), "nscd.", false);
+  CHECK(ns.min_rows_parallel == std::numeric_limits<Index>::max());
+}
+
+TEST_CASE("a bad parallel_solve names the key, the value and the line", "[nscd_keys]") {
+  try {
+    load("[nscd]\ntol = 1e-6\nparallel_solve = \"threads\"\n", NscdKeyDefaults{});
+    FAIL("no error");
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    CHECK_THAT(m, Catch::Contains("nscd.parallel_solve"));
+    CHECK_THAT(m, Catch::Contains("threads"));
+    CHECK_THAT(m, Catch::Contains("c.toml:3"));
+  }
+}
