@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -79,6 +80,15 @@ std::vector<std::pair<std::string, std::string>> read_metrics(const std::filesys
   return m;
 }
 
+}  // namespace
+
+int threads_per_job(int jobs) {
+  const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+  return static_cast<int>(std::max(1L, cores / std::max(1, jobs)));
+}
+
+namespace {
+
 /// Start `sortflow run` for a variant; returns the child pid.
 pid_t launch(const SweepOptions& o, const Variant& v, const std::filesystem::path& dir) {
   std::vector<std::string> args = {o.exe, "run", o.case_file, "--out", dir.string(), "--quiet"};
@@ -87,13 +97,18 @@ pid_t launch(const SweepOptions& o, const Variant& v, const std::filesystem::pat
   if (o.smoke) args.push_back("--smoke");
   // The child is a plain (singleton) process: drop the MPI launcher's environment.
   std::vector<std::string> env;
+  bool omp_threads_set = false;
   for (char** e = environ; *e; ++e) {
     std::string s = *e;
     if (s.rfind("OMPI_COMM", 0) == 0 || s.rfind("PMIX_", 0) == 0 || s.rfind("OMPI_MCA_orte", 0) == 0 ||
         s.rfind("OMPI_MCA_ess", 0) == 0 || s.rfind("OMPI_MCA_pmix", 0) == 0 || s.rfind("PMI_", 0) == 0)
       continue;
+    omp_threads_set = omp_threads_set || s.rfind("OMP_NUM_THREADS=", 0) == 0;
     env.push_back(s);
   }
+  // K variants at a time share the cores: each gets cores / K OpenMP threads (the grains'
+  // threads = 0), unless OMP_NUM_THREADS says otherwise.
+  if (!omp_threads_set) env.push_back("OMP_NUM_THREADS=" + std::to_string(threads_per_job(o.jobs)));
   std::filesystem::create_directories(dir);
   pid_t pid = fork();
   if (pid == 0) {

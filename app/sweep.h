@@ -6,7 +6,9 @@
 // and its outcome in status.toml. Every variant is validated before any runs (bad input:
 // exit 2). A variant that fails is reported and the others go on; re-running the same
 // sweep skips the variants already finished. Under mpirun each rank takes every size-th
-// variant (the way to spread a sweep over machines); rank 0 writes the summary.
+// variant (the way to spread a sweep over machines); rank 0 writes the summary. The K
+// variants running at a time share the machine's cores (OMP_NUM_THREADS = cores / K for each,
+// unless set by the caller).
 //
 // Summary: DIR/summary.csv, one row per variant: name, the varied keys, seed, status,
 // wall_s, then every metric the runs wrote to their metrics.csv ("key,value" lines).
@@ -34,6 +36,10 @@ struct Variant {
   std::string name;
   std::vector<std::pair<std::string, std::string>> values;  ///< varied key -> value (incl. case.seed)
 };
+
+/// OpenMP threads of each variant when `jobs` run at a time: the online cores / jobs, at
+/// least 1 (the children's OMP_NUM_THREADS unless the caller's environment sets it).
+int threads_per_job(int jobs);
 
 /// Expand --vary lists, a table and seeds into variants (throws InputError on bad syntax).
 std::vector<Variant> expand_variants(const SweepOptions& o, long base_seed);

@@ -139,8 +139,9 @@ struct DriftBook {
   BodyPair* pairs;        ///< rows' bodies: the check reads 16 bytes per row, not a row's line
   double relax_residual;  ///< (omega - 1)/omega: a row's violation left by its own pop
   /// unchanged() marks the bodies touched (the check then sees what it saw when those pops
-  /// counted as changes below the threshold): over-relaxed and in the region-parallel queue,
-  /// whose convergence at tol 1e-13 (test_contact_pile) depends on it
+  /// counted as changes below the threshold): over-relaxed, whose convergence at tol 1e-13
+  /// (test_contact_pile) depends on it. (The region-parallel queue needed it too while its
+  /// check walked the touched bodies only; it now sweeps every interface row.)
   bool mark_unchanged;
   /// Check the Coulomb law too (ContactProblem::check_friction): the tangential relative
   /// velocity of a row s depends on the spins, and its local solve's tangential change on the
@@ -583,7 +584,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
   // the check pass of drain_queue, with a touched list per region (a region's rows only move
   // its own grains, so the parallel phase writes drift and touched flags without races)
-  DriftBook book = start_book(work_, n, n_bodies, 0.0, true, checks_friction(p));
+  DriftBook book = start_book(work_, n, n_bodies, 0.0, false, checks_friction(p));
   std::vector<TouchedList>& touched_lists = work_.region_touched;
   touched_lists.resize(n_regions + 1);
   for (TouchedList& tl : touched_lists) tl.reset(n_bodies);

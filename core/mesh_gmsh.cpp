@@ -1,5 +1,6 @@
 // load_mesh: reading .msh files and meshing .geo files through the gmsh C++ API.
 #include <gmsh.h>
+#include <omp.h>
 
 #include <filesystem>
 #include <sstream>
@@ -16,10 +17,14 @@ namespace {
 
 std::mutex gmsh_mutex;  // the gmsh API is a process-wide singleton
 
-/// gmsh initialised for the scope, with -setnumber overrides on its command line.
+/// gmsh initialised for the scope, with -setnumber overrides on its command line. gmsh's
+/// initialize sets the process's OpenMP thread count to its General.NumThreads (1): the
+/// caller's count is restored when the session ends (meshing itself stays on gmsh's one
+/// thread), or every run that reads a mesh would advance its grains on one core whatever
+/// grains.threads says.
 class GmshSession {
  public:
-  explicit GmshSession(const MeshSource& src) {
+  explicit GmshSession(const MeshSource& src) : omp_threads_(omp_get_max_threads()) {
     std::vector<std::string> args = {"sortflow"};
     for (const auto& [name, value] : src.parameters) {
       args.push_back("-setnumber");
@@ -35,7 +40,13 @@ class GmshSession {
     gmsh::option::setNumber("General.Terminal", 0);
     gmsh::option::setNumber("General.Verbosity", 2);
   }
-  ~GmshSession() { gmsh::finalize(); }
+  ~GmshSession() {
+    gmsh::finalize();
+    omp_set_num_threads(omp_threads_);
+  }
+
+ private:
+  int omp_threads_;
 };
 
 int simplex_type(int dim) { return dim == 1 ? 1 : dim == 2 ? 2 : 4; }

@@ -1,5 +1,7 @@
 #include "cases/jig/jig_case.h"
 
+#include <omp.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -430,10 +432,10 @@ class JigRun {
   }
   void announce(double dt, double cycles) const {
     if (!root_) return;
-    std::printf("jig: %zu grains (%s below %s: %s), fluid %zu nodes / %zu tets / %ld dofs (%s), dt %.2e s, %.3g cycles\n",
+    std::printf("jig: %zu grains (%s below %s: %s), fluid %zu nodes / %zu tets / %ld dofs (%s), dt %.2e s, %.3g cycles, %d grain thread(s)\n",
                 pile_.size(), c_.string("jig.light").c_str(), c_.string("jig.heavy").c_str(),
                 spec_.configuration.c_str(), mesh_.n_nodes(), mesh_.n_cells(), fluid_->n_dofs(),
-                fluid_->solver_description().c_str(), dt, cycles);
+                fluid_->solver_description().c_str(), dt, cycles, omp_get_max_threads());
   }
   void write_fields(JigOutputs& out, double t) {
     auto _ = timers_.scope("output");

@@ -6,6 +6,7 @@ Usage: test_jig.py SORTFLOW_EXE SOURCE_DIR [smoke|sweep]
 """
 import csv
 import math
+import os
 import pathlib
 import subprocess
 import sys
@@ -68,6 +69,10 @@ with tempfile.TemporaryDirectory() as tmp:
             check(r["status"] == "ok", f"{r['variant']}: status ok")
             check(math.isfinite(float(r["r"])) and 0.3 < float(r["r"]) < 3, f"{r['variant']}: r = {r['r']} finite")
             check(float(r["wall_s"]) > 0, f"{r['variant']}: wall time recorded")
+        # Two variants at a time share the cores: each runs its grains on cores / 2 threads.
+        want = max(1, (os.cpu_count() or 1) // 2)
+        logs = [(out / r["variant"] / "run.log").read_text() for r in rows]
+        check(all(f"{want} grain thread(s)" in t for t in logs), f"each variant on {want} grain thread(s)")
         # The same pile for both C values of one seed.
         check(len(list(piles.glob("pile_*.csv"))) == 2, "two deposits (one per seed), shared by the C values")
         # Re-running skips the finished variants.
