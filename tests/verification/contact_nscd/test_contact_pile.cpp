@@ -317,3 +317,70 @@ TEST_CASE("with the friction check the end-of-step velocities satisfy both local
     if (friction) CHECK(worst <= du_tol * (1 + 1e-9));
   }
 }
+
+TEST_CASE("with rolling resistance the queue by regions converges to the serial queue's impulses",
+          "[verification][pile]") {
+  // The rolling torque M is solved in the same pop as the contact impulse (RollingRow): the
+  // region-parallel queue (drain_region<true>) must reach the serial queue's answer. (Plain
+  // Gauss–Seidel sweeps end 8e-4 max |P| away from both on this pile at tol 1e-13: both
+  // solvers' stop tests leave the rolling torque's change out, and with friction and rolling
+  // resistance the impulses of a pile need not be unique; which is nearer is not settled.)
+  auto with_rolling = [](Pile& p) {
+    GrainSystem& sys = *p.sys;
+    sys.laws().set(0, 0, PairLaw{0, 0.5, 0.05});  // glass-glass: mu 0.5, mu_r 0.05
+    sys.laws().set(0, 1, PairLaw{0, 0.5, 0.05});  // glass-floor
+  };
+  Pile a = make_pile(3, 0.5, "queue", 100);
+  with_rolling(a);
+  for (int k = 0; k < 200; ++k) {
+    apply_gravity(a.sys->grains());
+    a.sys->step(1e-3);
+  }
+  auto clone = [&](const std::string& solver, bool regions) {
+    Pile b = make_pile(3, 0.5, solver, 0, 1e-13);
+    with_rolling(b);
+    Grains& gb = b.sys->grains();
+    gb.remove_if([](Index) { return true; });
+    const Grains& ga = a.sys->grains();
+    for (Index i = 0; i < ga.size(); ++i)
+      gb.add_with_mass(ga.x[i], ga.radius[i], ga.mass[i], 1.0 / ga.inv_inertia[i], ga.material[i],
+                       ga.v[i], ga.w[i]);
+    b.sys->settings().max_pops_per_contact = 1e5;
+    b.sys->settings().max_splits = 0;
+    if (regions) {
+      b.sys->settings().n_threads = 2;
+      b.sys->settings().min_rows_parallel = 1;
+    }
+    apply_gravity(gb);
+    b.sys->step(1e-3);
+    return b;
+  };
+  Pile gs = clone("queue", false);  // the reference: the serial queue
+  for (bool regions : {true}) {
+    INFO("regions " << regions);
+    Pile q = clone("queue", regions);
+    CHECK(q.sys->diagnostics().n_warnings == 0);
+    const auto& rq = q.sys->rows();
+    const auto& rg = gs.sys->rows();
+    REQUIRE(rq.size() == rg.size());
+    double pmax = 0, dmax = 0, vmax = 0, dv = 0, wmax = 0, dw = 0;
+    for (std::size_t r = 0; r < rq.size(); ++r) {
+      REQUIRE(rq[r].a == rg[r].a);
+      pmax = std::max(pmax, rq[r].P.norm());
+      dmax = std::max(dmax, (rq[r].P - rg[r].P).norm());
+    }
+    const Grains& gq = q.sys->grains();
+    for (Index i = 0; i < gq.size(); ++i) {
+      vmax = std::max(vmax, gq.v[i].norm());
+      dv = std::max(dv, (gq.v[i] - gs.sys->grains().v[i]).norm());
+      wmax = std::max(wmax, gq.w[i].norm());
+      dw = std::max(dw, (gq.w[i] - gs.sys->grains().w[i]).norm());
+    }
+    WARN("rolling, regions " << regions << ": pops " << q.sys->diagnostics().pops << " (serial "
+                             << gs.sys->diagnostics().pops << "), max |dP| / max |P| "
+                             << dmax / pmax << ", max |dw| / max |w| " << dw / wmax);
+    CHECK(dmax <= 1e-6 * pmax);
+    CHECK(dv <= 1e-6 * vmax);
+    CHECK(dw <= 1e-6 * wmax);
+  }
+}
