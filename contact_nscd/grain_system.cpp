@@ -481,6 +481,10 @@ double GrainSystem::correct_positions(double tol, double pen) {
   // velocity solve, only spread the corrections further: 1.6x the pops on the bench pile)
   pp.requeue = 1.0;
   pp.max_pops_per_contact = settings_.max_pops_per_contact;
+  if (regions_.n_regions > 1) {  // the velocity solve's regions (min_rows_parallel)
+    pp.region_of_row = regions_.region_of_row;
+    pp.n_regions = regions_.n_regions;
+  }
   const PositionResult res = corrector_.solve(pp);
   diag_.position_pops += res.pops;
   diag_.position_rows += res.n_seeds;

@@ -52,6 +52,11 @@ struct PositionProblem {
   double tol = 1e-7;    ///< accuracy of the corrected gaps (m)
   double requeue = 1.0;
   double max_pops_per_contact = 400.0;
+  /// Optional spatial regions (RowRegions: a row's region in [0, n_regions), -1 for a row
+  /// joining two regions); with n_regions >= 2 the regions' queues drain in parallel, the
+  /// interface rows between the parallel phases (the same fixed point, another visiting order).
+  std::span<const int> region_of_row;
+  int n_regions = 1;
 };
 
 struct PositionResult {
@@ -69,6 +74,15 @@ class PositionCorrector {
   const std::vector<Index>& moved() const { return moved_; }
 
  private:
+  PositionResult solve_regions(const PositionProblem& p);
+  /// A region's queue and the lists its pops fill (the last one: the serial phases'); on
+  /// cache lines of its own (its head, count and pops are written at every pop).
+  struct alignas(128) RegionWork {
+    RowFifo q;
+    std::vector<Index> moved, touched, seen, pend;
+    long pops = 0;
+  };
+  std::vector<RegionWork> regions_;
   std::vector<Vec3> dx_;
   std::vector<double> lambda_;  ///< per row, zero outside a solve
   std::vector<char> queued_, moved_flag_, row_seen_;

@@ -4,6 +4,7 @@
 // column whose other contacts absorb the correction within their allowance (so it does not
 // propagate), and a problem without overlap beyond the limit (nothing moves).
 #include <catch2/catch.hpp>
+#include <omp.h>
 
 #include <vector>
 
@@ -128,4 +129,51 @@ TEST_CASE("position correction: nothing beyond the limit, nothing moves", "[unit
   pc.solve(ch2.problem(gap2, kSlop, 1.0, kTol));  // limit 1 m: nothing to correct
   CHECK(pc.moved().empty());
   CHECK(pc.displacement(0).norm() == 0.0);
+}
+
+TEST_CASE("position correction by regions: the serial corrector's answer", "[unit][nscd]") {
+  // floor - 0 - 1 - ... - 11 (equal masses), bodies 0-5 in region 0 and 6-11 in region 1,
+  // the row 6-5 joining them. Overlaps beyond the limit in each region and on the interface
+  // row; the displacements are the unique minimiser of the mass-weighted norm, so both
+  // visiting orders give them to the accuracy.
+  std::vector<std::pair<Index, Index>> pairs = {{0, -1}};
+  for (Index i = 1; i < 12; ++i) pairs.push_back({i, i - 1});
+  std::vector<double> g0(12, -4e-6);
+  g0[2] = -2.0e-5;  // region 0
+  g0[6] = -1.5e-5;  // the interface row 6-5
+  g0[9] = -3.0e-5;  // region 1
+  Chain ch(std::vector<double>(12, 1.0), pairs, g0);
+  std::vector<int> region(12);
+  for (Index r = 0; r < 12; ++r) {
+    const ContactRow& c = ch.rows[r];
+    const int ra = c.a < 6 ? 0 : 1;
+    region[r] = c.b < 0 || (c.b < 6 ? 0 : 1) == ra ? ra : -1;
+  }
+  REQUIRE(region[6] == -1);
+  omp_set_num_threads(2);
+  std::vector<double> gs = ch.gap, gr = ch.gap;
+  PositionCorrector serial, by_regions;
+  // a chain of 12 at an accuracy of 1e-8 m: a few thousand pops (Gauss–Seidel on a chain)
+  PositionProblem ps = ch.problem(gs, kSlop, kLimit, kTol);
+  ps.max_pops_per_contact = 1e4;
+  const PositionResult rs = serial.solve(ps);
+  PositionProblem pr = ch.problem(gr, kSlop, kLimit, kTol);
+  pr.max_pops_per_contact = 1e4;
+  pr.region_of_row = region;
+  pr.n_regions = 2;
+  const PositionResult rr = by_regions.solve(pr);
+  INFO("pops serial " << rs.pops << " regions " << rr.pops);
+  CHECK(rs.status == SolveStatus::converged);
+  CHECK(rr.status == SolveStatus::converged);
+  CHECK(rr.n_seeds == 3);
+  for (Index r = 0; r < 12; ++r) {
+    INFO("row " << r);
+    CHECK(gr[r] == Approx(gs[r]).margin(4 * kTol));
+    CHECK(gr[r] >= -kLimit - kTol);  // no row beyond the limit
+  }
+  CHECK(gr[2] == Approx(-kSlop).margin(kTol));  // the seeds at the slop
+  CHECK(gr[9] == Approx(-kSlop).margin(kTol));
+  for (Index i = 0; i < 12; ++i)
+    CHECK((by_regions.displacement(i) - serial.displacement(i)).norm() <= 4 * kTol);
+  CHECK(by_regions.moved().size() == serial.moved().size());
 }

@@ -67,15 +67,19 @@ void apply_gravity(Grains& g) {
 
 TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verification][pile]") {
   // default, with held overlaps (slop) and a tighter requeue threshold, and with the overlaps
-  // corrected in the positions: the end-of-step interpenetration must stay within tol, and
-  // the impulses carry the weight, in every variant
+  // corrected in the positions (serially and by regions: the region-parallel velocity solve
+  // and position correction on 2 threads): the end-of-step interpenetration must stay within
+  // tol, and the impulses carry the weight, in every variant
   struct Variant {
     double slop, requeue;
     const char* overlaps;
+    bool regions;
   };
-  for (auto [slop, requeue, overlaps] :
-       {Variant{0.0, 1.0, "velocity"}, Variant{0.5, 0.6, "velocity"}, Variant{0.5, 0.2, "position"}}) {
-    INFO("slop " << slop << " requeue " << requeue << " overlaps corrected in the " << overlaps);
+  for (auto [slop, requeue, overlaps, regions] :
+       {Variant{0.0, 1.0, "velocity", false}, Variant{0.5, 0.6, "velocity", false},
+        Variant{0.5, 0.2, "position", false}, Variant{0.5, 0.2, "position", true}}) {
+    INFO("slop " << slop << " requeue " << requeue << " overlaps corrected in the " << overlaps
+                 << (regions ? ", by regions" : ""));
     const int dim = 3;
     const double tol = 1e-7;
     Pile p = make_pile(dim, 0.5, "queue", 150, tol);
@@ -83,6 +87,10 @@ TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verif
     sys.settings().slop = slop;
     sys.settings().requeue = requeue;
     sys.settings().overlap_correction = overlaps;
+    if (regions) {
+      sys.settings().n_threads = 2;
+      sys.settings().min_rows_parallel = 1;
+    }
     const double dt = 1e-3;
     const double weight = sys.grains().total_mass() * 9.81;
     int warnings = 0;
@@ -111,7 +119,8 @@ TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verif
     CHECK(ke_trans < 1e-6 * weight * 0.01);  // mean speed < ~1e-3 m/s
     CHECK(warnings == 0);
     CHECK(sys.diagnostics().n_contacts > sys.grains().size());
-    WARN("slop " << slop << " requeue " << requeue << ", " << overlaps << ", dim " << dim
+    WARN("slop " << slop << " requeue " << requeue << ", " << overlaps << (regions ? " by regions" : "")
+                 << ", dim " << dim
                  << ": mean floor force / weight - 1 = " << (-floor_force.y() / weight - 1)
                  << ", max interpenetration " << pen << " m, pops/contact " << ppc << ", contacts "
                  << sys.diagnostics().n_contacts << ", KE " << ke_trans);
