@@ -40,9 +40,10 @@
 //   min_rows_parallel   the region-parallel queue solve (one slab of grains per thread) from
 //                       this many rows when n_threads >= 2 (default: never; case key
 //                       parallel_solve = "regions": kParallelSolveRows, nscd_keys.h). The
-//                       22,000-grain bench pile on 2 threads, position mode: 7.8 against 11.8
-//                       s per simulated second serial (medians); in velocity mode it does not come
-//                       to rest in the regions' visiting order (4.2 pops per row). The answer
+//                       22,000-grain bench pile on 2 threads, position mode (the correction by
+//                       regions too): 5.7 s per simulated second, 1.98x one thread; in velocity
+//                       mode it does not come to rest in the regions' visiting order (4.2 pops
+//                       per row). The answer
 //                       depends on the number of threads (the visiting order does), not on
 //                       timing (docs/PERFORMANCE.md contact_pile; test_contact_pile covers it)
 //   relax               over-relaxation omega of the normal impulse in the serial queue solver
