@@ -123,22 +123,29 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
     row_seen_[r] = 0;
   }
   rows_seen_.clear();
+  update_gaps(p);
+  for (Index i : touched) moved_flag_[i] &= ~2;
+  touched.clear();
+  // leave the queue flags clear (a budget stop leaves rows queued)
+  while (!q.empty()) queued_[q.pop()] = 0;
+  return res;
+}
+
+void PositionCorrector::update_gaps(const PositionProblem& p) {
+  const Index* off = p.body_offsets.data();
+  const Index* adj = p.body_rows.data();
+  double* gap = p.gap.data();
   for (Index i : moved_) {
     for (Index k = off[i]; k < off[i + 1]; ++k) {
       const Index s = adj[k];
       if (row_seen_[s] || gap[s] >= kInactive) continue;
       row_seen_[s] = 1;
       rows_seen_.push_back(s);
-      gap[s] += separation(rows[s], dx);
+      gap[s] += separation(p.rows[s], dx_.data());
     }
   }
   for (Index r : rows_seen_) row_seen_[r] = 0;
   rows_seen_.clear();
-  for (Index i : touched) moved_flag_[i] &= ~2;
-  touched.clear();
-  // leave the queue flags clear (a budget stop leaves rows queued)
-  while (!q.empty()) queued_[q.pop()] = 0;
-  return res;
 }
 
 PositionResult PositionCorrector::solve_regions(const PositionProblem& p) {
@@ -307,17 +314,7 @@ PositionResult PositionCorrector::solve_regions(const PositionProblem& p) {
     w.touched.clear();
     w.pend.clear();
   }
-  for (Index i : moved_) {
-    for (Index k = off[i]; k < off[i + 1]; ++k) {
-      const Index s = adj[k];
-      if (row_seen_[s] || gap[s] >= kInactive) continue;
-      row_seen_[s] = 1;
-      rows_seen_.push_back(s);
-      gap[s] += separation(rows[s], dx);
-    }
-  }
-  for (Index r : rows_seen_) row_seen_[r] = 0;
-  rows_seen_.clear();
+  update_gaps(p);
   // leave the queue flags clear (a budget stop leaves rows queued)
   for (RegionWork& w : regions_)
     while (!w.q.empty()) queued[w.q.pop()] = 0;

@@ -75,6 +75,8 @@ class PositionCorrector {
 
  private:
   PositionResult solve_regions(const PositionProblem& p);
+  /// The end-of-sub-step gaps of the rows of the moved bodies (each row once).
+  void update_gaps(const PositionProblem& p);
   /// A region's queue and the lists its pops fill (the last one: the serial phases'); on
   /// cache lines of its own (its head, count and pops are written at every pop).
   struct alignas(128) RegionWork {
