@@ -25,8 +25,6 @@ inline double separation(const ContactRow& c, const Vec3* dx) {
 }  // namespace
 
 PositionResult PositionCorrector::solve(const PositionProblem& p) {
-  if (p.n_regions > 1 && p.region_of_row.size() == p.rows.size() && !p.rows.empty())
-    return solve_regions(p);
   PositionResult res;
   const Index n = static_cast<Index>(p.rows.size());
   const Index n_bodies = static_cast<Index>(p.inv_mass.size());
@@ -41,6 +39,8 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
   lambda_.resize(n, 0.0);
   queued_.resize(n, 0);
   row_seen_.resize(n, 0);
+  if (p.n_regions > 1 && p.region_of_row.size() == p.rows.size() && n > 0)
+    return solve_regions(p);
   if (n == 0) return res;
 
   const ContactRow* rows = p.rows.data();
@@ -151,19 +151,9 @@ void PositionCorrector::update_gaps(const PositionProblem& p) {
 PositionResult PositionCorrector::solve_regions(const PositionProblem& p) {
   PositionResult res;
   const Index n = static_cast<Index>(p.rows.size());
-  const Index n_bodies = static_cast<Index>(p.inv_mass.size());
   const int nr = p.n_regions;
   const int n_threads = std::min(nr, omp_get_max_threads());
-  for (Index i : moved_) {
-    dx_[i].setZero();
-    moved_flag_[i] = 0;
-  }
-  moved_.clear();
-  dx_.resize(n_bodies, Vec3::Zero());
-  moved_flag_.resize(n_bodies, 0);
-  lambda_.resize(n, 0.0);
-  queued_.resize(n, 0);
-  row_seen_.resize(n, 0);
+  // (solve() has reset the arrays of the previous solve)
   regions_.resize(nr + 1);
   const ContactRow* rows = p.rows.data();
   double* gap = p.gap.data();
