@@ -39,6 +39,7 @@ namespace {
 struct Phase {
   long steps = 0, sweeps = 0, substeps = 0, pops = 0, row_solves = 0, contacts = 0, rows = 0,
        warnings = 0, rebuilds = 0;
+  long checked = 0;  ///< rows the check passes evaluated
   long position_pops = 0, position_rows = 0;  ///< position correction (--overlap position)
   double wall = 0, cpu = 0, sim = 0, max_pen = 0;
   double t_detect = 0, t_rows = 0, t_solve = 0, t_integrate = 0, cpu_solve = 0;
@@ -65,6 +66,7 @@ Phase run(GrainSystem& sys, double dt, double duration, bool verbose) {
     const auto& d = sys.diagnostics();
     ph.pops += d.pops;
     ph.sweeps += d.sweeps;
+    ph.checked += d.checked;
     ph.position_pops += d.position_pops;
     ph.position_rows += d.position_rows;
     ph.substeps += d.n_substeps;
@@ -105,10 +107,11 @@ void print_phases(const char* name, const Phase& p) {
   std::printf(
       "%-10s detection %6.1f %%  rows+free velocity %6.1f %%  solve %6.1f %%  "
       "integrate+diagnostics %6.1f %%  (of %.3f s)  sub-steps %ld  sweeps/sub-step %.1f  "
-      "position correction: %.2f rows queued and %.2f pops per sub-step\n",
+      "rows checked/sub-step %.0f  position correction: %.2f rows queued and %.2f pops per sub-step\n",
       name, 100 * p.t_detect / p.wall, 100 * p.t_rows / p.wall, 100 * p.t_solve / p.wall,
       100 * p.t_integrate / p.wall, p.wall, p.substeps,
       static_cast<double>(p.sweeps) / std::max(1L, p.substeps),
+      static_cast<double>(p.checked) / std::max(1L, p.substeps),
       static_cast<double>(p.position_rows) / std::max(1L, p.substeps),
       static_cast<double>(p.position_pops) / std::max(1L, p.substeps));
 }

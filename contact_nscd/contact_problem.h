@@ -96,6 +96,8 @@ enum class SolveStatus { converged, budget_exhausted };
 struct SolveResult {
   long pops = 0;
   int sweeps = 0;            ///< Gauss–Seidel sweeps (0 for the queue solver)
+  long checked = 0;  ///< queue solver: rows its check passes evaluated (their drift bound
+                     ///< exceeded the tolerance)
   double last_change = 0.0;  ///< largest |dU| h of the last sweep / the last pop (m)
   SolveStatus status = SolveStatus::converged;
 };
@@ -259,8 +261,9 @@ inline double local_violation(const ContactRow& c, const BodyState* bs) {
 
 /// solve_contact_impl on packed bodies (the same arithmetic, in the same order). Returns false
 /// when nothing changed because the contact carries no impulse and stays open (P = 0 and
-/// U_n >= u*: the projection gives P = 0 again; without rolling only): dpn = dpt2 = 0 and the
-/// bodies are not written (a separated candidate row costs its relative velocity only).
+/// U_n >= u*: the projection gives P = 0 again; without rolling only): the bodies are not
+/// written (a separated candidate row costs its relative velocity only), dpt2 = 0 and dpn is
+/// the row's normal margin U_n - u* >= 0 (m/s).
 template <bool Rolling>
 [[gnu::always_inline]] inline bool solve_contact_packed(ContactRow& c, RollingRow* rr,
                                                         BodyState* bs, double& dpn, double& dpt2,
@@ -274,7 +277,8 @@ template <bool Rolling>
   else
     u -= c.u_b;
   if (!Rolling && c.P.x() == 0.0 && c.P.y() == 0.0 && c.P.z() == 0.0 && u.dot(n) >= c.u_target) {
-    dpn = dpt2 = 0.0;
+    dpn = u.dot(n) - c.u_target;
+    dpt2 = 0.0;
     return false;
   }
   const LocalProjection lp = project_contact(c, u, relax);

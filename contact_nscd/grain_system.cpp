@@ -107,6 +107,7 @@ void GrainSystem::substep(double h, double tol, int depth) {
   diag_.time_solve += t3 - t2;
   diag_.pops += res.pops;
   diag_.sweeps += res.sweeps;
+  diag_.checked += res.checked;
   if (res.status == SolveStatus::budget_exhausted && can_split) {
     ++diag_.n_splits;
     std::copy(v0_.begin(), v0_.end(), grains_.v.begin());

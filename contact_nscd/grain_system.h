@@ -134,6 +134,7 @@ struct StepDiagnostics {
   long pops = 0;           ///< local solves, all sub-steps
   long sweeps = 0;         ///< solver sweeps, all sub-steps (GS sweeps; queue: check passes, or
                            ///< rounds of parallel region phase + serial interface phase)
+  long checked = 0;        ///< rows the queue's check passes evaluated, all sub-steps
   double pops_per_contact = 0.0;                ///< pops / (rows * solves)
   double max_interpenetration = 0;              ///< max over rows of -(g + h U_n) at step end (m)
   long position_pops = 0;   ///< local solves of the position correction, all sub-steps

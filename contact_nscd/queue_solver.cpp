@@ -148,6 +148,7 @@ struct DriftBook {
   /// normal one through the cone (Lipschitz constant mu W_tt / W_nn), so the bound is
   /// kfac_s (dv_a + dv_b) + lever_s (dw_a + dw_b) with dw = sum of |dP| r / I.
   bool friction;
+  long checked = 0;  ///< rows evaluated by check()
 
   [[gnu::always_inline]] void touch(Index body, TouchedList& touched_list) {
     // branch-free: the first touch of each body is not predictable
@@ -167,9 +168,20 @@ struct DriftBook {
   [[gnu::always_inline]] BodyPair refresh(Index r, const ContactRow& c) {
     return pairs[r] = pair_of(c, friction);
   }
+  /// A row's violation of the local laws checked (> 0), or, for an open row without impulse
+  /// (P = 0, U_n >= u*), minus its normal margin (U_n - u*), shrunk by kMargin: the check's
+  /// stamp = drift - violation then lets the drift bound skip the row until its bodies have
+  /// moved by more than the margin (see margin_stamp).
   [[gnu::always_inline]] double violation(const ContactRow& c, const BodyState* bs) const {
-    return friction ? local_violation(c, bs) : normal_violation(c, bs);
+    const Vec3 u = relative_velocity(c, bs);
+    const double un = u.dot(c.n);
+    if (c.P.x() == 0.0 && c.P.y() == 0.0 && c.P.z() == 0.0 && un >= c.u_target)
+      return -kMargin * (un - c.u_target);
+    return friction ? local_violation(c, u) : normal_violation_at(c, un);
   }
+  /// The fraction of an open row's normal margin the bound counts (below 1: room for the
+  /// rounding of the drift sums).
+  static constexpr double kMargin = 1.0 - 1e-6;
   /// The violation a pop leaves on its own row: (omega - 1)/omega |dU_n| (0 without
   /// over-relaxation: no division then).
   [[gnu::always_inline]] double residual(const BodyPair& pr, const ContactRow& c,
@@ -183,10 +195,20 @@ struct DriftBook {
     const BodyPair pr = refresh(r, c);
     stamp[r] = drift_of(pr) - residual(pr, c, dpn);
   }
-  /// After row r's pop that changed nothing: r is exact, its bodies did not move (with
-  /// mark_unchanged, they are marked touched all the same).
-  [[gnu::always_inline]] void unchanged(Index r, const ContactRow& c, TouchedList& touched_list) {
-    stamp[r] = drift_of(refresh(r, c));
+  /// After row r's pop that changed nothing (an open row without impulse, normal margin
+  /// U_n - u* = margin >= 0): r is exact, its bodies did not move (with mark_unchanged, they
+  /// are marked touched all the same).
+  ///
+  /// The margin goes into the stamp: the row stays exact as long as it stays open (P = 0
+  /// again), which takes its normal relative velocity to drop by the margin; once it is
+  /// closed, its normal violation is what the drop exceeds the margin by and its Coulomb
+  /// violation at most mu W_tt/W_nn times that (its cone radius is mu P_n' with
+  /// P_n' = (u* - U_n)/W_nn), both within the drift bound minus the margin (kfac = 1 +
+  /// mu W_tt/W_nn). In a fluidised bed most candidate rows are open, and without the margin
+  /// ~40 % of the check's evaluations were of such rows (quarter jig).
+  [[gnu::always_inline]] void unchanged(Index r, const ContactRow& c, double margin,
+                                        TouchedList& touched_list) {
+    stamp[r] = drift_of(refresh(r, c)) + kMargin * margin;
     if (mark_unchanged) {
       touch(c.a, touched_list);
       if (c.b >= 0) touch(c.b, touched_list);
@@ -234,6 +256,7 @@ struct DriftBook {
         if (in_q(s)) continue;
         const double ds = drift_of(s);
         if (ds - stamp[s] <= du_tol) continue;
+        ++checked;
         const double viol = violation(rows[s], bs);
         if (viol > du_tol)
           push(s);
@@ -249,6 +272,7 @@ struct DriftBook {
         if (in_q(s)) continue;
         const double ds = drift_of(s);
         if (ds - stamp[s] <= du_tol) continue;  // cannot violate by more than du_tol
+        ++checked;
         const double viol = violation(rows[s], bs);
         if (viol > du_tol)
           push(s);
@@ -372,7 +396,7 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     } else if (pr == PopResult::below) {
       book.below(r, c, bs, dpn, dpt2, touched_list);
     } else {
-      book.unchanged(r, c, touched_list);
+      book.unchanged(r, c, dpn, touched_list);
     }
     in_q[r] = 0;
   };
@@ -422,6 +446,7 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     }
     pop(r);
   }
+  res.checked = book.checked;
   return res;
 }
 
@@ -499,7 +524,7 @@ void drain_region(const ContactProblem& p, BodyState* bs, const int* reg, char* 
     } else if (pr == PopResult::below) {
       book.below(r, c, bs, dpn, dpt2, tl);
     } else {
-      book.unchanged(r, c, tl);
+      book.unchanged(r, c, dpn, tl);
     }
     queued[r] = 0;
   }
@@ -624,10 +649,14 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   // of the region's touched bodies, or, when more than a quarter of the region's share of the
   // bodies is touched (a settled pile), a sweep over all the region's rows (the same rows, in
   // row order); the interface group is always swept. Returns whether a row was pushed.
-  auto check_row = [&](Index s, Fifo& f) {
+  // rows evaluated, per group (a group's check runs on one thread; the serial check of the
+  // interface-touched bodies' rows counts as the interface group's)
+  std::vector<long> checked(n_regions + 1, 0);
+  auto check_row = [&](Index s, Fifo& f, long& n_checked) {
     if (queued[s]) return false;
     const double ds = book.drift_of(s);
     if (ds - book.stamp[s] <= du_tol) return false;
+    ++n_checked;
     const double viol = book.violation(rows[s], bs);
     if (viol <= du_tol) {
       book.stamp[s] = ds - viol;
@@ -639,20 +668,22 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
   };
   auto check_group = [&](int k, Fifo& f) {
     bool any = false;
+    long n_checked = 0;  // a local: the groups' counters side by side would share a line
     TouchedList& tl = touched_lists[k];
     if (k == n_regions || 4 * static_cast<Index>(tl.size()) * n_regions > n_bodies) {
       for (Index body : tl) book.touched[body] = 0;
       tl.clear();
       const Index* list = group_begin(k);
-      for (Index j = 0, e = group_size(k); j < e; ++j) any |= check_row(list[j], f);
-      return any;
+      for (Index j = 0, e = group_size(k); j < e; ++j) any |= check_row(list[j], f, n_checked);
+    } else {
+      for (Index body : tl) {
+        book.touched[body] = 0;
+        for (Index j = off[body], e = off[body + 1]; j < e; ++j)
+          if (reg[adj[j]] == k) any |= check_row(adj[j], f, n_checked);
+      }
+      tl.clear();
     }
-    for (Index body : tl) {
-      book.touched[body] = 0;
-      for (Index j = off[body], e = off[body + 1]; j < e; ++j)
-        if (reg[adj[j]] == k) any |= check_row(adj[j], f);
-    }
-    tl.clear();
+    checked[k] += n_checked;
     return any;
   };
   std::vector<char> found(n_regions + 1, 0);
@@ -722,7 +753,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
       } else if (pr == PopResult::below) {
         book.below(r, c, bs, dpn, dpt2, touched_lists[n_regions]);
       } else {
-        book.unchanged(r, c, touched_lists[n_regions]);
+        book.unchanged(r, c, dpn, touched_lists[n_regions]);
       }
     }
     if (exhausted) break;
@@ -735,7 +766,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
       for (Index body : touched_lists[n_regions]) {
         book.touched[body] = 0;
         for (Index j = off[body], e = off[body + 1]; j < e; ++j)
-          if (reg[adj[j]] >= 0) any |= check_row(adj[j], q[reg[adj[j]]]);
+          if (reg[adj[j]] >= 0) any |= check_row(adj[j], q[reg[adj[j]]], checked[n_regions]);
       }
       touched_lists[n_regions].clear();
 #pragma omp parallel for schedule(static, 1) num_threads(n_threads)
@@ -755,6 +786,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
     p.w[i] = bs[i].w;
   }
   for (long x : pops) res.pops += x;
+  for (long x : checked) res.checked += x;
   if (exhausted) res.status = SolveStatus::budget_exhausted;
   return res;
 }
