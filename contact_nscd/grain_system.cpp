@@ -233,11 +233,12 @@ void GrainSystem::rebuild() {
     }
   }
   compute_queue_order();
-  // Spatial regions for the parallel queue: slabs along the longest extent.
-  const int n_threads = omp_get_max_threads();
+  // Spatial regions for the parallel queue: slabs along the longest extent, as many as asked
+  // (n_regions; 0: one per thread), so that the answer does not depend on the thread count.
+  const int nr = settings_.n_regions > 0 ? settings_.n_regions : omp_get_max_threads();
   regions_.n_regions = 1;
   regions_.region_of_row.clear();
-  if (n_threads >= 2 && n_rows >= settings_.min_rows_parallel && n > 0) {
+  if (nr >= 2 && n_rows >= settings_.min_rows_parallel && n > 0) {
     Vec3 lo = grains_.x[0], hi = grains_.x[0];
     for (Index i = 1; i < n; ++i) {
       lo = lo.cwiseMin(grains_.x[i]);
@@ -252,7 +253,6 @@ void GrainSystem::rebuild() {
     std::vector<double> coord(n);
     for (Index i = 0; i < n; ++i) coord[i] = grains_.x[i][axis];
     std::vector<double> sorted = coord;
-    const int nr = n_threads;
     std::vector<double> cuts;
     for (int k = 1; k < nr; ++k) {
       auto mid = sorted.begin() + static_cast<long>(n) * k / nr;

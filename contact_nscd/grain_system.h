@@ -37,15 +37,19 @@
 //   n_threads           OpenMP threads (0: OpenMP default): detection, rows, free velocities,
 //                       integration and diagnostics run in parallel, the queue solve serially
 //                       unless min_rows_parallel says otherwise
-//   min_rows_parallel   the region-parallel queue solve (one slab of grains per thread) from
-//                       this many rows when n_threads >= 2 (default: never; case key
+//   min_rows_parallel   the region-parallel queue solve (n_regions slabs of grains) from
+//                       this many rows (default: never; case key
 //                       parallel_solve = "regions": kParallelSolveRows, nscd_keys.h). The
 //                       22,000-grain bench pile on 2 threads, position mode (the correction by
 //                       regions too): 5.7 s per simulated second, 1.98x one thread; in velocity
 //                       mode it does not come to rest in the regions' visiting order (4.2 pops
-//                       per row). The answer
-//                       depends on the number of threads (the visiting order does), not on
-//                       timing (docs/PERFORMANCE.md contact_pile; test_contact_pile covers it)
+//                       per row). The answer depends on the number of regions (the visiting
+//                       order does), never on the threads or on timing
+//                       (docs/PERFORMANCE.md contact_pile; test_contact_pile covers it)
+//   n_regions           regions of that solve (0: one per OpenMP thread, 1: none, >= 2: that
+//                       many whatever the thread count, several to a thread if need be; case key
+//                       `regions`, default 2, so that a case gives the same answer on any
+//                       machine and in a sweep's jobs)
 //   relax               over-relaxation omega of the normal impulse in the serial queue solver
 //                       (-, 1, [1, 2); the region-parallel queue uses 1); same fixed point, fewer
 //                       pops at tight tolerances (test_contact_pile: -45 % at tol 1e-13; the
@@ -118,6 +122,7 @@ struct NscdSettings {
   bool sort_by_cell = true;
   int n_threads = 0;
   Index min_rows_parallel = std::numeric_limits<Index>::max();
+  int n_regions = 0;
   double relax = 1.0;
   double requeue = 1.0;
   double slop = 0.0;

@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <optional>
+#include <string>
+
+#include <omp.h>
 
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
@@ -355,9 +359,16 @@ int run_grains(const Case& c, const RunContext& ctx) {
   double t_end = c.real("time.end");
   long n_steps = static_cast<long>(std::llround(t_end / dt));
   if (ctx.smoke) n_steps = std::min(n_steps, 250L);
-  std::printf("grains: %dD, %d grains, %d materials, %d obstacle groups, dt %.2e s, %ld steps, solver %s\n", dim,
-              sys.grains().size(), sys.laws().n_materials(), sys.obstacles().n_groups(), dt, n_steps,
-              sys.settings().solver.c_str());
+  const NscdSettings& ns = sys.settings();
+  std::string solve = "serial";
+  if (ns.min_rows_parallel != std::numeric_limits<Index>::max() && ns.n_regions != 1)
+    solve = (ns.n_regions == 0 ? std::string("one region per thread")
+                               : std::to_string(ns.n_regions) + " regions") +
+            " from " + std::to_string(ns.min_rows_parallel) + " rows";
+  std::printf("grains: %dD, %d grains, %d materials, %d obstacle groups, dt %.2e s, %ld steps, solver %s (%s), "
+              "%d thread(s)\n",
+              dim, sys.grains().size(), sys.laws().n_materials(), sys.obstacles().n_groups(), dt, n_steps,
+              ns.solver.c_str(), solve.c_str(), ns.n_threads > 0 ? ns.n_threads : omp_get_max_threads());
   GrainOutputs out(c, ctx, sys);
   OutputClock clock(c.real("output.interval"));
   const int log_every = ctx.log_every > 0 ? ctx.log_every : static_cast<int>(c.integer("output.log_every"));

@@ -22,7 +22,10 @@ void declare_nscd_keys(CaseSchema& s, const std::string& prefix, const NscdKeyDe
   s.add(p + "threads").integer().non_negative().def_int(d.threads).doc(
       "OpenMP threads (0: all cores)");
   s.add(p + "parallel_solve").string().choices({"serial", "regions"}).def_str(d.parallel_solve).doc(
-      "contact solve on one thread, or by spatial regions, one per thread (from 8,192 rows)");
+      "contact solve on one thread, or by spatial regions (from 8,192 rows)");
+  s.add(p + "regions").integer().non_negative().def_int(2).doc(
+      "regions of parallel_solve = \"regions\" (0: one per thread, 1: serial); the answer "
+      "depends on it, not on the threads");
   if (d.splits_and_alert) {
     s.add(p + "max_splits").integer().non_negative().def_int(3).doc(
         "step splittings before a warning");
@@ -43,6 +46,7 @@ NscdSettings read_nscd_keys(const Case& c, const std::string& prefix, bool split
   ns.solver = c.string(p + "solver");
   ns.n_threads = static_cast<int>(c.integer(p + "threads"));
   if (c.string(p + "parallel_solve") == "regions") ns.min_rows_parallel = kParallelSolveRows;
+  ns.n_regions = static_cast<int>(c.integer(p + "regions"));
   if (splits_and_alert) {
     ns.max_splits = static_cast<int>(c.integer(p + "max_splits"));
     ns.alert = c.real(p + "alert");

@@ -15,6 +15,8 @@
 //   parallel_solve       "serial" | "regions": the contact solve on one thread, or in one
 //                        spatial region per thread from kParallelSolveRows rows on (regions /
 //                        serial / serial)
+//   regions              number of regions of the "regions" solve (2; 0: one per thread); the
+//                        answer depends on it, never on the thread count
 //   max_splits, alert    (with `splits_and_alert`: the grains runner) step splittings before
 //                        a warning (3), alert distance (m, 0: r_min / 4)
 // See NscdSettings (grain_system.h) for what each one does.

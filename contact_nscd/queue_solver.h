@@ -11,9 +11,10 @@
 // relative velocity exceeds tol/h); converged when that pass finds none, so the end-of-step
 // interpenetration is below tol. The check evaluates only rows whose violation may exceed
 // tol/h: a bound from the velocity changes their bodies received since the row was last exact
-// (see drain_queue); when most bodies moved it is one sequential sweep over the rows. A pop
-// of a row that carries no impulse and stays open changes nothing and costs its relative
-// velocity only. ContactProblem::requeue < 1 requeues on changes
+// (see drain_queue), less the normal margin U_n - u* of an open row without impulse (it stays
+// exact until its bodies have moved by that much); when most bodies moved it is one
+// sequential sweep over the rows. A pop of a row that carries no impulse and stays open
+// changes nothing and costs its relative velocity only. ContactProblem::requeue < 1 requeues on changes
 // above requeue * tol/h while accepting at tol/h (deep piles come to rest). The work budget
 // is max_pops_per_contact * n_rows pops; when it runs out the status is budget_exhausted (the
 // caller splits the step). Rows whose bodies did not move are never revisited, so the work

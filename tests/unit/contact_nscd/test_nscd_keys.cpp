@@ -46,6 +46,23 @@ TEST_CASE("parallel_solve selects the region-parallel queue from kParallelSolveR
   CHECK(ns.min_rows_parallel == std::numeric_limits<Index>::max());
 }
 
+TEST_CASE("regions: 2 by default, any count >= 0 (0: one per thread)", "[nscd_keys]") {
+  CHECK(read_nscd_keys(load("[nscd]\n", NscdKeyDefaults{}), "nscd.", false).n_regions == 2);
+  CHECK(read_nscd_keys(load("[nscd]\nregions = 0\n", NscdKeyDefaults{}), "nscd.", false)
+            .n_regions == 0);
+  CHECK(read_nscd_keys(load("[nscd]\nregions = 4\n", NscdKeyDefaults{}), "nscd.", false)
+            .n_regions == 4);
+  try {
+    load("[nscd]\ntol = 1e-6\nregions = -1\n", NscdKeyDefaults{});
+    FAIL("no error");
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    CHECK_THAT(m, Catch::Contains("nscd.regions"));
+    CHECK_THAT(m, Catch::Contains("-1"));
+    CHECK_THAT(m, Catch::Contains("c.toml:3"));
+  }
+}
+
 TEST_CASE("a bad parallel_solve names the key, the value and the line", "[nscd_keys]") {
   try {
     load("[nscd]\ntol = 1e-6\nparallel_solve = \"threads\"\n", NscdKeyDefaults{});

@@ -393,3 +393,53 @@ TEST_CASE("with rolling resistance the queue by regions converges to the serial 
     CHECK(dw <= 1e-6 * wmax);
   }
 }
+
+TEST_CASE("by regions the answer depends on the number of regions, not on the threads",
+          "[verification][pile]") {
+  // The region-parallel solve (velocity solve and position correction): 2 regions on one
+  // thread and on two give the same grains bitwise (each region's queue is drained by one
+  // thread, whichever; the interface rows serially), so a case's answer is the same on any
+  // machine and in a sweep's jobs. 3 regions, and the serial solve, visit the rows in other
+  // orders and give other answers (which also shows the comparison can tell them apart).
+  for (const char* overlaps : {"velocity", "position"}) {
+    INFO("overlaps corrected in the " << overlaps);
+    auto run = [&](int threads, int regions) {
+      Pile p = make_pile(3, 0.5, "queue", 150, 1e-6);
+      NscdSettings& s = p.sys->settings();
+      s.overlap_correction = overlaps;
+      s.n_threads = threads;
+      s.min_rows_parallel = 1;
+      s.n_regions = regions;
+      for (int k = 0; k < 250; ++k) {
+        apply_gravity(p.sys->grains());
+        p.sys->step(1e-3);
+        REQUIRE(p.sys->diagnostics().n_warnings == 0);
+      }
+      return p;
+    };
+    auto max_dx = [](const Pile& a, const Pile& b) {
+      const Grains& ga = a.sys->grains();
+      const Grains& gb = b.sys->grains();
+      REQUIRE(ga.size() == gb.size());
+      double d = 0;
+      for (Index i = 0; i < ga.size(); ++i)
+        d = std::max({d, (ga.x[i] - gb.x[i]).cwiseAbs().maxCoeff(),
+                      (ga.v[i] - gb.v[i]).cwiseAbs().maxCoeff(),
+                      (ga.w[i] - gb.w[i]).cwiseAbs().maxCoeff()});
+      return d;
+    };
+    Pile one = run(1, 2), two = run(2, 2);
+    CHECK(max_dx(one, two) == 0.0);
+    const auto& r1 = one.sys->rows();
+    const auto& r2 = two.sys->rows();
+    REQUIRE(r1.size() == r2.size());
+    bool same_p = true;
+    for (std::size_t r = 0; r < r1.size(); ++r) same_p = same_p && r1[r].P == r2[r].P;
+    CHECK(same_p);
+    CHECK(one.sys->diagnostics().pops == two.sys->diagnostics().pops);
+    const double d3 = max_dx(one, run(2, 3)), d_serial = max_dx(one, run(2, 1));
+    WARN(overlaps << ": 3 regions against 2: max |dx|, |dv|, |dw| " << d3 << ", serial: " << d_serial);
+    CHECK(d3 > 0.0);
+    CHECK(d_serial > 0.0);
+  }
+}
