@@ -10,9 +10,10 @@
 // --settle T --time T --base L (box side, m, 0.33; a narrower box gives a deep pile of fewer
 // grains) --slop s (0.5) --requeue r (0.2) (NscdSettings; 0 and 1 give the solver before
 // 2026-12-16) --tol m (1e-5) --threads n --solver queue|gauss_seidel --relax omega (1)
-// --order rows|bottom_up|top_down (rows) --regions (the region-parallel queue solve
-// with n >= 2 threads; by default the solve is serial and detection, rows, free velocity and
-// integration run on the n threads) --no-check-friction (the check pass on the normal law
+// --order rows|bottom_up|top_down (rows) --regions (the region-parallel queue solve; by
+// default the solve is serial and detection, rows, free velocity and integration run on the
+// n threads) --n-regions k (with --regions: k regions whatever the threads, the same answer
+// on 1 and 2 threads; 0, the default: one per thread) --no-check-friction (the check pass on the normal law
 // only, as before 2026-12-17) --seed n (1: the lattice jitter) --overlap velocity|position
 // (NscdSettings::overlap_correction; velocity, the figures of docs/PERFORMANCE.md before
 // 2026-12-16's sixth session; the grains runner uses position). cpu/sim and cpu_ns/pop: process CPU
@@ -126,6 +127,7 @@ int main(int argc, char** argv) {
   std::string solver = "queue", order = "rows", overlap = "velocity";
   double relax = 1.0, requeue = 0.2, slop = 0.5;
   bool verbose = false, regions = false, check_friction = true;
+  int n_regions = 0;
   double L = 0.33;
   int seed = 1;
   for (int i = 1; i < argc; ++i) {
@@ -157,6 +159,8 @@ int main(int argc, char** argv) {
       L = std::atof(next());
     else if (a == "--regions")
       regions = true;
+    else if (a == "--n-regions")
+      n_regions = std::atoi(next());
     else if (a == "--seed")
       seed = std::atoi(next());
     else if (a == "--no-check-friction")
@@ -168,7 +172,7 @@ int main(int argc, char** argv) {
           stderr,
           "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
           "[--base m] [--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
-          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] "
+          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] [--n-regions k] "
           "[--no-check-friction] [--seed n] [--overlap velocity|position] "
           "[--verbose]\n");
       return 2;
@@ -184,6 +188,7 @@ int main(int argc, char** argv) {
   s.queue_order = order;
   s.overlap_correction = overlap;
   if (regions) s.min_rows_parallel = 1;
+  s.n_regions = n_regions;
   s.check_friction = check_friction;
   if (threads > 0) omp_set_num_threads(threads);
   GrainSystem sys(3, s);
@@ -212,7 +217,10 @@ int main(int argc, char** argv) {
       "relax %.2f, requeue %.2f, slop %.2f, order %s, overlaps corrected in the %s, %d threads%s%s\n",
       sys.grains().size(), L, L, dt, tol, solver.c_str(), relax, requeue, slop, order.c_str(),
       overlap == "position" ? "positions" : "velocities",
-      omp_get_max_threads(), regions ? ", region-parallel queue" : "",
+      omp_get_max_threads(),
+      !regions         ? ""
+      : n_regions > 0 ? (", region-parallel queue, " + std::to_string(n_regions) + " regions").c_str()
+                      : ", region-parallel queue, one region per thread",
       check_friction ? "" : ", friction not checked");
   Phase a = run(sys, dt, settle, verbose);
   Phase b = run(sys, dt, timed, verbose);
