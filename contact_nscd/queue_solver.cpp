@@ -352,7 +352,7 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
-  work.queue.resize(n);
+  work.queue.resize(n + 1);  // one slot more than rows: see push_unqueued
   work.queued.assign(n, 1);
   Index* q = work.queue.data();
   char* in_q = work.queued.data();
@@ -364,7 +364,7 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   // the ring buffer of the rows requeued (all rows start queued: the first sweep visits them in
   // the initial order, and the rows its pops requeue line up behind them, as in one FIFO)
   std::size_t head = 0, count = 0;
-  const std::size_t cap = static_cast<std::size_t>(n);
+  const std::size_t cap = static_cast<std::size_t>(n) + 1;
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
   const double du_tol = p.tol / p.h;
   const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
@@ -374,6 +374,17 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     if (tail >= cap) tail -= cap;
     q[tail] = s;
     ++count;
+  };
+  // push(s) unless s is queued, without a branch on it (in a fluidised bed it is not
+  // predictable: the neighbour loops below were ~1/5 of the drain): the tail slot is always
+  // written and taken only when s was not queued (count <= n, so the slot is free: the ring
+  // has n + 1).
+  auto push_unqueued = [&](Index s) __attribute__((always_inline)) {
+    std::size_t tail = head + count;
+    if (tail >= cap) tail -= cap;
+    q[tail] = s;
+    count += !in_q[s];
+    in_q[s] = 1;
   };
   auto prefetch_bodies = [&](const ContactRow& c) {
     __builtin_prefetch(bs + c.a, 1);
@@ -387,11 +398,9 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
     RollingRow* rr = Rolling ? p.rolling_rows.data() + r : nullptr;
     const PopResult pr = solve_exceeds<Rolling>(c, rr, bs, du_tol2, relax, dpn, dpt2);
     if (pr == PopResult::exceeded) {
-      for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k)
-        if (!in_q[adj[k]]) push(adj[k]);
+      for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k) push_unqueued(adj[k]);
       if (c.b >= 0)
-        for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k)
-          if (!in_q[adj[k]]) push(adj[k]);
+        for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k) push_unqueued(adj[k]);
       book.exceeded(r, c, dpn);
     } else if (pr == PopResult::below) {
       book.below(r, c, bs, dpn, dpt2, touched_list);
