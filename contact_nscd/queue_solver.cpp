@@ -482,22 +482,20 @@ void drain_region(const ContactProblem& p, BodyState* bs, const int* reg, char* 
   const std::size_t cap = f.buf.size();
   std::size_t head = f.head, count = f.count;
   long pk = pops;
-  auto push = [&](Index s) {
-    std::size_t tail = head + count;
-    if (tail >= cap) tail -= cap;
-    qb[tail] = s;
-    ++count;
-  };
+  // a region row is pushed unless queued without a branch on it (as drain_queue's
+  // push_unqueued; the region's ring has one slot more than its rows)
   auto push_rows_of = [&](Index body) {
     for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
       const Index s = adj[k];
-      if (queued[s]) continue;
-      if (reg[s] < 0) {  // interface row: deferred to the serial phase
-        pend.push_back(s);
+      if (reg[s] < 0) {  // interface row (few): deferred to the serial phase
+        if (!queued[s]) pend.push_back(s);
         continue;
       }
+      std::size_t tail = head + count;
+      if (tail >= cap) tail -= cap;
+      qb[tail] = s;
+      count += !queued[s];
       queued[s] = 1;
-      push(s);
     }
   };
   while (count > 0 && pk < budget) {
@@ -627,7 +625,7 @@ SolveResult QueueSolver::solve_regions(const ContactProblem& p,
 
   std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows
   for (int k = 0; k <= n_regions; ++k) {
-    q[k].reset(group_size(k));
+    q[k].reset(group_size(k) + 1);  // + 1: drain_region's branch-free push
     for (Index j = 0, e = group_size(k); j < e; ++j) q[k].push(group_begin(k)[j]);
   }
   // No over-relaxation here: with friction the relaxed iteration is not guaranteed to converge
