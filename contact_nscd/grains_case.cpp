@@ -360,15 +360,15 @@ int run_grains(const Case& c, const RunContext& ctx) {
   long n_steps = static_cast<long>(std::llround(t_end / dt));
   if (ctx.smoke) n_steps = std::min(n_steps, 250L);
   const NscdSettings& ns = sys.settings();
+  const int threads = ns.n_threads > 0 ? ns.n_threads : omp_get_max_threads();
+  const int regions = ns.n_regions > 0 ? ns.n_regions : threads;  // GrainSystem::rebuild
   std::string solve = "serial";
-  if (ns.min_rows_parallel != std::numeric_limits<Index>::max() && ns.n_regions != 1)
-    solve = (ns.n_regions == 0 ? std::string("one region per thread")
-                               : std::to_string(ns.n_regions) + " regions") +
-            " from " + std::to_string(ns.min_rows_parallel) + " rows";
+  if (ns.min_rows_parallel != std::numeric_limits<Index>::max() && regions >= 2)
+    solve = std::to_string(regions) + " regions from " + std::to_string(ns.min_rows_parallel) + " rows";
   std::printf("grains: %dD, %d grains, %d materials, %d obstacle groups, dt %.2e s, %ld steps, solver %s (%s), "
               "%d thread(s)\n",
               dim, sys.grains().size(), sys.laws().n_materials(), sys.obstacles().n_groups(), dt, n_steps,
-              ns.solver.c_str(), solve.c_str(), ns.n_threads > 0 ? ns.n_threads : omp_get_max_threads());
+              ns.solver.c_str(), solve.c_str(), threads);
   GrainOutputs out(c, ctx, sys);
   OutputClock clock(c.real("output.interval"));
   const int log_every = ctx.log_every > 0 ? ctx.log_every : static_cast<int>(c.integer("output.log_every"));

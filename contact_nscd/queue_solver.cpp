@@ -171,7 +171,7 @@ struct DriftBook {
   /// A row's violation of the local laws checked (> 0), or, for an open row without impulse
   /// (P = 0, U_n >= u*), minus its normal margin (U_n - u*), shrunk by kMargin: the check's
   /// stamp = drift - violation then lets the drift bound skip the row until its bodies have
-  /// moved by more than the margin (see margin_stamp).
+  /// moved by more than the margin (see unchanged()).
   [[gnu::always_inline]] double violation(const ContactRow& c, const BodyState* bs) const {
     const Vec3 u = relative_velocity(c, bs);
     const double un = u.dot(c.n);
