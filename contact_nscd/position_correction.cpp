@@ -22,6 +22,21 @@ inline double separation(const ContactRow& c, const Vec3* dx) {
   return d.dot(c.n);
 }
 
+/// The local solve of a row of start gap g and multiplier lam: the new multiplier (the serial
+/// and the region solves share it).
+inline double solved_lambda(const PositionProblem& p, const ContactRow& c, double g, double lam,
+                            const Vec3* dx) {
+  return std::max(0.0, lam + (target_of(g, p.slop, p.limit) - separation(c, dx)) * c.inv_w_nn);
+}
+
+/// Whether the check pass requeues an active row: its separation short of its target by
+/// more than tol, or a pushing row (lam > 0) beyond it by more than tol.
+inline bool violates(const PositionProblem& p, const ContactRow& c, double g, double lam,
+                     const Vec3* dx) {
+  const double viol = target_of(g, p.slop, p.limit) - separation(c, dx);
+  return viol > p.tol || (lam > 0.0 && -viol > p.tol);
+}
+
 }  // namespace
 
 PositionResult PositionCorrector::solve(const PositionProblem& p) {
@@ -85,8 +100,7 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
       ++res.pops;
       const ContactRow& c = rows[r];
       const double lam = lambda_[r];
-      const double lam1 =
-          std::max(0.0, lam + (target_of(g[r], p.slop, p.limit) - separation(c, dx)) * c.inv_w_nn);
+      const double lam1 = solved_lambda(p, c, g[r], lam, dx);
       const double dl = lam1 - lam;
       if (dl == 0.0) continue;
       if (!row_seen_[r]) {
@@ -110,8 +124,7 @@ PositionResult PositionCorrector::solve(const PositionProblem& p) {
       for (Index k = off[i]; k < off[i + 1]; ++k) {
         const Index s = adj[k];
         if (queued_[s] || g[s] >= kInactive) continue;
-        const double viol = target_of(g[s], p.slop, p.limit) - separation(rows[s], dx);
-        if (viol > p.tol || (lambda_[s] > 0.0 && -viol > p.tol)) push(s);
+        if (violates(p, rows[s], g[s], lambda_[s], dx)) push(s);
       }
     }
     touched.clear();
@@ -192,8 +205,7 @@ PositionResult PositionCorrector::solve_regions(const PositionProblem& p) {
     ++w.pops;
     const ContactRow& c = rows[r];
     const double lam = lambda_[r];
-    const double lam1 =
-        std::max(0.0, lam + (target_of(g[r], p.slop, p.limit) - separation(c, dx)) * c.inv_w_nn);
+    const double lam1 = solved_lambda(p, c, g[r], lam, dx);
     const double dl = lam1 - lam;
     if (dl == 0.0) return;
     if (!row_seen_[r]) {
@@ -231,9 +243,8 @@ PositionResult PositionCorrector::solve_regions(const PositionProblem& p) {
       moved_flag[i] &= ~2;
       for (Index k = off[i]; k < off[i + 1]; ++k) {
         const Index s = adj[k];
-        if (queued[s] || g[s] >= kInactive) continue;
-        const double viol = target_of(g[s], p.slop, p.limit) - separation(rows[s], dx);
-        if (!(viol > p.tol || (lambda_[s] > 0.0 && -viol > p.tol))) continue;
+        if (queued[s] || g[s] >= kInactive || !violates(p, rows[s], g[s], lambda_[s], dx))
+          continue;
         if (region >= 0 && reg[s] < 0) {
           w.pend.push_back(s);
           continue;

@@ -25,6 +25,19 @@ Case load(const std::string& text, const NscdKeyDefaults& d) {
   return c;
 }
 
+/// Loading `text` (the bad key on its line 3) stops with the key, the value and c.toml:3.
+void check_rejected(const std::string& text, const std::string& key, const std::string& value) {
+  try {
+    load(text, NscdKeyDefaults{});
+    FAIL("no error");
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    CHECK_THAT(m, Catch::Contains(key));
+    CHECK_THAT(m, Catch::Contains(value));
+    CHECK_THAT(m, Catch::Contains("c.toml:3"));
+  }
+}
+
 }  // namespace
 
 TEST_CASE("parallel_solve selects the region-parallel queue from kParallelSolveRows rows",
@@ -52,25 +65,10 @@ TEST_CASE("regions: 2 by default, any count >= 0 (0: one per thread)", "[nscd_ke
             .n_regions == 0);
   CHECK(read_nscd_keys(load("[nscd]\nregions = 4\n", NscdKeyDefaults{}), "nscd.", false)
             .n_regions == 4);
-  try {
-    load("[nscd]\ntol = 1e-6\nregions = -1\n", NscdKeyDefaults{});
-    FAIL("no error");
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    CHECK_THAT(m, Catch::Contains("nscd.regions"));
-    CHECK_THAT(m, Catch::Contains("-1"));
-    CHECK_THAT(m, Catch::Contains("c.toml:3"));
-  }
+  check_rejected("[nscd]\ntol = 1e-6\nregions = -1\n", "nscd.regions", "-1");
 }
 
 TEST_CASE("a bad parallel_solve names the key, the value and the line", "[nscd_keys]") {
-  try {
-    load("[nscd]\ntol = 1e-6\nparallel_solve = \"threads\"\n", NscdKeyDefaults{});
-    FAIL("no error");
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    CHECK_THAT(m, Catch::Contains("nscd.parallel_solve"));
-    CHECK_THAT(m, Catch::Contains("threads"));
-    CHECK_THAT(m, Catch::Contains("c.toml:3"));
-  }
+  check_rejected("[nscd]\ntol = 1e-6\nparallel_solve = \"threads\"\n", "nscd.parallel_solve",
+                 "threads");
 }

@@ -63,6 +63,15 @@ void apply_gravity(Grains& g) {
   for (Index i = 0; i < g.size(); ++i) g.force[i] = g.mass[i] * gravity;
 }
 
+/// Replace the grains of `to` by copies of those of `from` (positions, sizes, masses,
+/// inertias, materials, velocities): a pile's state restarted in another system.
+void copy_grains(const Grains& from, Grains& to) {
+  to.remove_if([](Index) { return true; });
+  for (Index i = 0; i < from.size(); ++i)
+    to.add_with_mass(from.x[i], from.radius[i], from.mass[i], 1.0 / from.inv_inertia[i],
+                     from.material[i], from.v[i], from.w[i]);
+}
+
 }  // namespace
 
 TEST_CASE("a settled pile carries its weight on the floor within 0.1 %", "[verification][pile]") {
@@ -141,11 +150,7 @@ TEST_CASE("queue solver and plain Gauss–Seidel converge to the same impulses",
     auto clone = [&](const std::string& solver) {
       Pile b = make_pile(3, mu, solver, 0, 1e-13);
       Grains& gb = b.sys->grains();
-      gb.remove_if([](Index) { return true; });
-      const Grains& ga = a.sys->grains();
-      for (Index i = 0; i < ga.size(); ++i)
-        gb.add_with_mass(ga.x[i], ga.radius[i], ga.mass[i], 1.0 / ga.inv_inertia[i], ga.material[i],
-                         ga.v[i], ga.w[i]);
+      copy_grains(a.sys->grains(), gb);
       b.sys->settings().max_pops_per_contact = 1e5;
       b.sys->settings().max_splits = 0;
       b.sys->settings().n_min = 1;
@@ -242,11 +247,7 @@ TEST_CASE(
                    bool regions = false, double requeue = 1.0, bool friction = false) {
     Pile b = make_pile(3, 0.5, solver, 0, 1e-13);
     Grains& gb = b.sys->grains();
-    gb.remove_if([](Index) { return true; });
-    const Grains& ga = a.sys->grains();
-    for (Index i = 0; i < ga.size(); ++i)
-      gb.add_with_mass(ga.x[i], ga.radius[i], ga.mass[i], 1.0 / ga.inv_inertia[i], ga.material[i],
-                       ga.v[i], ga.w[i]);
+    copy_grains(a.sys->grains(), gb);
     b.sys->settings().max_pops_per_contact = 1e5;
     b.sys->settings().max_splits = 0;
     b.sys->settings().relax = relax;
@@ -349,11 +350,7 @@ TEST_CASE("with rolling resistance the queue by regions converges to the serial 
     Pile b = make_pile(3, 0.5, solver, 0, 1e-13);
     with_rolling(b);
     Grains& gb = b.sys->grains();
-    gb.remove_if([](Index) { return true; });
-    const Grains& ga = a.sys->grains();
-    for (Index i = 0; i < ga.size(); ++i)
-      gb.add_with_mass(ga.x[i], ga.radius[i], ga.mass[i], 1.0 / ga.inv_inertia[i], ga.material[i],
-                       ga.v[i], ga.w[i]);
+    copy_grains(a.sys->grains(), gb);
     b.sys->settings().max_pops_per_contact = 1e5;
     b.sys->settings().max_splits = 0;
     if (regions) {
