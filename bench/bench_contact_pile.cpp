@@ -21,6 +21,7 @@
 // time to other jobs on a shared machine).
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -28,6 +29,7 @@
 #include <ctime>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
@@ -54,8 +56,48 @@ double cpu_seconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-Phase run(GrainSystem& sys, double dt, double duration, bool verbose) {
+/// The in-run baseline of ns_per_contact_update: one plain sweep of the solver's local solve
+/// (solve_contact_packed, the kernel of a pop) over the system's last rows in row order, on
+/// copies of its rows and bodies (the system is not changed), with no queue, no check and no
+/// warm start. Returns the sweep's wall time per row (ns); 0 without rows.
+struct LocalSolveBaseline {
+  std::vector<ContactRow> rows;
+  std::vector<BodyState> bodies;
+  double sweep_ns_per_row(const GrainSystem& sys) {
+    const Grains& g = sys.grains();
+    rows = sys.rows();
+    if (rows.empty()) return 0.0;
+    bodies.resize(g.size());
+    for (Index i = 0; i < g.size(); ++i)
+      bodies[i] = BodyState{g.v[i], g.w[i], g.inv_mass[i], g.inv_inertia[i]};
+    double sink = 0.0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (ContactRow& c : rows) {
+      double dpn, dpt2;
+      solve_contact_packed<false>(c, nullptr, bodies.data(), dpn, dpt2, 1.0);
+      sink += dpn;
+    }
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    asm volatile("" : : "r"(&sink) : "memory");  // keep the sweep's results alive
+    return 1e9 * s / static_cast<double>(rows.size());
+  }
+};
+
+/// Median of v (v is reordered); 0 when empty.
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+/// Run `duration` of simulated time. With `baseline_every` > 0, after every that many steps a
+/// LocalSolveBaseline sweep (its time is not counted in the phase) appends its ns per row to
+/// `baseline_ns`: the kernel's cost in the same minutes as the solver's (the VM's speed varies).
+Phase run(GrainSystem& sys, double dt, double duration, bool verbose, long baseline_every = 0,
+          std::vector<double>* baseline_ns = nullptr) {
   Phase ph;
+  LocalSolveBaseline baseline;
+  double excluded_wall = 0.0, excluded_cpu = 0.0;
   const Vec3 g(0, -9.81, 0);
   const long n_steps = std::lround(duration / dt);
   auto t0 = std::chrono::steady_clock::now();
@@ -87,9 +129,17 @@ Phase run(GrainSystem& sys, double dt, double duration, bool verbose) {
           "  t %6.3f  contacts %7d  rows %7d  sub %d  pops/contact %7.2f  pen %.2e  KE %.3e\n",
           sys.time(), d.n_contacts, d.n_candidates, d.n_substeps, d.pops_per_contact,
           d.max_interpenetration, sys.grains().kinetic_energy());
+    if (baseline_every > 0 && (k + 1) % baseline_every == 0) {
+      const auto b0 = std::chrono::steady_clock::now();
+      const double bc0 = cpu_seconds();
+      if (const double ns = baseline.sweep_ns_per_row(sys); ns > 0) baseline_ns->push_back(ns);
+      excluded_wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - b0).count();
+      excluded_cpu += cpu_seconds() - bc0;
+    }
   }
-  ph.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ph.cpu = cpu_seconds() - c0;
+  ph.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() -
+            excluded_wall;
+  ph.cpu = cpu_seconds() - c0 - excluded_cpu;
   ph.steps = n_steps;
   ph.sim = duration;
   return ph;
@@ -223,7 +273,9 @@ int main(int argc, char** argv) {
                       : ", region-parallel queue, one region per thread",
       check_friction ? "" : ", friction not checked");
   Phase a = run(sys, dt, settle, verbose);
-  Phase b = run(sys, dt, timed, verbose);
+  std::vector<double> local_ns;  // the in-run baseline, 20 sweeps spread over the timed phase
+  const long n_timed = std::lround(timed / dt);
+  Phase b = run(sys, dt, timed, verbose, std::max(1L, n_timed / 20), &local_ns);
   std::printf("\n%-10s %7s %9s %10s %9s %9s %9s %10s %10s %10s %10s %6s %8s %10s\n", "phase",
               "steps", "wall_s", "wall/sim", "cpu/sim", "contacts", "rows", "pops/row", "ns/pop",
               "cpu_ns/pop", "ns/pop_all", "warn", "rebuild", "max_pen");
@@ -232,12 +284,20 @@ int main(int argc, char** argv) {
   std::printf("\n");
   print_phases("settling", a);
   print_phases("settled", b);
+  const double ns_update = 1e9 * b.t_solve / std::max(1L, b.pops);
+  const double ns_local = median(local_ns);
+  std::printf(
+      "settled    in-run baseline: one plain sweep of the local solve over the rows, median of "
+      "%zu sweeps spread over the phase: %.1f ns per row; a contact update (the solve per pop) "
+      "costs %.2fx that\n",
+      local_ns.size(), ns_local, ns_local > 0 ? ns_update / ns_local : 0.0);
   std::printf(
       "\nRESULT contact_pile grains=%d contacts=%ld steps=%ld ns_per_contact_update=%.1f "
       "cpu_ns_per_contact_update=%.1f wall_s_per_sim_s=%.3f cpu_s_per_sim_s=%.3f "
-      "pops_per_contact=%.2f\n",
-      sys.grains().size(), b.contacts, b.steps, 1e9 * b.t_solve / std::max(1L, b.pops),
+      "pops_per_contact=%.2f local_solve_ns=%.1f update_over_local_solve=%.2f\n",
+      sys.grains().size(), b.contacts, b.steps, ns_update,
       1e9 * b.cpu_solve / std::max(1L, b.pops), b.wall / b.sim, b.cpu / b.sim,
-      static_cast<double>(b.pops) / std::max(1L, b.row_solves));
+      static_cast<double>(b.pops) / std::max(1L, b.row_solves), ns_local,
+      ns_local > 0 ? ns_update / ns_local : 0.0);
   return 0;
 }
