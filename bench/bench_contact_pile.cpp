@@ -6,7 +6,13 @@
 //   RESULT contact_pile grains=… contacts=… steps=… ns_per_contact_update=…
 //          wall_s_per_sim_s=… pops_per_contact=…
 // (the figures of the timed, settled phase; ns_per_contact_update = solver wall time per local
-// solve, the pops; ns/pop_all in the table = all the step's work per pop). Options: --grains N
+// solve, the pops; ns/pop_all in the table = all the step's work per pop), with
+//   local_solve_ns=… update_over_local_solve=…
+// the in-run baseline: a plain sweep of the solver's local solve (the kernel of a pop, no queue,
+// check or warm start) over copies of the same rows and bodies, in row order, 20 sweeps spread
+// over the timed phase (median), and ns_per_contact_update over it. The VM this was written on
+// runs in speed phases ~1.2-1.4x apart that move both, so the ratio compares across runs and
+// machines; the 40 ns target assumes a local solve of 15-20 ns. Options: --grains N
 // --settle T --time T --base L (box side, m, 0.33; a narrower box gives a deep pile of fewer
 // grains) --slop s (0.5) --requeue r (0.2) (NscdSettings; 0 and 1 give the solver before
 // 2026-12-16) --tol m (1e-5) --threads n --solver queue|gauss_seidel --relax omega (1)
