@@ -65,7 +65,8 @@ double cpu_seconds() {
 /// The in-run baseline of ns_per_contact_update: one plain sweep of the solver's local solve
 /// (solve_contact_packed, the kernel of a pop) over the system's last rows in row order, on
 /// copies of its rows and bodies (the system is not changed), with no queue, no check and no
-/// warm start. Returns the sweep's wall time per row (ns); 0 without rows.
+/// warm start, on the calling thread (also with --threads 2). Returns the sweep's wall time per
+/// row (ns); 0 without rows.
 struct LocalSolveBaseline {
   std::vector<ContactRow> rows;
   std::vector<BodyState> bodies;
@@ -89,11 +90,12 @@ struct LocalSolveBaseline {
   }
 };
 
-/// Median of v (v is reordered); 0 when empty.
+/// Median of v; 0 when empty.
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
 /// Run `duration` of simulated time. With `baseline_every` > 0, after every that many steps a
