@@ -41,7 +41,8 @@
 //                       this many rows (default: never; case key
 //                       parallel_solve = "regions": kParallelSolveRows, nscd_keys.h). The
 //                       22,000-grain bench pile on 2 threads, position mode (the correction by
-//                       regions too): 5.7 s per simulated second, 1.98x one thread; in velocity
+//                       regions too), 2 regions: 4.6 s per simulated second, 1.7x the same
+//                       trajectory on one thread; in velocity
 //                       mode it does not come to rest in the regions' visiting order (4.2 pops
 //                       per row). The answer depends on the number of regions (the visiting
 //                       order does), never on the threads or on timing
