@@ -294,18 +294,18 @@ int main(int argc, char** argv) {
   print_phases("settled", b);
   const double ns_update = 1e9 * b.t_solve / std::max(1L, b.pops);
   const double ns_local = median(local_ns);
+  const double ratio = ns_local > 0 ? ns_update / ns_local : 0.0;
   std::printf(
       "settled    in-run baseline: one plain sweep of the local solve over the rows, median of "
       "%zu sweeps spread over the phase: %.1f ns per row; a contact update (the solve per pop) "
       "costs %.2fx that\n",
-      local_ns.size(), ns_local, ns_local > 0 ? ns_update / ns_local : 0.0);
+      local_ns.size(), ns_local, ratio);
   std::printf(
       "\nRESULT contact_pile grains=%d contacts=%ld steps=%ld ns_per_contact_update=%.1f "
       "cpu_ns_per_contact_update=%.1f wall_s_per_sim_s=%.3f cpu_s_per_sim_s=%.3f "
       "pops_per_contact=%.2f local_solve_ns=%.1f update_over_local_solve=%.2f\n",
       sys.grains().size(), b.contacts, b.steps, ns_update,
       1e9 * b.cpu_solve / std::max(1L, b.pops), b.wall / b.sim, b.cpu / b.sim,
-      static_cast<double>(b.pops) / std::max(1L, b.row_solves), ns_local,
-      ns_local > 0 ? ns_update / ns_local : 0.0);
+      static_cast<double>(b.pops) / std::max(1L, b.row_solves), ns_local, ratio);
   return 0;
 }

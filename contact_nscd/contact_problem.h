@@ -229,6 +229,12 @@ struct alignas(64) BodyState {
   double im, ii;
 };
 
+/// Whether contact c carries no impulse and stays open at the normal relative velocity un
+/// (P = 0 and U_n >= u*): its projection gives P = 0 again.
+[[gnu::always_inline]] inline bool open_without_impulse(const ContactRow& c, double un) {
+  return c.P.x() == 0.0 && c.P.y() == 0.0 && c.P.z() == 0.0 && un >= c.u_target;
+}
+
 /// Relative velocity U of contact c on packed bodies.
 [[gnu::always_inline]] inline Vec3 relative_velocity(const ContactRow& c, const BodyState* bs) {
   const BodyState& A = bs[c.a];
@@ -276,8 +282,8 @@ template <bool Rolling>
     u -= B->v + c.rb * B->w.cross(n);
   else
     u -= c.u_b;
-  if (!Rolling && c.P.x() == 0.0 && c.P.y() == 0.0 && c.P.z() == 0.0 && u.dot(n) >= c.u_target) {
-    dpn = u.dot(n) - c.u_target;
+  if (const double un = u.dot(n); !Rolling && open_without_impulse(c, un)) {
+    dpn = un - c.u_target;
     dpt2 = 0.0;
     return false;
   }

@@ -235,7 +235,7 @@ void GrainSystem::rebuild() {
   compute_queue_order();
   // Spatial regions for the parallel queue: slabs along the longest extent, as many as asked
   // (n_regions; 0: one per thread), so that the answer does not depend on the thread count.
-  const int nr = settings_.n_regions > 0 ? settings_.n_regions : omp_get_max_threads();
+  const int nr = region_count(settings_, omp_get_max_threads());
   regions_.n_regions = 1;
   regions_.region_of_row.clear();
   if (nr >= 2 && n_rows >= settings_.min_rows_parallel && n > 0) {

@@ -132,6 +132,12 @@ struct NscdSettings {
   std::string overlap_correction = "velocity";
 };
 
+/// The regions the region-parallel solve makes with `threads` OpenMP threads (s.n_regions,
+/// or one per thread when it is 0; below 2: no regions).
+inline int region_count(const NscdSettings& s, int threads) {
+  return s.n_regions > 0 ? s.n_regions : threads;
+}
+
 /// Per-step diagnostics (accumulated over the sub-steps of the last step()).
 struct StepDiagnostics {
   Index n_grains = 0;

@@ -361,7 +361,7 @@ int run_grains(const Case& c, const RunContext& ctx) {
   if (ctx.smoke) n_steps = std::min(n_steps, 250L);
   const NscdSettings& ns = sys.settings();
   const int threads = ns.n_threads > 0 ? ns.n_threads : omp_get_max_threads();
-  const int regions = ns.n_regions > 0 ? ns.n_regions : threads;  // GrainSystem::rebuild
+  const int regions = region_count(ns, threads);
   std::string solve = "serial";
   if (ns.min_rows_parallel != std::numeric_limits<Index>::max() && regions >= 2)
     solve = std::to_string(regions) + " regions from " + std::to_string(ns.min_rows_parallel) + " rows";

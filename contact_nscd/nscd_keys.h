@@ -12,8 +12,8 @@
 //   max_pops_per_contact work budget per sub-step (400 / 100 / 100)
 //   solver               a name of contact_solvers() (queue)
 //   threads              OpenMP threads, 0: all cores (0 / 1 / 0)
-//   parallel_solve       "serial" | "regions": the contact solve on one thread, or in one
-//                        spatial region per thread from kParallelSolveRows rows on (regions /
+//   parallel_solve       "serial" | "regions": the contact solve on one thread, or by
+//                        `regions` spatial regions from kParallelSolveRows rows on (regions /
 //                        serial / serial)
 //   regions              number of regions of the "regions" solve (2; 0: one per thread); the
 //                        answer depends on it, never on the thread count

@@ -175,8 +175,7 @@ struct DriftBook {
   [[gnu::always_inline]] double violation(const ContactRow& c, const BodyState* bs) const {
     const Vec3 u = relative_velocity(c, bs);
     const double un = u.dot(c.n);
-    if (c.P.x() == 0.0 && c.P.y() == 0.0 && c.P.z() == 0.0 && un >= c.u_target)
-      return -kMargin * (un - c.u_target);
+    if (open_without_impulse(c, un)) return -kMargin * (un - c.u_target);
     return friction ? local_violation(c, u) : normal_violation_at(c, un);
   }
   /// The fraction of an open row's normal margin the bound counts (below 1: room for the
