@@ -1,5 +1,6 @@
 #include "app/commands.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -8,6 +9,8 @@
 #include "core/input_error.h"
 #include "core/parallel.h"
 #include "core/runner.h"
+
+#include <toml++/toml.h>
 
 namespace sortflow {
 
@@ -46,21 +49,47 @@ int command_check(const RunOptions& o, bool print_keys) {
   }
 }
 
-int command_post(const std::string& folder, const std::string& measured, const std::string& cycles) {
+namespace {
+
+/// The case kind of a run folder (from its case.resolved.toml), or "" when it has none.
+std::string run_folder_kind(const std::filesystem::path& dir) {
+  const auto file = dir / "case.resolved.toml";
+  if (!std::filesystem::exists(file)) return "";
+  try {
+    const toml::table t = toml::parse_file(file.string());
+    return t["case"]["kind"].value_or(std::string());
+  } catch (const toml::parse_error&) {
+    return "";
+  }
+}
+
+}  // namespace
+
+int command_post(const std::string& folder, const std::map<std::string, std::string>& options) {
   namespace fs = std::filesystem;
   const fs::path dir = folder, post = fs::path(SORTFLOW_SOURCE_ROOT) / "post";
-  std::vector<std::string> args = {SORTFLOW_PYTHON_EXE};
+  std::string script = "plot_run.py";
+  std::vector<PostOption> accepted;
+  std::string kind;
   if (fs::exists(dir / "summary.csv")) {
-    args.push_back((post / "plot_sweep.py").string());
-    args.push_back(folder);
-  } else if (fs::exists(dir / "layers.csv")) {
-    args.push_back((post / "plot_jig.py").string());
-    args.push_back(folder);
-    if (!measured.empty()) args.insert(args.end(), {"--measured", measured});
-    if (!cycles.empty()) args.insert(args.end(), {"--cycles", cycles});
+    script = "plot_sweep.py";
   } else {
-    args.push_back((post / "plot_run.py").string());
-    args.push_back(folder);
+    kind = run_folder_kind(dir);
+    if (case_runners().contains(kind)) {
+      const CaseRunner& r = case_runners().get(kind);
+      if (!r.post_script.empty()) script = r.post_script;
+      accepted = r.post_options;
+    }
+  }
+  std::vector<std::string> args = {SORTFLOW_PYTHON_EXE, (post / script).string(), folder};
+  for (const auto& [flag, value] : options) {
+    const bool ok = std::any_of(accepted.begin(), accepted.end(), [&](const PostOption& p) { return p.flag == flag; });
+    if (!ok) {
+      std::fprintf(stderr, "error: %s is not an option of the plots of %s (%s)\n", flag.c_str(), folder.c_str(),
+                   kind.empty() ? "no case kind" : ("case kind \"" + kind + "\"").c_str());
+      return 2;
+    }
+    args.insert(args.end(), {flag, value});
   }
   std::string cmd;
   for (const auto& a : args) cmd += "'" + a + "' ";

@@ -2,6 +2,7 @@
 // 0 ok, 1 the run failed, 2 bad input.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,9 @@ struct RunOptions {
 
 int command_run(const RunOptions& o);
 int command_check(const RunOptions& o, bool print_keys);
-/// Run the plotting script that fits the folder (post/plot_jig.py, plot_sweep.py, plot_run.py).
-int command_post(const std::string& folder, const std::string& measured, const std::string& cycles);
+/// Run the plotting script that fits the folder: post/plot_sweep.py for a sweep folder
+/// (summary.csv), else the script the run's case kind names (case.resolved.toml), given the
+/// post options (flag -> value) that kind takes; an option the kind does not take is exit 2.
+int command_post(const std::string& folder, const std::map<std::string, std::string>& options);
 
 }  // namespace sortflow

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include "app/commands.h"
 #include "app/registration.h"
@@ -65,13 +66,18 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", sw.out_dir, "sweep folder (default runs/<case.name>-sweep)");
   sweep->add_flag("--smoke", sw.smoke, "run every variant as a smoke run");
 
-  std::string post_dir, measured, cycles;
-  auto* post = app.add_subcommand("post", "plots of a run folder (jig curves) or of a sweep folder (summary plots)");
-  post->add_option("folder", post_dir, "a run folder (with layers.csv) or a sweep folder (with summary.csv)")
+  std::string post_dir;
+  auto* post = app.add_subcommand("post", "plots of a run folder (its case kind's script) or of a sweep folder");
+  post->add_option("folder", post_dir, "a run folder (with case.resolved.toml) or a sweep folder (with summary.csv)")
       ->required()->check(CLI::ExistingDirectory);
-  post->add_option("--measured", measured, "CSV of a measured profile (height, x_L): Pearson correlation")
-      ->check(CLI::ExistingFile);
-  post->add_option("--cycles", cycles, "cycles to draw in the composition plot, e.g. 0,5,10,21");
+  // The case kinds' own plot options (each kind names them in its runner).
+  std::map<std::string, std::string> post_values;
+  for (const auto& k : sortflow::case_runners().names())
+    for (const auto& po : sortflow::case_runners().get(k).post_options) {
+      if (post->get_option_no_throw(po.flag)) continue;
+      auto* o = post->add_option(po.flag, post_values[po.flag], po.help);
+      if (po.existing_file) o->check(CLI::ExistingFile);
+    }
 
   try {
     app.parse(argc, argv);
@@ -81,7 +87,12 @@ int main(int argc, char** argv) {
   }
   if (run->parsed()) return sortflow::command_run(opt);
   if (check->parsed()) return sortflow::command_check(opt, keys);
-  if (post->parsed()) return sortflow::command_post(post_dir, measured, cycles);
+  if (post->parsed()) {
+    std::map<std::string, std::string> given;
+    for (const auto& [flag, value] : post_values)
+      if (post->count(flag) > 0) given[flag] = value;
+    return sortflow::command_post(post_dir, given);
+  }
   if (sweep->parsed()) {
     sw.exe = std::filesystem::read_symlink("/proc/self/exe").string();
     return sortflow::command_sweep(sw);

@@ -1,18 +1,18 @@
 #include "app/registration.h"
 
+#include "cases/coupled/coupled_case.h"
+#include "cases/fluid/fluid_case.h"
+#include "cases/grains/grains_case.h"
 #include "cases/jig/jig_case.h"
-#include "contact_nscd/grains_case.h"
-#include "coupling/coupled_case.h"
-#include "fluid_fem/fluid_case.h"
 
 namespace sortflow {
 
 void register_all_cases() {
-  // One line per case kind; the modules and cases each provide their runner.
-  fluid::register_fluid_case();
+  // One line per case kind; each case (cases/<kind>/) provides its runner.
+  cases::register_fluid_case();
   jig::register_jig_case();
-  coupling::register_coupled_case();
-  nscd::register_grains_case();
+  cases::register_coupled_case();
+  cases::register_grains_case();
 }
 
 }  // namespace sortflow

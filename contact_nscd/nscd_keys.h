@@ -44,6 +44,22 @@ struct NscdKeyDefaults {
   int threads = 1;
   std::string parallel_solve = "serial";
   bool splits_and_alert = false;  ///< also declare max_splits and alert
+
+  /// Grains in a fluid (the coupled runner; the jig starts from these).
+  static NscdKeyDefaults immersed() { return {}; }
+  /// Dry runs (the grains runner): a held overlap and the position correction so that a
+  /// pile comes to rest, a larger budget, all cores and the region solve.
+  static NscdKeyDefaults dry() {
+    NscdKeyDefaults d;
+    d.slop = 0.5;
+    d.requeue = 0.2;
+    d.overlap_correction = "position";
+    d.max_pops_per_contact = 400.0;
+    d.threads = 0;
+    d.parallel_solve = "regions";
+    d.splits_and_alert = true;
+    return d;
+  }
 };
 
 /// Declare the keys under `prefix` ("nscd." or "grains.").

@@ -392,6 +392,8 @@ void Case::validate(const CaseSchema& schema) {
 
 bool Case::has(const std::string& path) const { return impl_->node(path) != nullptr; }
 
+bool Case::given(const std::string& path) const { return has(path) && !impl_->defaulted.count(path); }
+
 namespace {
 [[noreturn]] void missing(const std::string& path) {
   throw std::logic_error("case key " + path + " read but not declared in the schema");

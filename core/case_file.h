@@ -39,6 +39,8 @@ class Case {
   ~Case();
 
   bool has(const std::string& path) const;
+  /// True if the value was written in the file or by --set (has() and not a default).
+  bool given(const std::string& path) const;
   double real(const std::string& path) const;
   long integer(const std::string& path) const;
   bool boolean(const std::string& path) const;

@@ -1,5 +1,7 @@
 #include "core/case_schema.h"
 
+#include <charconv>
+
 #include <algorithm>
 #include <sstream>
 
@@ -21,10 +23,11 @@ const char* to_string(ValueKind kind) {
 }
 
 KeyBuilder& KeyBuilder::def(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  std::string s = os.str();
+  // The shortest text that reads back to the same double (0.2, 1e-06, not
+  // 0.20000000000000001), so `sortflow check --keys` prints defaults as written.
+  char buf[64];
+  const auto res = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, res.ptr);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // keep it a TOML float
   return def(s);
 }

@@ -1,11 +1,14 @@
 // Case runners: what `sortflow run` does for a given `case.kind` ("fluid", "grains",
-// "coupled", "jig", ...). Each module or case registers its runner once (one line in
-// app/registration.cpp); the core never names a case.
+// "coupled", "jig", ...). Each case (a folder under cases/) registers its runner once (one
+// line in app/registration.cpp), with its keys, its checks, its run, and the plotting
+// script and options of `sortflow post` for its run folders; the core and app/ never name
+// a case.
 #pragma once
 
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "core/case_file.h"
 #include "core/case_schema.h"
@@ -21,6 +24,13 @@ struct RunContext {
   int log_every = 0;              ///< progress line every N steps when not on a terminal (0: case value)
 };
 
+/// An option of `sortflow post` that a case kind's plotting script takes ("--cycles").
+struct PostOption {
+  std::string flag;          ///< "--name"
+  std::string help;          ///< one line for `sortflow post --help`
+  bool existing_file = false;  ///< the value must name an existing file
+};
+
 struct CaseRunner {
   std::string doc;  ///< one line for `sortflow --help`
   /// Declare every key the runner reads (common keys are declared by declare_common_keys).
@@ -30,6 +40,11 @@ struct CaseRunner {
   std::function<void(const Case&)> check;
   /// The run; throws RunError on divergence. Returns 0 on success.
   std::function<int(const Case&, const RunContext&)> run;
+  /// The plotting script (in post/) of a run folder of this kind, given the folder and the
+  /// post options; empty: post/plot_run.py (the CSV series of any run).
+  std::string post_script;
+  /// The options of `sortflow post` that this kind's script takes.
+  std::vector<PostOption> post_options;
 };
 
 /// The process-wide registry of case runners.

@@ -1,7 +1,7 @@
 # fluid_fem: the stabilised P1–P1 VANS solver (MODEL.md §1)
 sortflow_module(fluid_fem
   SOURCES
-    time_table.cpp vans_kernels.cpp petsc_system.cpp fluid_solver.cpp probes.cpp fluid_case.cpp
+    time_table.cpp vans_kernels.cpp petsc_system.cpp fluid_solver.cpp probes.cpp fluid_keys.cpp
   DEPS
     sortflow_core PkgConfig::PETSC MPI::MPI_CXX
 )

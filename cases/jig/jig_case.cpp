@@ -8,16 +8,20 @@
 #include <fstream>
 #include <sstream>
 
+#include "cases/common/run_output.h"
 #include "cases/jig/jig_metrics.h"
 #include "cases/jig/jig_pile.h"
+#include "contact_nscd/grain_scene.h"
 #include "contact_nscd/nscd_keys.h"
+#include "core/case_mesh.h"
 #include "core/input_error.h"
 #include "core/output.h"
 #include "core/parallel.h"
 #include "core/progress.h"
 #include "core/runner.h"
 #include "coupling/coupled_solver.h"
-#include "fluid_fem/fluid_case.h"
+#include "coupling/coupling_keys.h"
+#include "fluid_fem/fluid_keys.h"
 #include "fluid_fem/petsc_system.h"
 
 namespace sortflow::jig {
@@ -42,10 +46,27 @@ Registry<InflowLaw>& inflow_laws() {
 
 const char* kFriction[] = {"light_light", "light_wall", "light_heavy", "heavy_heavy", "heavy_wall"};
 
+/// jig.friction.*: the shorthand of five [contact.*] tables of law inelastic_coulomb.
+std::vector<std::string> friction_shorthand() {
+  std::vector<std::string> keys;
+  for (const char* f : kFriction) keys.push_back(std::string("jig.friction.") + f);
+  return keys;
+}
+
+/// The jig's grain scene: the light and heavy materials and the walls' ("wall"), obstacles
+/// beyond jig.obstacle_groups as [obstacles.*]; the grains come from the deposited pile.
+nscd::SceneOptions scene_options(const Case* c = nullptr) {
+  nscd::SceneOptions o;
+  o.fills = false;
+  if (c) o.materials = {c->string("jig.light"), c->string("jig.heavy")};
+  o.implicit_materials = {"wall"};
+  return o;
+}
+
 void declare_jig(CaseSchema& s) {
   fluid::declare_fluid_keys(s);
   s.add("time.dt").real().positive().def(2e-3).unit("s").doc("fluid time step (grains sub-step inside)");
-  s.add("materials.*.density").real().positive().required().unit("kg/m^3").doc("grain material density");
+  nscd::declare_grain_scene(s, scene_options());
   s.add("jig.light").string().required().doc("material of the light species");
   s.add("jig.heavy").string().required().doc("material of the heavy species");
   s.add("jig.mass_light").real().positive().required().unit("kg").doc("mass of light grains");
@@ -74,7 +95,8 @@ void declare_jig(CaseSchema& s) {
   s.add("jig.obstacle_groups").strings().def("[\"bottom\", \"walls\"]").doc(
       "mesh boundary groups the grains collide with");
   for (const char* f : kFriction)
-    s.add(std::string("jig.friction.") + f).real().range(0, 2).def(0.5).doc("Coulomb friction coefficient");
+    s.add(std::string("jig.friction.") + f).real().range(0, 2).def(0.5).doc(
+        "Coulomb friction coefficient (shorthand: without [contact.*] tables)");
   s.add("jig.layers").reals().def("[0.0, 0.025, 0.05, 0.075, 0.1, 0.125, 0.15, 0.2, 0.25, 0.3, 0.35]")
       .unit("m").doc("drawer edges from the bottom (6 x 2.5 cm then 4 x 5 cm)");
   s.add("jig.interior_fraction").real().range(0.05, 0.95).def(0.5).doc(
@@ -84,11 +106,9 @@ void declare_jig(CaseSchema& s) {
   s.add("jig.speed_map_cells").integer().min(4).def_int(33).doc("speed-map cells per direction");
   s.add("jig.speed_map_h").real().positive().def(0.01).unit("m").doc("speed-map smoothing length");
   s.add("jig.measured_profile").string().def_str("").doc("CSV (height, x_L) for the Pearson correlation");
-  s.add("coupling.drag_law").string().choices(coupling::drag_laws().names()).def_str("dallavalle").doc("drag law");
-  s.add("coupling.drag_multiplier").real().positive().def(1.0).doc("C_d");
-  s.add("coupling.beta").real().range(0, 10).def(1.8).doc("dallavalle porosity exponent");
-  s.add("coupling.porosity_floor").real().range(0.05, 0.95).def(0.3).doc("lowest porosity");
-  nscd::NscdKeyDefaults nd;
+  coupling::declare_coupling_keys(s, false);
+  // The jig's validation ran with a coarser tolerance (docs/PERFORMANCE.md, jig) on all cores.
+  nscd::NscdKeyDefaults nd = nscd::NscdKeyDefaults::immersed();
   nd.tol = 1e-5;
   nd.threads = 0;
   nscd::declare_nscd_keys(s, "grains.", nd);
@@ -97,10 +117,13 @@ void declare_jig(CaseSchema& s) {
 }
 
 void check_jig(const Case& c) {
-  const Mesh mesh = load_mesh(fluid::mesh_source_from_case(c, false));
+  const Mesh mesh = load_mesh(mesh_source_from_case(c, false));
   fluid::check_fluid_boundaries(c, mesh);
   for (const char* k : {"jig.light", "jig.heavy"})
     if (!c.has("materials." + c.string(k) + ".density")) c.fail(k, "names no [materials.<name>] table");
+  if (c.string("jig.light") == c.string("jig.heavy")) c.fail("jig.heavy", "must differ from jig.light");
+  nscd::check_grain_scene(c, &mesh, 3, scene_options(&c));
+  nscd::check_law_shorthand(c, friction_shorthand());
   const std::string g = c.string("jig.inflow_group");
   if (!mesh.boundary(g)) c.fail("jig.inflow_group", "is not a physical group of the mesh");
   if (c.string("boundary." + g + ".kind") != "inflow") c.fail("jig.inflow_group", "must name an inflow boundary");
@@ -161,8 +184,8 @@ class JigOutputs {
         map_(width_[0], width_[1], static_cast<int>(c.integer("jig.speed_map_cells")),
              static_cast<int>(c.integer("jig.speed_map_cells")), c.real("jig.speed_map_h")) {
     if (!root_) return;
-    if (c.boolean("output.fluid")) fluid_ = std::make_unique<XdmfFieldWriter>(dir_, "fluid", mesh);
-    if (c.boolean("output.grains")) grains_ = std::make_unique<XdmfPointWriter>(dir_, "grains");
+    if (c.boolean("output.fluid")) fluid_ = std::make_unique<cases::FluidFieldWriter>(dir_, mesh);
+    if (c.boolean("output.grains")) grains_ = std::make_unique<cases::GrainFieldWriter>(dir_);
     layers_ = std::make_unique<CsvWriter>(dir_ / "layers.csv", std::vector<std::string>{
         "cycle", "t", "layer_bottom", "layer_top", "x_L", "x_L_mass", "n_L", "n_H"});
     series_ = std::make_unique<CsvWriter>(dir_ / "jig_timeseries.csv", std::vector<std::string>{
@@ -172,26 +195,8 @@ class JigOutputs {
 
   void fields(const fluid::FluidSolver& f, const std::vector<double>& phi, const nscd::GrainSystem& g, double t) {
     if (!root_) return;
-    if (fluid_) {
-      auto u = f.velocities();
-      std::vector<double> uu(3 * u.size());
-      for (std::size_t i = 0; i < u.size(); ++i)
-        for (int k = 0; k < 3; ++k) uu[3 * i + k] = u[i][k];
-      auto p = f.pressures();
-      fluid_->write(t, {{"velocity", 3, uu.data()}, {"pressure", 1, p.data()}, {"porosity", 1, phi.data()}});
-    }
-    if (grains_) {
-      const auto& gr = g.grains();
-      std::vector<double> v(3 * gr.size()), r(gr.size()), mat(gr.size()), id(gr.size());
-      for (Index i = 0; i < gr.size(); ++i) {
-        for (int k = 0; k < 3; ++k) v[3 * i + k] = gr.v[i][k];
-        r[i] = gr.radius[i];
-        mat[i] = gr.material[i];
-        id[i] = gr.id[i];
-      }
-      grains_->write(t, gr.x, {{"velocity", 3, v.data()}, {"radius", 1, r.data()}, {"material", 1, mat.data()},
-                               {"id", 1, id.data()}});
-    }
+    if (fluid_) fluid_->write(f, phi, t);
+    if (grains_) grains_->write(g, t);
   }
 
   void layers(int cycle, double t, const GrainSnapshot& s, double rho_l, double rho_h) {
@@ -257,8 +262,8 @@ class JigOutputs {
   std::vector<double> edges_, width_;
   double fraction_, t0_;
   SpeedMap map_;
-  std::unique_ptr<XdmfFieldWriter> fluid_;
-  std::unique_ptr<XdmfPointWriter> grains_;
+  std::unique_ptr<cases::FluidFieldWriter> fluid_;
+  std::unique_ptr<cases::GrainFieldWriter> grains_;
   std::unique_ptr<CsvWriter> layers_, series_;
   std::vector<Layer> last_layers_;
   double ratio_integral_ = 0, ratio_time_ = 0, rho_sup_ = std::nan("");
@@ -267,19 +272,24 @@ class JigOutputs {
 void build_grains(const Case& c, const Mesh& mesh, const Pile& pile, nscd::GrainSystem& sys, double rho_l,
                   double rho_h) {
   auto& laws = sys.laws();
-  const int light = laws.add_material({c.string("jig.light"), rho_l});
-  const int heavy = laws.add_material({c.string("jig.heavy"), rho_h});
-  const int wall = laws.add_material({"wall", 1.0});
-  auto mu = [&](const char* k) { return c.real(std::string("jig.friction.") + k); };
-  laws.set(light, light, nscd::PairLaw{0.0, mu("light_light"), 0.0});
-  laws.set(light, wall, nscd::PairLaw{0.0, mu("light_wall"), 0.0});
-  laws.set(light, heavy, nscd::PairLaw{0.0, mu("light_heavy"), 0.0});
-  laws.set(heavy, heavy, nscd::PairLaw{0.0, mu("heavy_heavy"), 0.0});
-  laws.set(heavy, wall, nscd::PairLaw{0.0, mu("heavy_wall"), 0.0});
+  nscd::add_scene_materials(c, scene_options(&c), laws);  // light 0, heavy 1, wall 2
+  const int light = laws.index(c.string("jig.light")), heavy = laws.index(c.string("jig.heavy")),
+            wall = laws.index("wall");
+  if (nscd::has_contact_tables(c)) {
+    nscd::add_contact_laws(c, laws);
+  } else {  // the shorthand: inelastic Coulomb with five coefficients
+    auto mu = [&](const char* k) { return c.real(std::string("jig.friction.") + k); };
+    laws.set(light, light, nscd::PairLaw{0.0, mu("light_light"), 0.0});
+    laws.set(light, wall, nscd::PairLaw{0.0, mu("light_wall"), 0.0});
+    laws.set(light, heavy, nscd::PairLaw{0.0, mu("light_heavy"), 0.0});
+    laws.set(heavy, heavy, nscd::PairLaw{0.0, mu("heavy_heavy"), 0.0});
+    laws.set(heavy, wall, nscd::PairLaw{0.0, mu("heavy_wall"), 0.0});
+  }
   for (const auto& name : c.strings("jig.obstacle_groups")) {
     const int g = sys.obstacles().add_group(name, wall);
     sys.obstacles().add_boundary(mesh, *mesh.boundary(name), g);
   }
+  nscd::add_obstacles(c, &mesh, sys);
   for (std::size_t i = 0; i < pile.size(); ++i)
     sys.grains().add(pile.x[i], pile.radius[i], pile.species[i] ? rho_h : rho_l, pile.species[i] ? heavy : light);
 }
@@ -337,15 +347,6 @@ void hydrostatic_start(const Mesh& mesh, const fluid::FluidProblem& problem, flu
 
 nscd::NscdSettings nscd_settings(const Case& c) { return nscd::read_nscd_keys(c, "grains.", false); }
 
-coupling::CouplingSettings coupling_settings(const Case& c, const fluid::FluidProblem& problem) {
-  coupling::CouplingSettings cs;
-  cs.drag_law = c.string("coupling.drag_law");
-  cs.drag.multiplier = c.real("coupling.drag_multiplier");
-  cs.drag.beta = c.real("coupling.beta");
-  cs.porosity_floor = c.real("coupling.porosity_floor");
-  cs.gravity = problem.properties.gravity;
-  return cs;
-}
 
 /// Everything of one jig run, set up from the case; run() is the time loop.
 class JigRun {
@@ -363,7 +364,7 @@ class JigRun {
     hydrostatic_start(mesh_, problem_, *fluid_);
     grains_ = std::make_unique<nscd::GrainSystem>(3, nscd_settings(c));
     build_grains(c, mesh_, pile_, *grains_, spec_.rho_light, spec_.rho_heavy);
-    coupled_ = std::make_unique<coupling::CoupledSolver>(mesh_, *fluid_, *grains_, coupling_settings(c, problem_),
+    coupled_ = std::make_unique<coupling::CoupledSolver>(mesh_, *fluid_, *grains_, coupling::coupling_settings(c, problem_.properties.gravity, false),
                                                          std::vector<coupling::GrainShape>{}, &timers_);
     coupled_->initialize();
   }
@@ -381,8 +382,7 @@ class JigRun {
     announce(dt, cycles);
     JigOutputs out(c_, ctx_, mesh_, root_);
     OutputClock clock(c_.real("output.interval"));
-    const int log_every = ctx_.log_every > 0 ? ctx_.log_every : static_cast<int>(c_.integer("output.log_every"));
-    Progress progress(t_end, log_every, ctx_.quiet || !root_);
+    Progress progress(t_end, cases::log_every(c_, ctx_), ctx_.quiet || !root_);
     clock.due(0.0);
     write_fields(out, 0.0);
     {
@@ -428,7 +428,7 @@ class JigRun {
  private:
   Mesh timed_mesh() {
     auto _ = timers_.scope("mesh");
-    return load_mesh(fluid::mesh_source_from_case(c_, ctx_.smoke));
+    return load_mesh(mesh_source_from_case(c_, ctx_.smoke));
   }
   void announce(double dt, double cycles) const {
     if (!root_) return;
@@ -443,10 +443,7 @@ class JigRun {
   }
   /// A contact solve out of budget is reported with the step, time and size; returns the count.
   long report_warnings(const coupling::CoupledReport& r, long step, double t) const {
-    if (r.grains.n_warnings > 0 && root_)
-      std::fprintf(stderr, "\nwarning: step %ld, t = %.4f s: contact solve out of budget in %d sub-step(s) "
-                   "(max interpenetration %.3g m)\n", step, t, r.grains.n_warnings, r.grains.max_interpenetration);
-    return r.grains.n_warnings;
+    return root_ ? cases::report_contact_warnings(r.grains, step, t) : r.grains.n_warnings;
   }
 
   const Case& c_;
@@ -473,9 +470,12 @@ int run_jig(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_jig_case() {
-  add_case_runner("jig",
-                  {"water jig: a binary bed in pulsed water stratifying by density (CASES.md 1)",
-                   declare_jig, check_jig, run_jig});
+  CaseRunner r{"water jig: a binary bed in pulsed water stratifying by density (docs/CASES.md)", declare_jig,
+               check_jig, run_jig};
+  r.post_script = "plot_jig.py";
+  r.post_options = {{"--measured", "jig: CSV of a measured profile (height, x_L): Pearson correlation", true},
+                    {"--cycles", "jig: cycles to draw in the composition plot, e.g. 0,5,10,21", false}};
+  add_case_runner("jig", std::move(r));
 }
 
 }  // namespace sortflow::jig

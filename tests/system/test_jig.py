@@ -30,6 +30,44 @@ def run(args, cwd):
     return p
 
 
+# The five coefficients of the shorthand, each its own value so a swapped pair would show.
+FRICTION = {"light_light": 0.3, "light_wall": 0.4, "light_heavy": 0.5, "heavy_heavy": 0.6, "heavy_wall": 0.7}
+PAIRS = {"light_light": ("plastic", "plastic"), "light_wall": ("plastic", "wall"),
+         "light_heavy": ("plastic", "glass"), "heavy_heavy": ("glass", "glass"), "heavy_wall": ("glass", "wall")}
+
+
+def contact_tables(mu):
+    return "".join(f'\n[contact.{k}]\nlaw = "inelastic_coulomb"\nmaterials = ["{a}", "{b}"]\nmu = {mu[k]}\n'
+                   for k, (a, b) in PAIRS.items())
+
+
+def check_contact_tables(tmp, piles):
+    """A jig with [contact.*] tables gives the same answer as the jig.friction shorthand with the
+    same values, byte for byte; other values give another answer; both at once are refused."""
+    demo = (SRC / "cases/jig/demo.toml").read_text().replace('"../../meshes/', f'"{SRC}/meshes/')
+    base = [EXE, "run", "--smoke", "--quiet", "--set", f"jig.pile_dir={piles}"]
+    shorthand = [a for k, v in FRICTION.items() for a in ("--set", f"jig.friction.{k}={v}")]
+    p = run(base[:2] + [str(SRC / "cases/jig/demo.toml")] + base[2:] + shorthand + ["--out", str(tmp / "short")], tmp)
+    check(p.returncode == 0, "demo with the jig.friction shorthand runs")
+    tables = tmp / "tables.toml"
+    tables.write_text(demo + contact_tables(FRICTION))
+    p = run(base[:2] + [str(tables)] + base[2:] + ["--out", str(tmp / "tables")], tmp)
+    check(p.returncode == 0, "demo with [contact.*] tables runs")
+    for f in ("jig_timeseries.csv", "layers.csv"):
+        a, b = tmp / "short" / f, tmp / "tables" / f
+        check(a.exists() and b.exists() and a.read_bytes() == b.read_bytes(),
+              f"[contact.*] tables and the shorthand give the same {f}")
+    other = tmp / "other.toml"
+    other.write_text(demo + contact_tables({k: 0.0 for k in FRICTION}))
+    p = run(base[:2] + [str(other)] + base[2:] + ["--out", str(tmp / "other")], tmp)
+    a, b = tmp / "short" / "jig_timeseries.csv", tmp / "other" / "jig_timeseries.csv"
+    check(p.returncode == 0 and b.exists() and a.read_bytes() != b.read_bytes(),
+          "frictionless [contact.*] tables give another answer")
+    p = run(base[:2] + [str(tables)] + base[2:] + ["--set", "jig.friction.light_wall=0.4", "--out", str(tmp / "x")], tmp)
+    check(p.returncode == 2 and "jig.friction.light_wall" in p.stderr and "shorthand" in p.stderr,
+          "the shorthand and [contact.*] tables together are refused (exit 2, naming the key)")
+
+
 with tempfile.TemporaryDirectory() as tmp:
     tmp = pathlib.Path(tmp)
     piles = tmp / "piles"
@@ -56,6 +94,9 @@ with tempfile.TemporaryDirectory() as tmp:
                     check(pr > 0.5, f"demo: Pearson correlation with a bottom-light profile is high ({pr})")
         p = run([PY, str(SRC / "post/plot_jig.py"), str(tmp / "demo")], tmp)
         check(p.returncode == 0 and (tmp / "demo/composition.png").exists(), "plot_jig.py makes composition.png")
+        p = run([EXE, "post", str(tmp / "demo"), "--cycles", "0"], tmp)
+        check(p.returncode == 0, "sortflow post on a jig folder runs the jig's plots with --cycles")
+        check_contact_tables(tmp, piles)
     else:
         out = tmp / "sweep"
         p = run([EXE, "sweep", str(SRC / "cases/jig/demo.toml"), "--vary", "boundary.walls.penalty=1,600",

@@ -1,3 +1,2 @@
 # unit tests of fluid_fem
 sortflow_test(test_fluid_units LABEL unit SOURCES test_fluid_units.cpp DEPS sortflow_fluid_fem)
-sortflow_test(test_fluid_case LABEL unit SOURCES test_fluid_case.cpp DEPS sortflow_fluid_fem)

@@ -5,7 +5,7 @@
 
 #include "core/input_error.h"
 #include "core/runner.h"
-#include "fluid_fem/fluid_case.h"
+#include "cases/fluid/fluid_case.h"
 #include "tests/verification/fluid_fem/fluid_test_util.h"
 
 namespace fs = std::filesystem;
@@ -32,7 +32,7 @@ std::size_t lines(const fs::path& p) {
 }
 
 int run_case(const fs::path& file, const std::string& out) {
-  sortflow::fluid::register_fluid_case();
+  sortflow::cases::register_fluid_case();
   const sortflow::CaseRunner* runner = nullptr;
   const sortflow::Case c = sortflow::load_case(file, {}, &runner);
   sortflow::RunContext ctx;
@@ -46,7 +46,7 @@ int run_case(const fs::path& file, const std::string& out) {
 }  // namespace
 
 TEST_CASE("fluid case: boundary groups are checked against the mesh", "[unit][case]") {
-  sortflow::fluid::register_fluid_case();
+  sortflow::cases::register_fluid_case();
   const std::string mesh = (source_dir() / "meshes/test_square.geo").string();
   const auto file = write("bad.toml", "[case]\nkind = \"fluid\"\n[mesh]\nfile = \"" + mesh +
                                           "\"\n[boundary.left]\nkind = \"wall\"\n"
@@ -89,7 +89,7 @@ TEST_CASE("fluid case: box3d example, smoke run", "[unit][case][smoke]") {
 TEST_CASE("fluid case: full run of $SORTFLOW_FLUID_CASE", "[.full]") {
   const char* f = std::getenv("SORTFLOW_FLUID_CASE");
   REQUIRE(f);
-  sortflow::fluid::register_fluid_case();
+  sortflow::cases::register_fluid_case();
   const sortflow::CaseRunner* runner = nullptr;
   const sortflow::Case c = sortflow::load_case(f, {}, &runner);
   sortflow::RunContext ctx;

@@ -1,26 +1,14 @@
-#include "fluid_fem/fluid_case.h"
+#include "fluid_fem/fluid_keys.h"
 
 #include <algorithm>
-#include <cmath>
-#include <cstdio>
-#include <memory>
 
+#include "core/case_mesh.h"
 #include "core/input_error.h"
-#include "core/output.h"
-#include "core/parallel.h"
-#include "core/progress.h"
-#include "core/runner.h"
-#include "fluid_fem/fluid_solver.h"
-#include "fluid_fem/petsc_system.h"
-#include "fluid_fem/probes.h"
 
 namespace sortflow::fluid {
 
 void declare_fluid_keys(CaseSchema& s) {
-  s.add("mesh.file").string().required().doc("gmsh mesh: .msh, or .geo meshed at load time");
-  s.add("mesh.parameters").table().doc(".geo DefineConstant overrides (name = value)");
-  s.add("mesh.parameters.*").real().doc("a .geo parameter");
-  s.add("mesh.size_factor").real().positive().def(1.0).doc("gmsh Mesh.MeshSizeFactor");
+  declare_mesh_keys(s, true);
 
   s.add("fluid.density").real().positive().def(1000.0).unit("kg/m^3").doc("fluid density rho");
   s.add("fluid.viscosity").real().positive().def(1e-3).unit("Pa s").doc("dynamic viscosity mu");
@@ -131,24 +119,6 @@ void declare_fluid_keys(CaseSchema& s) {
 
 namespace {
 
-void declare_fluid_case(CaseSchema& s) {
-  declare_fluid_keys(s);
-  s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step");
-  s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
-  s.add("time.scheme")
-      .string()
-      .choices({"backward_euler", "bdf2", "steady"})
-      .def_str("backward_euler")
-      .doc("time scheme; steady: pseudo-time steps to a steady state");
-  s.add("time.steady_tolerance")
-      .real()
-      .positive()
-      .def(1e-6)
-      .doc("steady: stop when max|u^{n+1} - u^n| <= tol max|u|");
-  s.add("probes.*.x").reals().lengths({2, 3}).required().unit("m").doc("probe point");
-  s.add("probes.*.name").string().def_str("").doc("column prefix in probes.csv");
-}
-
 VectorExpression vector_expr(const Case& c, const std::string& key) {
   VectorExpression v = c.expressions(key);
   while (v.size() < 3) v.emplace_back(0.0);
@@ -156,15 +126,6 @@ VectorExpression vector_expr(const Case& c, const std::string& key) {
 }
 
 }  // namespace
-
-MeshSource mesh_source_from_case(const Case& c, bool smoke) {
-  MeshSource src;
-  src.file = c.file_path("mesh.file").string();
-  for (const auto& k : c.children("mesh.parameters"))
-    src.parameters[k] = c.real("mesh.parameters." + k);
-  src.size_factor = c.real("mesh.size_factor") * (smoke ? 2.0 : 1.0);
-  return src;
-}
 
 void check_fluid_boundaries(const Case& c, const Mesh& mesh) {
   std::vector<std::string> errors;
@@ -239,69 +200,11 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
   return pb;
 }
 
-namespace {
 
-/// The outputs of a fluid run (written on rank 0 only).
-class FluidOutputs {
- public:
-  FluidOutputs(const std::filesystem::path& dir, const Mesh& mesh, const FluidSolver& fluid,
-               const ProbeSet& probes, bool root)
-      : root_(root), probes_(probes) {
-    if (!root_) return;
-    xdmf_ = std::make_unique<XdmfFieldWriter>(dir, "fluid", mesh);
-    probes_csv_ = std::make_unique<CsvWriter>(dir / "probes.csv", probes.columns(mesh.dim()));
-    std::vector<std::string> bcols{"t"};
-    const char* fc[] = {"_Fx", "_Fy", "_Fz"};
-    for (const auto& b : fluid.problem().boundaries) {
-      bcols.push_back(b.group + "_flux");
-      for (int k = 0; k < mesh.dim(); ++k) bcols.push_back(b.group + fc[k]);
-    }
-    boundary_csv_ = std::make_unique<CsvWriter>(dir / "boundary.csv", bcols);
-    solver_csv_ = std::make_unique<CsvWriter>(
-        dir / "solver.csv",
-        std::vector<std::string>{"step", "t", "dt", "newton", "ksp", "residual0", "residual",
-                                 "step_reductions", "mass_balance", "divergence_l2", "assembly_s",
-                                 "solve_s"});
-  }
-
-  void fields(const FluidSolver& fluid) {
-    const auto u = fluid.velocities();
-    const auto p = fluid.pressures();  // collective-free: state is replicated
-    if (!root_) return;
-    std::vector<double> uf(3 * u.size());
-    for (std::size_t i = 0; i < u.size(); ++i)
-      for (int k = 0; k < 3; ++k) uf[3 * i + k] = u[i][k];
-    xdmf_->write(fluid.time(), {{"velocity", 3, uf.data()},
-                                {"pressure", 1, p.data()},
-                                {"porosity", 1, fluid.porosity().data()}});
-  }
-
-  /// Per-step diagnostics; boundary_fluxes/mass_balance/divergence are collective.
-  void step(const FluidSolver& fluid, long step, double dt, const StepReport& r) {
-    const auto fluxes = fluid.boundary_fluxes();
-    const double mass = fluid.mass_balance();
-    const double div = fluid.divergence_l2();
-    if (!root_) return;
-    const double t = fluid.time();
-    probes_csv_->row(probes_.row(fluid, t));
-    std::vector<double> b{t};
-    for (const auto& f : fluxes) {
-      b.push_back(f.flux);
-      for (int k = 0; k < fluid.dim(); ++k) b.push_back(f.force[k]);
-    }
-    boundary_csv_->row(b);
-    solver_csv_->row({static_cast<double>(step), t, dt, static_cast<double>(r.newton_iterations),
-                      static_cast<double>(r.ksp_iterations), r.residual0, r.residual,
-                      static_cast<double>(r.step_reductions), mass, div, r.assembly_seconds,
-                      r.solve_seconds});
-  }
-
- private:
-  bool root_;
-  const ProbeSet& probes_;
-  std::unique_ptr<XdmfFieldWriter> xdmf_;
-  std::unique_ptr<CsvWriter> probes_csv_, boundary_csv_, solver_csv_;
-};
+void declare_probe_keys(CaseSchema& s) {
+  s.add("probes.*.x").reals().lengths({2, 3}).required().unit("m").doc("probe point");
+  s.add("probes.*.name").string().def_str("").doc("column prefix in probes.csv");
+}
 
 std::vector<Probe> probes_from_case(const Case& c) {
   std::vector<Probe> out;
@@ -324,96 +227,6 @@ void set_initial_state(const Case& c, const Mesh& mesh, FluidSolver& fluid) {
     p[i] = p0(x[0], x[1], x[2], 0.0);
   }
   fluid.set_state(u, p);
-}
-
-/// max |u^{n+1} − u^n| / max |u| over the nodes (steady-state monitor).
-double relative_change(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  double d = 0.0, m = 1e-300;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    d = std::max(d, (a[i] - b[i]).lpNorm<Eigen::Infinity>());
-    m = std::max(m, b[i].lpNorm<Eigen::Infinity>());
-  }
-  return d / m;
-}
-
-int run_fluid(const Case& c, const RunContext& ctx) {
-  ensure_petsc_initialized();
-  const bool root = mpi_rank() == 0;
-  PhaseTimers timers;
-  Mesh mesh;
-  {
-    auto _ = timers.scope("mesh");
-    mesh = load_mesh(mesh_source_from_case(c, ctx.smoke));
-  }
-  check_fluid_boundaries(c, mesh);
-  FluidSolver fluid(mesh, fluid_problem_from_case(c, mesh.dim()));
-  set_initial_state(c, mesh, fluid);
-  const ProbeSet probes(mesh, probes_from_case(c));
-  FluidOutputs out(ctx.out_dir, mesh, fluid, probes, root);
-  const bool steady = c.string("time.scheme") == "steady";
-  const double dt = c.real("time.dt");
-  double t_end = c.real("time.end");
-  if (ctx.smoke) t_end = std::min(t_end, 5 * dt);
-  if (root)
-    std::printf("fluid: %dD mesh %s, %zu nodes, %zu cells, %ld dofs, solver %s\n", mesh.dim(),
-                c.string("mesh.file").c_str(), mesh.n_nodes(), mesh.n_cells(), fluid.n_dofs(),
-                fluid.solver_description().c_str());
-  const int log_every =
-      ctx.log_every > 0 ? ctx.log_every : static_cast<int>(c.integer("output.log_every"));
-  Progress progress(t_end, log_every, ctx.quiet || !root);
-  OutputClock clock(c.real("output.interval"));
-  {
-    auto _ = timers.scope("output");
-    clock.due(0.0);
-    out.fields(fluid);
-  }
-  long step = 0;
-  const double tol = c.real("time.steady_tolerance");
-  while (fluid.time() < t_end - 1e-9 * dt) {
-    const double h = std::min(dt, t_end - fluid.time());
-    const std::vector<Vec3> u_prev = steady ? fluid.velocities() : std::vector<Vec3>{};
-    StepReport r;
-    {
-      auto _ = timers.scope("fluid step");
-      r = fluid.step(h);
-    }
-    ++step;
-    {
-      auto _ = timers.scope("diagnostics");
-      out.step(fluid, step, h, r);
-    }
-    double change = 0.0;
-    if (steady) change = relative_change(fluid.velocities(), u_prev);
-    const bool done = steady && change <= tol;
-    if (clock.due(fluid.time()) || done) {
-      auto _ = timers.scope("output");
-      out.fields(fluid);
-    }
-    std::vector<std::pair<std::string, double>> counters{{"newton", r.newton_iterations},
-                                                         {"ksp", r.ksp_iterations}};
-    if (steady) counters.push_back({"change", change});
-    progress.update(step, fluid.time(), h, counters);
-    if (done) break;
-  }
-  progress.finish(step, fluid.time());
-  const double mass = fluid.mass_balance();  // collective
-  if (root) {
-    std::printf("%s", timers.table(progress.elapsed()).c_str());
-    std::printf("fluid: %ld steps, %ld assemblies (%.3f s), mass balance %.3e\n", step,
-                fluid.n_assemblies(), fluid.assembly_seconds(), mass);
-  }
-  return 0;
-}
-
-}  // namespace
-
-void register_fluid_case() {
-  const auto check = [](const Case& c) {
-    const Mesh mesh = load_mesh(mesh_source_from_case(c, false));
-    check_fluid_boundaries(c, mesh);
-  };
-  add_case_runner("fluid", {"fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)",
-                            declare_fluid_case, check, run_fluid});
 }
 
 }  // namespace sortflow::fluid

@@ -3,11 +3,11 @@
 // inflow (cases/examples/sedimentation.toml, cases/examples/fluidised_bed.toml).
 //
 // A run: load the mesh; the fluid problem from [fluid]/[boundary]/[solver] (the same keys as
-// the fluid runner, fluid_fem/fluid_case.h), started hydrostatic p = ρ g·(x − x_top) with
+// the fluid runner, fluid_fem/fluid_keys.h), started hydrostatic p = ρ g·(x − x_top) with
 // u = 0; grains of one material filled into the box grains.region_lo..region_hi on a
 // jittered lattice (or by random sequential addition), colliding with the mesh boundary
 // groups grains.obstacle_groups (all groups by default), inelastic with Coulomb friction;
-// coupled steps (coupling::CoupledSolver, MODEL.md §3.5) of time.dt until time.end
+// coupled steps (coupling::CoupledSolver, docs/MODEL.md §3.5) of time.dt until time.end
 // (grains.fixed = true: a fixed packed bed, grains not advanced).
 //
 // Output folder: fluid.h5/.xdmf (u, p, φ) and grains.h5/.xdmf (velocity, radius, material,
@@ -20,9 +20,9 @@
 // Keys: `sortflow check CASE --keys`.
 #pragma once
 
-namespace sortflow::coupling {
+namespace sortflow::cases {
 
 /// Adds runner kind "coupled" to sortflow::case_runners().
 void register_coupled_case();
 
-}  // namespace sortflow::coupling
+}  // namespace sortflow::cases

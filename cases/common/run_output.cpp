@@ -1,0 +1,100 @@
+#include "cases/common/run_output.h"
+
+#include <cstdio>
+
+namespace sortflow::cases {
+
+namespace {
+
+/// n vectors as 3 n doubles, item-major.
+std::vector<double> flatten(const std::vector<Vec3>& v) {
+  std::vector<double> out(3 * v.size());
+  for (std::size_t i = 0; i < v.size(); ++i)
+    for (int k = 0; k < 3; ++k) out[3 * i + k] = v[i][k];
+  return out;
+}
+
+template <class T>
+std::vector<double> as_doubles(const std::vector<T>& v) {
+  return std::vector<double>(v.begin(), v.end());
+}
+
+const char* kForceSuffix[] = {"_Fx", "_Fy", "_Fz"};
+
+}  // namespace
+
+GrainFieldWriter::GrainFieldWriter(const std::filesystem::path& dir, const std::string& basename)
+    : out_(dir, basename) {}
+
+void GrainFieldWriter::write(const nscd::GrainSystem& sys, double t) {
+  const nscd::Grains& g = sys.grains();
+  const std::vector<double> v = flatten(g.v), w = flatten(g.w), r = as_doubles(g.radius),
+                            mat = as_doubles(g.material), id = as_doubles(g.id);
+  out_.write(t, g.x,
+             {{"velocity", 3, v.data()},
+              {"angular_velocity", 3, w.data()},
+              {"radius", 1, r.data()},
+              {"material", 1, mat.data()},
+              {"id", 1, id.data()}});
+}
+
+FluidFieldWriter::FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh) : out_(dir, "fluid", mesh) {}
+
+void FluidFieldWriter::write(const fluid::FluidSolver& f, const std::vector<double>& porosity, double t) {
+  const std::vector<double> u = flatten(f.velocities());
+  const std::vector<double> p = f.pressures();
+  out_.write(t, {{"velocity", 3, u.data()}, {"pressure", 1, p.data()}, {"porosity", 1, porosity.data()}});
+}
+
+ProbeWriter::ProbeWriter(const std::filesystem::path& dir, const Mesh& mesh, std::vector<fluid::Probe> probes,
+                         bool even_if_none)
+    : probes_(mesh, std::move(probes)) {
+  if (probes_.size() > 0 || even_if_none) csv_ = std::make_unique<CsvWriter>(dir / "probes.csv", probes_.columns(mesh.dim()));
+}
+
+void ProbeWriter::write(const fluid::FluidSolver& fluid, double t) {
+  if (csv_) csv_->row(probes_.row(fluid, t));
+}
+
+std::vector<std::string> boundary_columns(const fluid::FluidProblem& problem, int dim) {
+  std::vector<std::string> cols;
+  for (const auto& b : problem.boundaries) {
+    cols.push_back(b.group + "_flux");
+    for (int k = 0; k < dim; ++k) cols.push_back(b.group + kForceSuffix[k]);
+  }
+  return cols;
+}
+
+void append_boundary_values(std::vector<double>& row, const std::vector<fluid::BoundaryFlux>& fluxes, int dim) {
+  for (const auto& b : fluxes) {
+    row.push_back(b.flux);
+    for (int k = 0; k < dim; ++k) row.push_back(b.force[k]);
+  }
+}
+
+std::vector<std::string> obstacle_force_columns(const nscd::GrainSystem& sys) {
+  std::vector<std::string> cols;
+  for (int g = 0; g < sys.obstacles().n_groups(); ++g)
+    for (int k = 0; k < sys.dim(); ++k) cols.push_back(sys.obstacles().group(g).name + kForceSuffix[k]);
+  return cols;
+}
+
+void append_obstacle_forces(std::vector<double>& row, const nscd::StepDiagnostics& d, int dim) {
+  for (const Vec3& f : d.group_force)
+    for (int k = 0; k < dim; ++k) row.push_back(f[k]);
+}
+
+long report_contact_warnings(const nscd::StepDiagnostics& d, long step, double t) {
+  if (d.n_warnings > 0)
+    std::fprintf(stderr,
+                 "\nwarning: step %ld, t = %.4f s: contact solve out of budget in %d sub-step(s) "
+                 "(max interpenetration %.3g m)\n",
+                 step, t, d.n_warnings, d.max_interpenetration);
+  return d.n_warnings;
+}
+
+int log_every(const Case& c, const RunContext& ctx) {
+  return ctx.log_every > 0 ? ctx.log_every : static_cast<int>(c.integer("output.log_every"));
+}
+
+}  // namespace sortflow::cases

@@ -1,0 +1,77 @@
+// What every runner writes, written in one place (the runners live in cases/<kind>/):
+//
+//   GrainFieldWriter  <dir>/grains.h5 + grains.xdmf: the grains as a ParaView point cloud
+//                     (position; velocity and angular_velocity m/s and rad/s; radius m;
+//                     material index; id), one output per call;
+//   FluidFieldWriter  <dir>/fluid.h5 + fluid.xdmf: nodal velocity (superficial, m/s),
+//                     pressure (Pa) and porosity on the mesh;
+//   ProbeWriter       <dir>/probes.csv: u, p, φ at the case's [[probes]] every step;
+//   boundary_columns / append_boundary_values: per fluid boundary group the flux ∫u·n dΓ
+//                     (m³/s) and the force (N) as CSV columns <group>_flux, <group>_Fx ...
+//   report_contact_warnings: a contact solve out of budget, on stderr with step and time.
+// All writers write on the calling rank; runners create them on rank 0 only.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "contact_nscd/grain_system.h"
+#include "core/case_file.h"
+#include "core/output.h"
+#include "core/runner.h"
+#include "fluid_fem/fluid_solver.h"
+#include "fluid_fem/probes.h"
+
+namespace sortflow::cases {
+
+class GrainFieldWriter {
+ public:
+  explicit GrainFieldWriter(const std::filesystem::path& dir, const std::string& basename = "grains");
+  void write(const nscd::GrainSystem& grains, double t);
+
+ private:
+  XdmfPointWriter out_;
+};
+
+class FluidFieldWriter {
+ public:
+  FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh);
+  /// `porosity`: one value per node (the coupled runners' φ, the fluid's own otherwise).
+  void write(const fluid::FluidSolver& fluid, const std::vector<double>& porosity, double t);
+
+ private:
+  XdmfFieldWriter out_;
+};
+
+class ProbeWriter {
+ public:
+  /// Locates the probes (InputError naming a probe outside the mesh); without probes no
+  /// file unless `even_if_none` (then a file of times only).
+  ProbeWriter(const std::filesystem::path& dir, const Mesh& mesh, std::vector<fluid::Probe> probes,
+              bool even_if_none = false);
+  void write(const fluid::FluidSolver& fluid, double t);
+  std::size_t size() const { return probes_.size(); }
+
+ private:
+  fluid::ProbeSet probes_;
+  std::unique_ptr<CsvWriter> csv_;
+};
+
+/// Columns <group>_flux, <group>_Fx, _Fy[, _Fz] for every boundary of the fluid problem.
+std::vector<std::string> boundary_columns(const fluid::FluidProblem& problem, int dim);
+/// Appends the values of boundary_columns() (fluxes from FluidSolver::boundary_fluxes()).
+void append_boundary_values(std::vector<double>& row, const std::vector<fluid::BoundaryFlux>& fluxes, int dim);
+
+/// Columns <group>_Fx, _Fy[, _Fz]: the mean contact force on each obstacle group.
+std::vector<std::string> obstacle_force_columns(const nscd::GrainSystem& grains);
+void append_obstacle_forces(std::vector<double>& row, const nscd::StepDiagnostics& d, int dim);
+
+/// Prints a warning for a contact solve accepted out of budget; returns the count.
+long report_contact_warnings(const nscd::StepDiagnostics& d, long step, double t);
+
+/// Steps between two progress lines (the command line's --log-every, else output.log_every).
+int log_every(const Case& c, const RunContext& ctx);
+
+}  // namespace sortflow::cases

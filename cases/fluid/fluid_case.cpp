@@ -1,0 +1,174 @@
+#include "cases/fluid/fluid_case.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+
+#include "cases/common/run_output.h"
+#include "core/case_mesh.h"
+#include "core/output.h"
+#include "core/parallel.h"
+#include "core/progress.h"
+#include "core/runner.h"
+#include "fluid_fem/fluid_keys.h"
+#include "fluid_fem/fluid_solver.h"
+#include "fluid_fem/petsc_system.h"
+
+namespace sortflow::cases {
+
+using namespace fluid;
+
+namespace {
+
+void declare_fluid_case(CaseSchema& s) {
+  declare_fluid_keys(s);
+  s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step");
+  s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
+  s.add("time.scheme")
+      .string()
+      .choices({"backward_euler", "bdf2", "steady"})
+      .def_str("backward_euler")
+      .doc("time scheme; steady: pseudo-time steps to a steady state");
+  s.add("time.steady_tolerance")
+      .real()
+      .positive()
+      .def(1e-6)
+      .doc("steady: stop when max|u^{n+1} - u^n| <= tol max|u|");
+  declare_probe_keys(s);
+}
+
+void check_fluid_case(const Case& c) {
+  const Mesh mesh = load_mesh(mesh_source_from_case(c, false));
+  check_fluid_boundaries(c, mesh);
+}
+
+/// The outputs of a fluid run (written on rank 0 only).
+class FluidOutputs {
+ public:
+  FluidOutputs(const Case& c, const std::filesystem::path& dir, const Mesh& mesh, const FluidSolver& fluid, bool root)
+      : root_(root) {
+    if (!root_) return;
+    xdmf_ = std::make_unique<FluidFieldWriter>(dir, mesh);
+    probes_ = std::make_unique<ProbeWriter>(dir, mesh, probes_from_case(c), true);
+    std::vector<std::string> bcols{"t"};
+    for (const auto& b : boundary_columns(fluid.problem(), mesh.dim())) bcols.push_back(b);
+    boundary_csv_ = std::make_unique<CsvWriter>(dir / "boundary.csv", bcols);
+    solver_csv_ = std::make_unique<CsvWriter>(
+        dir / "solver.csv",
+        std::vector<std::string>{"step", "t", "dt", "newton", "ksp", "residual0", "residual", "step_reductions",
+                                 "mass_balance", "divergence_l2", "assembly_s", "solve_s"});
+  }
+
+  void fields(const FluidSolver& fluid) {
+    if (root_) xdmf_->write(fluid, fluid.porosity(), fluid.time());
+  }
+
+  /// Per-step diagnostics; boundary_fluxes/mass_balance/divergence are collective.
+  void step(const FluidSolver& fluid, long step, double dt, const StepReport& r) {
+    const auto fluxes = fluid.boundary_fluxes();
+    const double mass = fluid.mass_balance();
+    const double div = fluid.divergence_l2();
+    if (!root_) return;
+    const double t = fluid.time();
+    probes_->write(fluid, t);
+    std::vector<double> b{t};
+    append_boundary_values(b, fluxes, fluid.dim());
+    boundary_csv_->row(b);
+    solver_csv_->row({static_cast<double>(step), t, dt, static_cast<double>(r.newton_iterations),
+                      static_cast<double>(r.ksp_iterations), r.residual0, r.residual,
+                      static_cast<double>(r.step_reductions), mass, div, r.assembly_seconds, r.solve_seconds});
+  }
+
+ private:
+  bool root_;
+  std::unique_ptr<FluidFieldWriter> xdmf_;
+  std::unique_ptr<ProbeWriter> probes_;
+  std::unique_ptr<CsvWriter> boundary_csv_, solver_csv_;
+};
+
+/// max |u^{n+1} − u^n| / max |u| over the nodes (steady-state monitor).
+double relative_change(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double d = 0.0, m = 1e-300;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    d = std::max(d, (a[i] - b[i]).lpNorm<Eigen::Infinity>());
+    m = std::max(m, b[i].lpNorm<Eigen::Infinity>());
+  }
+  return d / m;
+}
+
+void announce(const Case& c, const Mesh& mesh, const FluidSolver& fluid) {
+  std::printf("fluid: %dD mesh %s, %zu nodes, %zu cells, %ld dofs, solver %s\n", mesh.dim(),
+              c.string("mesh.file").c_str(), mesh.n_nodes(), mesh.n_cells(), fluid.n_dofs(),
+              fluid.solver_description().c_str());
+}
+
+int run_fluid(const Case& c, const RunContext& ctx) {
+  ensure_petsc_initialized();
+  const bool root = mpi_rank() == 0;
+  PhaseTimers timers;
+  Mesh mesh;
+  {
+    auto _ = timers.scope("mesh");
+    mesh = load_mesh(mesh_source_from_case(c, ctx.smoke));
+  }
+  check_fluid_boundaries(c, mesh);
+  FluidSolver fluid(mesh, fluid_problem_from_case(c, mesh.dim()));
+  set_initial_state(c, mesh, fluid);
+  FluidOutputs out(c, ctx.out_dir, mesh, fluid, root);
+  const bool steady = c.string("time.scheme") == "steady";
+  const double dt = c.real("time.dt"), tol = c.real("time.steady_tolerance");
+  double t_end = c.real("time.end");
+  if (ctx.smoke) t_end = std::min(t_end, 5 * dt);
+  if (root) announce(c, mesh, fluid);
+  Progress progress(t_end, log_every(c, ctx), ctx.quiet || !root);
+  OutputClock clock(c.real("output.interval"));
+  {
+    auto _ = timers.scope("output");
+    clock.due(0.0);
+    out.fields(fluid);
+  }
+  long step = 0;
+  while (fluid.time() < t_end - 1e-9 * dt) {
+    const double h = std::min(dt, t_end - fluid.time());
+    const std::vector<Vec3> u_prev = steady ? fluid.velocities() : std::vector<Vec3>{};
+    StepReport r;
+    {
+      auto _ = timers.scope("fluid step");
+      r = fluid.step(h);
+    }
+    ++step;
+    {
+      auto _ = timers.scope("diagnostics");
+      out.step(fluid, step, h, r);
+    }
+    const double change = steady ? relative_change(fluid.velocities(), u_prev) : 0.0;
+    const bool done = steady && change <= tol;
+    if (clock.due(fluid.time()) || done) {
+      auto _ = timers.scope("output");
+      out.fields(fluid);
+    }
+    std::vector<std::pair<std::string, double>> counters{{"newton", r.newton_iterations}, {"ksp", r.ksp_iterations}};
+    if (steady) counters.push_back({"change", change});
+    progress.update(step, fluid.time(), h, counters);
+    if (done) break;
+  }
+  progress.finish(step, fluid.time());
+  const double mass = fluid.mass_balance();  // collective
+  if (root) {
+    std::printf("%s", timers.table(progress.elapsed()).c_str());
+    std::printf("fluid: %ld steps, %ld assemblies (%.3f s), mass balance %.3e\n", step, fluid.n_assemblies(),
+                fluid.assembly_seconds(), mass);
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_fluid_case() {
+  CaseRunner r{"fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)", declare_fluid_case,
+               check_fluid_case, run_fluid};
+  r.post_script = "plot_run.py";
+  add_case_runner("fluid", std::move(r));
+}
+
+}  // namespace sortflow::cases

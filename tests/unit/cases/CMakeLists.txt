@@ -1,0 +1,2 @@
+# unit tests of the case layer (runners, the grain scene as the runners read it)
+sortflow_test(test_fluid_case LABEL unit SOURCES test_fluid_case.cpp DEPS sortflow_case_fluid)
