@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   sortflow::register_all_cases();
 
   CLI::App app{"sortflow " SORTFLOW_VERSION
-               " - simulation of grain sorting in fluids (water jigs, optical belt sorters)"};
+               " - simulation of grain sorting in fluids (the water jig; fluid, dry-grain and coupled cases)"};
   app.set_version_flag("--version", std::string("sortflow ") + SORTFLOW_VERSION);
   std::string kinds;
   for (const auto& k : sortflow::case_runners().names())

@@ -122,7 +122,7 @@ class GrainOutputs {
 };
 
 /// The banner: the scene's size and how the contact solve runs.
-void announce(const GrainSystem& sys, double dt, long n_steps) {
+void announce(GrainSystem& sys, double dt, long n_steps) {
   const NscdSettings& ns = sys.settings();
   const int threads = ns.n_threads > 0 ? ns.n_threads : omp_get_max_threads();
   const int regions = region_count(ns, threads);
