@@ -67,6 +67,7 @@ void declare_jig(CaseSchema& s) {
   fluid::declare_fluid_keys(s);
   s.add("time.dt").real().positive().def(2e-3).unit("s").doc("fluid time step (grains sub-step inside)");
   nscd::declare_grain_scene(s, scene_options());
+  fluid::declare_probe_keys(s);
   s.add("jig.light").string().required().doc("material of the light species");
   s.add("jig.heavy").string().required().doc("material of the heavy species");
   s.add("jig.mass_light").real().positive().required().unit("kg").doc("mass of light grains");
@@ -186,6 +187,7 @@ class JigOutputs {
     if (!root_) return;
     if (c.boolean("output.fluid")) fluid_ = std::make_unique<cases::FluidFieldWriter>(dir_, mesh);
     if (c.boolean("output.grains")) grains_ = std::make_unique<cases::GrainFieldWriter>(dir_);
+    probes_ = std::make_unique<cases::ProbeWriter>(dir_, mesh, fluid::probes_from_case(c));
     layers_ = std::make_unique<CsvWriter>(dir_ / "layers.csv", std::vector<std::string>{
         "cycle", "t", "layer_bottom", "layer_top", "x_L", "x_L_mass", "n_L", "n_H"});
     series_ = std::make_unique<CsvWriter>(dir_ / "jig_timeseries.csv", std::vector<std::string>{
@@ -197,6 +199,11 @@ class JigOutputs {
     if (!root_) return;
     if (fluid_) fluid_->write(f, phi, t);
     if (grains_) grains_->write(g, t);
+  }
+
+  /// probes.csv (when the case has [[probes]]): u, p, φ at the probe points every step.
+  void probes(const fluid::FluidSolver& f, double t) {
+    if (root_) probes_->write(f, t);
   }
 
   void layers(int cycle, double t, const GrainSnapshot& s, double rho_l, double rho_h) {
@@ -264,6 +271,7 @@ class JigOutputs {
   SpeedMap map_;
   std::unique_ptr<cases::FluidFieldWriter> fluid_;
   std::unique_ptr<cases::GrainFieldWriter> grains_;
+  std::unique_ptr<cases::ProbeWriter> probes_;
   std::unique_ptr<CsvWriter> layers_, series_;
   std::vector<Layer> last_layers_;
   double ratio_integral_ = 0, ratio_time_ = 0, rho_sup_ = std::nan("");
@@ -395,6 +403,7 @@ class JigRun {
       const coupling::CoupledReport r = coupled_->step(dt);
       const double t = step * dt;
       warnings += report_warnings(r, step, t);
+      out.probes(*fluid_, t);
       {
         auto _ = timers_.scope("metrics");
         const bool sample = step % sample_every == 0, cycle_end = step % steps_per_cycle == 0;

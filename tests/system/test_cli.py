@@ -120,5 +120,12 @@ with tempfile.TemporaryDirectory() as tmp:
     except ImportError:
         check(False, "h5py available (python3-h5py)")
 
+    # --- post: the run folder's case kind chooses the script and the options it takes ------
+    rc, _, err = run("post", str(out_dir), "--cycles", "0,1")
+    check(rc == 2 and "--cycles" in err and '"fluid"' in err,
+          f"post refuses a jig option on a fluid run folder, naming it ({err.strip()[:200]})")
+    rc, out, _ = run("post", "--help")
+    check(rc == 0 and "--measured" in out and "--cycles" in out, "post --help lists the case kinds' options")
+
 print(f"{len(failures)} failed")
 sys.exit(1 if failures else 0)

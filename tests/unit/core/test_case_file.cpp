@@ -144,3 +144,24 @@ TEST_CASE("arrays of tables: probes", "[case]") {
   auto e = errors_of("[mesh]\nfile = \"m\"\n[[probes]]\ny = 1\n");
   CHECK(e.size() == 2);  // unknown probes.0.y, missing probes.0.x
 }
+
+TEST_CASE("the key reference prints defaults as written, and they read back exactly", "[case]") {
+  CaseSchema s;
+  s.add("a.x").real().def(0.2).doc("x");
+  s.add("a.y").real().def(1e-6).doc("y");
+  s.add("a.z").real().def(2.0).doc("z");
+  s.add("a.w").real().def(0.1 + 0.2).doc("w");  // 0.30000000000000004: shortest that reads back
+  const std::string ref = s.reference();
+  CHECK_THAT(ref, Catch::Contains("default 0.2\n"));
+  CHECK_THAT(ref, Catch::Contains("default 1e-06\n"));
+  CHECK_THAT(ref, Catch::Contains("default 2.0\n"));
+  CHECK_THAT(ref, Catch::Contains("default 0.30000000000000004\n"));
+  CHECK(ref.find("0.20000000000000001") == std::string::npos);
+  auto p = write_case("defaults.toml", "[a]\n");
+  Case c = Case::parse(p, {});
+  c.validate(s);
+  CHECK(c.real("a.x") == 0.2);
+  CHECK(c.real("a.y") == 1e-6);
+  CHECK(c.real("a.w") == 0.1 + 0.2);
+  CHECK_FALSE(c.given("a.x"));
+}
