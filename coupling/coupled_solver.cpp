@@ -7,12 +7,29 @@
 
 namespace sortflow::coupling {
 
+namespace {
+
+ImplicitDragSettings drag_settings(const CouplingSettings& s, const fluid::FluidSolver& fluid, int dim,
+                                   std::vector<GrainShape> shapes) {
+  ImplicitDragSettings d;
+  d.law = s.drag_law;
+  d.drag = s.drag;
+  d.density = fluid.problem().properties.density;
+  d.viscosity = fluid.problem().properties.viscosity;
+  d.dim = dim;
+  d.porosity_floor = s.porosity_floor;
+  d.shapes = std::move(shapes);
+  return d;
+}
+
+}  // namespace
+
 CoupledSolver::CoupledSolver(const Mesh& mesh, fluid::FluidSolver& fluid, nscd::GrainSystem& grains,
                              CouplingSettings settings, std::vector<GrainShape> shapes, PhaseTimers* timers)
-    : mesh_(mesh), fluid_(fluid), grains_(grains), settings_(std::move(settings)), shapes_(std::move(shapes)),
+    : mesh_(mesh), fluid_(fluid), grains_(grains), settings_(std::move(settings)),
       timers_(timers ? timers : &own_timers_), locator_(mesh),
       projection_(mesh, locator_, settings_.porosity_floor, settings_.sphere_equivalent),
-      law_(drag_laws().get(settings_.drag_law)(settings_.drag)) {}
+      drag_(drag_settings(settings_, fluid, mesh.dim(), std::move(shapes))) {}
 
 double CoupledSolver::grain_volume(Index i) const {
   const double r = grains_.grains().radius[i];
@@ -35,22 +52,9 @@ void CoupledSolver::compute_porosity() {
   phi_ = projection_.porosity(vol);
 }
 
-double CoupledSolver::drag_gamma(Index p, double slip, double phi) const {
+DragGrain CoupledSolver::drag_grain(Index p, double inv_mass) const {
   const auto& g = grains_.grains();
-  DragInput in;
-  in.density = fluid_.problem().properties.density;
-  in.viscosity = fluid_.problem().properties.viscosity;
-  in.porosity = std::max(phi, settings_.porosity_floor);
-  in.diameter = 2.0 * g.radius[p];
-  in.slip = slip;
-  const int mat = g.material[p];
-  if (mat >= 0 && mat < static_cast<int>(shapes_.size())) {
-    in.sphericity = shapes_[mat].sphericity;
-    in.crosswise_sphericity = shapes_[mat].crosswise_sphericity;
-  }
-  double gamma = law_->gamma(in);
-  if (mesh_.dim() == 2) gamma *= 3.0 / (4.0 * g.radius[p]);  // sphere drag per unit disk thickness
-  return gamma;
+  return {g.radius[p], g.material[p], inv_mass};
 }
 
 void CoupledSolver::compute_drag_field(double dt) {
@@ -69,13 +73,9 @@ void CoupledSolver::compute_drag_field(double dt) {
     const double V = grain_volume(p);
     v_pred_[p] += dt * (-V * s.grad_p) * inv_mass;
     const double phi = std::max(s.phi, settings_.porosity_floor);
-    // γ at the end-of-step slip w̃/(1 + γΔt/m) (the implicit grain velocity), by a short
-    // fixed-point iteration: evaluating it at the drag-free slip w̃ would bias terminal
-    // velocities by O(Δt) for Reynolds-dependent laws.
+    // γ̃ = γ/(1 + γΔt/m), γ at the end-of-step slip w̃/(1 + γΔt/m) (ImplicitDrag).
     const double slip_free = (s.u / phi - v_pred_[p]).norm();
-    double gamma = drag_gamma(p, slip_free, phi);
-    for (int it = 0; it < 4; ++it) gamma = drag_gamma(p, slip_free / (1.0 + gamma * dt * inv_mass), phi);
-    gamma_eff_[p] = gamma / (1.0 + gamma * dt * inv_mass);
+    gamma_eff_[p] = drag_.coefficient(drag_grain(p, inv_mass), slip_free, phi, dt);
   }
   if (!settings_.two_way) return;
   std::vector<Vec3> gv(n);
@@ -119,7 +119,7 @@ void CoupledSolver::compute_grain_forces(double dt, CoupledReport& report) {
           settings_.fixed_grains ? g.v[p] : Vec3(g.v[p] + dt * (settings_.gravity + f_press * g.inv_mass[p]));
       const double phi = std::max(s.phi, settings_.porosity_floor);
       const Vec3 w = s.u / phi - v_tilde;
-      drag_force_[p] = gamma_eff_[p] * w;
+      drag_force_[p] = ImplicitDrag::force(gamma_eff_[p], w);
       f = f_press + drag_force_[p];
       report.max_slip = std::max(report.max_slip, w.norm());
     }
@@ -178,6 +178,5 @@ CoupledReport CoupledSolver::step(double dt) {
   for (double f : phi_) report.min_porosity = std::min(report.min_porosity, f);
   return report;
 }
-
 
 }  // namespace sortflow::coupling

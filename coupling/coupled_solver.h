@@ -7,7 +7,9 @@
 //                     F_press = −Vₚ ∇p,  ṽₚ = vₚ + Δt (g + F_press/mₚ)   (predicted, drag-free)
 //                     w̃ₚ = u/φ|ₓₚ − ṽₚ,   γ̃ₚ = γₚ/(1 + γₚ Δt/mₚ),
 //                     γₚ = C_d·law(|w̃ₚ|/(1 + γₚ Δt/mₚ), φₚ, dₚ)   (fixed point, 5 passes)
-//                   (γ̃: the drag evaluated with the grain's end-of-step velocity, §3.3),
+//                   (γ̃: the drag evaluated with the grain's end-of-step velocity,
+//                   docs/MODEL.md §3.3; ImplicitDrag, implicit_drag.h, shared with the
+//                   one-way coupling),
 //                   nodal γ_i = Σₚ γ̃ₚ N_i(xₚ)/V_i and f_i = Σₚ γ̃ₚ ṽₚ N_i(xₚ)/V_i, so the
 //                   fluid sees −γ (u/φ − ṽ) implicitly in u;
 //   3. fluid solve  (u, p)ⁿ⁺¹ with φⁿ⁺¹, ∂φ/∂t = (φⁿ⁺¹ − φⁿ)/Δt, f and γ;
@@ -17,7 +19,8 @@
 //   then checks: a NaN in the fluid or the grains, or a failed fluid step, is a RunError
 //   naming the step, the time and the cause.
 // In 2D the grains are disks of area π r² with mass per unit thickness; the drag law's
-// sphere coefficient is scaled by (π r²)/(4/3 π r³) so a disk settles like the sphere.
+// sphere coefficient is scaled by (π r²)/(4/3 π r³) so a disk settles like the sphere
+// (ImplicitDrag). The shapes (per material) reach the drag law through ImplicitDrag.
 // With fixed_grains (a fixed packed bed) the grains feel the fluid but are not advanced:
 // step 5 is skipped and the drag uses m → ∞ (γ̃ = γ, ṽ = v).
 // The one-way mode (two_way = false) skips 1–3: the fluid is given (OneWayField or a fluid
@@ -33,16 +36,11 @@
 #include "core/point_locator.h"
 #include "core/progress.h"
 #include "coupling/drag_law.h"
+#include "coupling/implicit_drag.h"
 #include "coupling/porosity_projection.h"
 #include "fluid_fem/fluid_solver.h"
 
 namespace sortflow::coupling {
-
-/// Shape of the grains of one material, for the drag law (1, 1 for spheres).
-struct GrainShape {
-  double sphericity = 1.0;
-  double crosswise_sphericity = 1.0;
-};
 
 struct CouplingSettings {
   std::string drag_law = "dallavalle";
@@ -89,6 +87,8 @@ class CoupledSolver {
   const std::vector<Vec3>& reaction_density() const { return reaction_; }
   /// Volume of grain i (3D sphere, 2D disk area).
   double grain_volume(Index i) const;
+  /// The implicit drag (law, ρ, μ, dimension, porosity floor, shapes) of this coupling.
+  const ImplicitDrag& drag() const { return drag_; }
 
  private:
   void compute_porosity();
@@ -97,18 +97,17 @@ class CoupledSolver {
   void compute_grain_forces(double dt, CoupledReport& report);
   void advance_grains(double dt, CoupledReport& report);
   void check_finite(const char* where) const;
-  double drag_gamma(Index p, double slip, double phi) const;
+  DragGrain drag_grain(Index p, double inv_mass) const;
 
   const Mesh& mesh_;
   fluid::FluidSolver& fluid_;
   nscd::GrainSystem& grains_;
   CouplingSettings settings_;
-  std::vector<GrainShape> shapes_;
   PhaseTimers* timers_;
   PhaseTimers own_timers_;
   PointLocator locator_;
   PorosityProjection projection_;
-  std::unique_ptr<DragLaw> law_;
+  ImplicitDrag drag_;
   std::vector<double> phi_, phi_old_;
   std::vector<double> gamma_eff_;  ///< γ̃ per grain
   std::vector<Vec3> v_pred_;       ///< ṽ per grain

@@ -2,6 +2,7 @@
 
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -78,7 +79,16 @@ OneWayField::OneWayField(Mesh mesh, std::vector<Vec3> velocity)
     throw std::invalid_argument("OneWayField: " + std::to_string(velocity_.size()) + " velocities for " +
                                 std::to_string(mesh_->n_nodes()) + " nodes");
   locator_ = std::make_unique<PointLocator>(*mesh_);
-  copies_.push_back({Vec3::Zero(), {}});
+  // The copy box: the mesh's box widened by m (see the header), in the locator's dimensions.
+  const Vec3 ext = mesh_->upper() - mesh_->lower();
+  const double m = 1e-6 * ext.head(mesh_->dim()).maxCoeff();
+  box_lo_ = mesh_->lower() - Vec3::Constant(m);
+  box_hi_ = mesh_->upper() + Vec3::Constant(m);
+  Copy c;
+  c.offset = Vec3::Zero();
+  c.always = true;
+  copies_.push_back(c);
+  index_copies();
 }
 
 OneWayField::OneWayField(OneWayField&&) noexcept = default;
@@ -114,63 +124,162 @@ OneWayField OneWayField::load(const std::filesystem::path& h5, int step, const s
 int OneWayField::add_copy(const Vec3& offset, std::vector<Interval> schedule) {
   for (const auto& iv : schedule)
     if (!(iv.on <= iv.off)) throw std::invalid_argument("OneWayField: schedule interval with t_on > t_off");
+  Copy c;
+  c.offset = offset;
+  c.always = schedule.empty();
+  c.schedule = std::move(schedule);
+  return push_copy(std::move(c));
+}
+
+int OneWayField::add_switched_copy(const Vec3& offset, bool on) {
+  Copy c;
+  c.offset = offset;
+  c.switched = on;
+  return push_copy(std::move(c));
+}
+
+int OneWayField::push_copy(Copy c) {
   if (!explicit_copies_) copies_.clear();
   explicit_copies_ = true;
-  copies_.push_back({offset, std::move(schedule)});
+  copies_.push_back(std::move(c));
+  index_copies();
   return n_copies() - 1;
 }
 
+void OneWayField::switch_copy(int copy, bool on) {
+  if (copy < 0 || copy >= n_copies())
+    throw std::out_of_range("OneWayField::switch_copy: copy " + std::to_string(copy) + " of " +
+                            std::to_string(n_copies()));
+  copies_[copy].switched = on;
+}
+
 bool OneWayField::active(int copy, double t) const {
-  const auto& s = copies_[copy].schedule;
-  if (s.empty()) return true;
-  for (const auto& iv : s)
+  const Copy& c = copies_[copy];
+  if (c.switched || c.always) return true;
+  for (const auto& iv : c.schedule)
     if (t >= iv.on && t < iv.off) return true;
   return false;
 }
 
-Vec3 OneWayField::sample_copy(int copy, const Vec3& x) const {
+// The bins: along `axis`, bin(x) = ⌊(x − lo)·inv_width⌋, monotone in x (a rounded difference
+// and a product by a positive constant are), so a copy registered in the bins of the ends of
+// its world box, o_k + B widened by a rounding slack, is listed in the bin of every x with
+// fl(x − o_k) ∈ B.
+void OneWayField::index_copies() {
+  const int d = mesh_->dim(), n = n_copies();
+  CopyBins b;
+  double spread = -1.0;
+  for (int k = 0; k < d; ++k) {
+    double lo = copies_[0].offset[k], hi = lo;
+    for (const Copy& c : copies_) {
+      lo = std::min(lo, c.offset[k]);
+      hi = std::max(hi, c.offset[k]);
+    }
+    if (hi - lo > spread) {
+      spread = hi - lo;
+      b.axis = k;
+    }
+  }
+  const int a = b.axis;
+  std::vector<double> end_lo(n), end_hi(n);
+  for (int k = 0; k < n; ++k) {
+    const double o = copies_[k].offset[a];
+    const double slack = 1e-12 * (std::abs(o) + std::abs(box_lo_[a]) + std::abs(box_hi_[a]));
+    end_lo[k] = o + box_lo_[a] - slack;
+    end_hi[k] = o + box_hi_[a] + slack;
+  }
+  b.lo = *std::min_element(end_lo.begin(), end_lo.end());
+  const double span = *std::max_element(end_hi.begin(), end_hi.end()) - b.lo;
+  const double width = box_hi_[a] - box_lo_[a];
+  const double target = std::min(std::ceil(span / width), 4.0 * n);  // bins about one box wide
+  b.inv_width = span > 0.0 && target >= 1.0 ? target / span : 0.0;
+  b.n_bins = static_cast<int>(std::floor(span * b.inv_width)) + 1;
+  auto bin = [&](double x) { return std::clamp(static_cast<int>(std::floor((x - b.lo) * b.inv_width)), 0, b.n_bins - 1); };
+  b.offsets.assign(b.n_bins + 1, 0);
+  for (int k = 0; k < n; ++k)
+    for (int i = bin(end_lo[k]); i <= bin(end_hi[k]); ++i) ++b.offsets[i + 1];
+  for (int i = 0; i < b.n_bins; ++i) b.offsets[i + 1] += b.offsets[i];
+  b.copies.resize(b.offsets[b.n_bins]);
+  std::vector<int> fill(b.offsets.begin(), b.offsets.end() - 1);
+  for (int k = 0; k < n; ++k)
+    for (int i = bin(end_lo[k]); i <= bin(end_hi[k]); ++i) b.copies[fill[i]++] = k;
+  bins_ = std::move(b);
+}
+
+bool OneWayField::in_box(int copy, const Vec3& x) const {
+  const Vec3& o = copies_[copy].offset;
+  for (int k = 0; k < mesh_->dim(); ++k) {
+    const double y = x[k] - o[k];  // the coordinate the locator sees
+    if (!(y >= box_lo_[k] && y <= box_hi_[k])) return false;
+  }
+  return true;
+}
+
+Vec3 OneWayField::interpolate(int copy, const Vec3& x, bool& found) const {
   const PointLocation loc = locator_->locate(x - copies_[copy].offset);
-  if (!loc.found()) return Vec3::Zero();
+  found = loc.found();
+  if (!found) return Vec3::Zero();
   const Index* c = mesh_->cell(loc.cell);
   Vec3 u = Vec3::Zero();
   for (int a = 0; a <= mesh_->dim(); ++a) u += loc.bary[a] * velocity_[c[a]];
   return u;
 }
 
+Vec3 OneWayField::sample_copy(int copy, const Vec3& x) const {
+  bool found = false;
+  return in_box(copy, x) ? interpolate(copy, x, found) : Vec3::Zero();
+}
+
+// Over the active copies in index order, the larger |u| wins, a copy not containing x counting
+// as u = 0 (the brute-force rule). Only the copies of x's bin whose box holds x are located;
+// the others give 0, which changes the result only when the best |u|² is 0: then an earlier
+// active copy outside x gives the zero vector first, as in the brute-force loop.
 Vec3 OneWayField::sample(const Vec3& x, double t) const {
   Vec3 best = Vec3::Zero();
   double best_norm = -1.0;
-  for (int k = 0; k < n_copies(); ++k) {
-    if (!active(k, t)) continue;
-    const Vec3 u = sample_copy(k, x);
+  int best_copy = -1;
+  const double s = (x[bins_.axis] - bins_.lo) * bins_.inv_width;
+  if (!(s >= 0.0 && s < bins_.n_bins)) return best;  // no copy box holds x
+  const int bin = static_cast<int>(s);
+  for (int i = bins_.offsets[bin]; i < bins_.offsets[bin + 1]; ++i) {
+    const int k = bins_.copies[i];
+    if (!active(k, t) || !in_box(k, x)) continue;
+    bool found = false;
+    const Vec3 u = interpolate(k, x, found);
     const double n = u.squaredNorm();
     if (n > best_norm) {
       best = u;
       best_norm = n;
+      best_copy = k;
     }
   }
+  if (best_norm == 0.0)
+    for (int k = 0; k < best_copy; ++k)
+      if (active(k, t) && !in_box(k, x)) return Vec3::Zero();
   return best;
 }
 
 // ---- OneWayCoupling ---------------------------------------------------------------------
 
+namespace {
+
+ImplicitDragSettings drag_settings(const OneWaySettings& s, int dim) {
+  ImplicitDragSettings d;
+  d.law = s.drag_law;
+  d.drag = s.drag;
+  d.density = s.density;
+  d.viscosity = s.viscosity;
+  d.dim = dim;
+  d.shapes = s.shapes;
+  return d;
+}
+
+}  // namespace
+
 OneWayCoupling::OneWayCoupling(const OneWayField& field, nscd::GrainSystem& grains, OneWaySettings settings,
                                PhaseTimers* timers)
     : field_(field), grains_(grains), settings_(std::move(settings)), timers_(timers ? timers : &own_timers_),
-      law_(drag_laws().get(settings_.drag_law)(settings_.drag)) {}
-
-double OneWayCoupling::gamma(Index p, double slip) const {
-  const auto& g = grains_.grains();
-  DragInput in;
-  in.density = settings_.density;
-  in.viscosity = settings_.viscosity;
-  in.porosity = 1.0;
-  in.diameter = 2.0 * g.radius[p];
-  in.slip = slip;
-  double gam = law_->gamma(in);
-  if (grains_.dim() == 2) gam *= 3.0 / (4.0 * g.radius[p]);  // sphere drag per unit disk thickness
-  return gam;
-}
+      implicit_drag_(drag_settings(settings_, grains.dim())) {}
 
 nscd::StepDiagnostics OneWayCoupling::step(double dt) {
   auto& g = grains_.grains();
@@ -186,10 +295,7 @@ nscd::StepDiagnostics OneWayCoupling::step(double dt) {
       const double im = g.inv_mass[p];
       const Vec3 v_tilde = g.v[p] + dt * (settings_.gravity + f_b * im);
       const Vec3 w = field_.sample(g.x[p], t_end) - v_tilde;
-      const double slip = w.norm();
-      double gam = gamma(p, slip);
-      for (int it = 0; it < 4; ++it) gam = gamma(p, slip / (1.0 + gam * dt * im));
-      drag_[p] = gam / (1.0 + gam * dt * im) * w;
+      drag_[p] = implicit_drag_.force({r, g.material[p], im}, w, 1.0, dt);
       g.force[p] = g.mass[p] * settings_.gravity + f_b + drag_[p];
       g.torque[p] = Vec3::Zero();
     }

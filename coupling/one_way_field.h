@@ -9,20 +9,44 @@
 // velocity is the intrinsic one.
 //
 // Copies: the field may be replicated by translation (the copies of one nozzle's jet along
-// the valve bar), copy k occupying {x : x − o_k ∈ mesh}, each switched on by a schedule, a
-// list of intervals [t_on, t_off) (s; an empty schedule means always on). At a point x and
-// time t the sampled velocity is, over the active copies that contain x,
-//     u(x, t) = u_k*(x − o_k*),   k* = argmax_k |u_k(x − o_k)|    (the larger magnitude wins),
-// and 0 (fluid at rest) where no active copy contains x. Without add_copy() the field is one
-// copy at offset 0, always on.
+// the valve bar), copy k occupying {x : x − o_k ∈ mesh}. A copy is switched on by its
+// schedule, by the caller, or both:
+//     scheduled(k, t)  add_copy(o) (empty schedule): always; add_copy(o, intervals): t in one
+//                      of the intervals [t_on, t_off) (s); add_switched_copy(o): never;
+//     switched(k)      set by the caller between steps with switch_copy(k, on) (the valve
+//                      bar opening and closing its valves while a run goes); initially off
+//                      (add_switched_copy(o, true): on);
+//     active(k, t) = switched(k) OR scheduled(k, t).
+// So a valve driven at run time is a switched copy; switching a scheduled copy on holds it on
+// outside its intervals, switching it off returns it to its schedule (it cannot cut a
+// scheduled interval short). At a point x and time t the sampled velocity is, over the active
+// copies that contain x,
+//     u(x, t) = u_k*(x − o_k*),   k* = argmax_k |u_k(x − o_k)|    (the larger magnitude wins,
+//                                                                  the lowest k on a tie),
+// and 0 (fluid at rest) where no active copy contains x. Without add_copy() or
+// add_switched_copy() the field is one copy at offset 0, always on.
+//
+// Location of a point in the copies near it only: the field mesh's box, widened by
+// m = 1e-6 × its largest extent, is each copy's box B (shifted by o_k); the point locator
+// attributes a point to a cell only within its tolerance 1e-10 (barycentric) of the mesh, well
+// inside m, so a copy whose box does not hold x cannot contain it. A bin index of the copies
+// along the bar's axis (the axis of largest spread of the offsets, bins about one box wide)
+// lists the copies whose box may hold x; each is tested (x − o_k ∈ B; x, y only in 2D, as the
+// locator) before the locator is called. A point then costs O(copies near it), and the
+// sample is bit for bit the one of locating x in every active copy in index order.
 //
 // OneWayCoupling: advances a GrainSystem in a OneWayField. Per grain p, over a step Δt at
 // time t (the field sampled at t + Δt, the end of the step):
 //     F_b = −ρ Vₚ g                         (buoyancy: the field's pressure is taken hydrostatic)
 //     ṽₚ = vₚ + Δt (g + F_b/mₚ),  w̃ = u(xₚ, t + Δt) − ṽₚ,
-//     γ̃ = γ/(1 + γ Δt/mₚ),  γ = C_d·law(|w̃|/(1 + γΔt/mₚ), φ = 1, dₚ)   (fixed point, as CoupledSolver)
+//     γ̃ = γ/(1 + γ Δt/mₚ),  γ = C_d·law(|w̃|/(1 + γΔt/mₚ), φ = 1, dₚ, φ_s, φ_⊥)
+//                                      (fixed point, 5 passes: ImplicitDrag, implicit_drag.h,
+//                                       the component CoupledSolver uses; docs/MODEL.md §3.3)
 //     force = mₚ g + F_b + γ̃ w̃,  held fixed over the NSCD sub-steps (GrainSystem::step).
-// 2D: as CoupledSolver, the sphere coefficient is scaled by (π r²)/(4/3 π r³).
+// The shapes (φ_s, φ_⊥ per material, OneWaySettings::shapes) reach the drag law as in the
+// two-way coupling. 2D: as CoupledSolver, the sphere coefficient is scaled by
+// (π r²)/(4/3 π r³). A caller switches copies (OneWayField::switch_copy) between steps; the
+// field must outlive the coupling, which refers to it.
 #pragma once
 
 #include <array>
@@ -36,6 +60,7 @@
 #include "core/point_locator.h"
 #include "core/progress.h"
 #include "coupling/drag_law.h"
+#include "coupling/implicit_drag.h"
 
 namespace sortflow::coupling {
 
@@ -60,11 +85,20 @@ class OneWayField {
   /// Add a copy translated by `offset` (m), on during the intervals of `schedule`
   /// (empty: always on); returns its index. Intervals need on <= off (std::invalid_argument).
   int add_copy(const Vec3& offset, std::vector<Interval> schedule = {});
+  /// Add a copy translated by `offset` (m) that only the caller switches (switch_copy);
+  /// `on`: its initial state. Returns its index.
+  int add_switched_copy(const Vec3& offset, bool on = false);
+  /// The caller's switch of a copy, set between steps: active(copy, t) = on OR scheduled.
+  /// Throws std::out_of_range for a copy index outside [0, n_copies()).
+  void switch_copy(int copy, bool on);
+  bool switched_on(int copy) const { return copies_.at(copy).switched; }
   int n_copies() const { return static_cast<int>(copies_.size()); }
+  const Vec3& offset(int copy) const { return copies_.at(copy).offset; }
+  /// Whether a copy is on at time t (s): switched on, or scheduled at t.
   bool active(int copy, double t) const;
   /// The velocity at x and time t (the overlap rule above).
   Vec3 sample(const Vec3& x, double t) const;
-  /// The velocity of copy k alone at x (zero outside it), ignoring the schedule.
+  /// The velocity of copy k alone at x (zero outside it), ignoring the schedule and the switch.
   Vec3 sample_copy(int copy, const Vec3& x) const;
 
   const Mesh& mesh() const { return *mesh_; }
@@ -74,12 +108,30 @@ class OneWayField {
   struct Copy {
     Vec3 offset;
     std::vector<Interval> schedule;
+    bool always = false;    ///< scheduled at all times (add_copy with an empty schedule)
+    bool switched = false;  ///< the caller's switch
   };
+  /// The copies whose box may hold a point, by bins along one axis (CSR, copies in
+  /// increasing index order in each bin).
+  struct CopyBins {
+    int axis = 0;
+    double lo = 0.0, inv_width = 0.0;
+    int n_bins = 1;
+    std::vector<int> offsets{0, 0}, copies;
+  };
+  int push_copy(Copy c);
+  void index_copies();
+  bool in_box(int copy, const Vec3& x) const;
+  /// u of copy k at x if x − o_k is in the mesh (found = true), else 0.
+  Vec3 interpolate(int copy, const Vec3& x, bool& found) const;
+
   std::unique_ptr<Mesh> mesh_;  ///< owned on the heap so the locator's reference survives moves
   std::vector<Vec3> velocity_;
   std::unique_ptr<PointLocator> locator_;
   std::vector<Copy> copies_;
   bool explicit_copies_ = false;
+  Vec3 box_lo_, box_hi_;  ///< the mesh's box widened by m: the box of a copy at offset 0
+  CopyBins bins_;
 };
 
 struct OneWaySettings {
@@ -89,6 +141,8 @@ struct OneWaySettings {
   double viscosity = 1.79e-5; ///< fluid μ, Pa s
   Vec3 gravity = Vec3(0, -9.81, 0);
   bool buoyancy = true;       ///< add −ρ V g
+  /// Shape per material index (φ_s, φ_⊥) for the drag law; materials beyond it: spheres.
+  std::vector<GrainShape> shapes;
 };
 
 class OneWayCoupling {
@@ -101,15 +155,16 @@ class OneWayCoupling {
   void set_time(double t) { time_ = t; }
   /// Drag on each grain in the last step (N), indexed like the grains before the step.
   const std::vector<Vec3>& drag_force() const { return drag_; }
+  /// The implicit drag (law, ρ, μ, dimension, shapes) of this coupling.
+  const ImplicitDrag& drag() const { return implicit_drag_; }
 
  private:
-  double gamma(Index p, double slip) const;
   const OneWayField& field_;
   nscd::GrainSystem& grains_;
   OneWaySettings settings_;
   PhaseTimers* timers_;
   PhaseTimers own_timers_;
-  std::unique_ptr<DragLaw> law_;
+  ImplicitDrag implicit_drag_;
   std::vector<Vec3> drag_;
   double time_ = 0.0;
   long n_steps_ = 0;
