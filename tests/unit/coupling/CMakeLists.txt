@@ -1,3 +1,6 @@
 sortflow_test(test_drag_law LABEL unit SOURCES test_drag_law.cpp DEPS sortflow_coupling)
 sortflow_test(test_porosity LABEL unit SOURCES test_porosity.cpp DEPS sortflow_coupling)
 sortflow_test(test_one_way_field LABEL unit SOURCES test_one_way_field.cpp DEPS sortflow_coupling)
+sortflow_test(test_implicit_drag LABEL unit SOURCES test_implicit_drag.cpp DEPS sortflow_coupling)
+sortflow_test(test_drag_paths LABEL unit SOURCES test_drag_paths.cpp DEPS sortflow_coupling)
+sortflow_test(test_one_way_copies LABEL unit SOURCES test_one_way_copies.cpp DEPS sortflow_coupling)
