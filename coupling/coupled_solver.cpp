@@ -9,8 +9,8 @@ namespace sortflow::coupling {
 
 namespace {
 
-ImplicitDragSettings drag_settings(const CouplingSettings& s, const fluid::FluidSolver& fluid, int dim,
-                                   std::vector<GrainShape> shapes) {
+ImplicitDragSettings drag_settings(const CouplingSettings& s, const fluid::FluidSolver& fluid,
+                                   int dim, std::vector<GrainShape> shapes) {
   ImplicitDragSettings d;
   d.law = s.drag_law;
   d.drag = s.drag;
@@ -25,9 +25,14 @@ ImplicitDragSettings drag_settings(const CouplingSettings& s, const fluid::Fluid
 }  // namespace
 
 CoupledSolver::CoupledSolver(const Mesh& mesh, fluid::FluidSolver& fluid, nscd::GrainSystem& grains,
-                             CouplingSettings settings, std::vector<GrainShape> shapes, PhaseTimers* timers)
-    : mesh_(mesh), fluid_(fluid), grains_(grains), settings_(std::move(settings)),
-      timers_(timers ? timers : &own_timers_), locator_(mesh),
+                             CouplingSettings settings, std::vector<GrainShape> shapes,
+                             PhaseTimers* timers)
+    : mesh_(mesh),
+      fluid_(fluid),
+      grains_(grains),
+      settings_(std::move(settings)),
+      timers_(timers ? timers : &own_timers_),
+      locator_(mesh),
       projection_(mesh, locator_, settings_.porosity_floor, settings_.sphere_equivalent),
       drag_(drag_settings(settings_, fluid, mesh.dim(), std::move(shapes))) {}
 
@@ -95,7 +100,8 @@ void CoupledSolver::solve_fluid(double dt, CoupledReport& report) {
     report.fluid = fluid_.step(dt);
   } catch (const RunError& e) {
     std::ostringstream os;
-    os << "fluid step failed at step " << n_steps_ + 1 << ", t = " << time_ + dt << " s: " << e.what();
+    os << "fluid step failed at step " << n_steps_ + 1 << ", t = " << time_ + dt
+       << " s: " << e.what();
     throw RunError(os.str());
   }
   check_finite("fluid solve");
@@ -115,8 +121,9 @@ void CoupledSolver::compute_grain_forces(double dt, CoupledReport& report) {
       fluid::PointSample s = fluid_.sample(loc[p].cell, loc[p].bary);
       const double V = grain_volume(p);
       const Vec3 f_press = -V * s.grad_p;
-      const Vec3 v_tilde =
-          settings_.fixed_grains ? g.v[p] : Vec3(g.v[p] + dt * (settings_.gravity + f_press * g.inv_mass[p]));
+      const Vec3 v_tilde = settings_.fixed_grains
+                               ? g.v[p]
+                               : Vec3(g.v[p] + dt * (settings_.gravity + f_press * g.inv_mass[p]));
       const double phi = std::max(s.phi, settings_.porosity_floor);
       const Vec3 w = s.u / phi - v_tilde;
       drag_force_[p] = ImplicitDrag::force(gamma_eff_[p], w);
@@ -143,7 +150,8 @@ void CoupledSolver::advance_grains(double dt, CoupledReport& report) {
 void CoupledSolver::check_finite(const char* where) const {
   auto fail = [&](const std::string& what) {
     std::ostringstream os;
-    os << "divergence at step " << n_steps_ + 1 << ", t = " << time_ << " s, after " << where << ": " << what;
+    os << "divergence at step " << n_steps_ + 1 << ", t = " << time_ << " s, after " << where
+       << ": " << what;
     throw RunError(os.str());
   };
   if (std::string(where) == "fluid solve") {
@@ -153,7 +161,8 @@ void CoupledSolver::check_finite(const char* where) const {
   } else {
     const auto& g = grains_.grains();
     for (Index p = 0; p < g.size(); ++p)
-      if (!g.x[p].allFinite() || !g.v[p].allFinite()) fail("NaN in grain " + std::to_string(g.id[p]));
+      if (!g.x[p].allFinite() || !g.v[p].allFinite())
+        fail("NaN in grain " + std::to_string(g.id[p]));
   }
 }
 

@@ -44,9 +44,9 @@ namespace sortflow::coupling {
 
 struct CouplingSettings {
   std::string drag_law = "dallavalle";
-  DragParameters drag;            ///< C_d multiplier, β
-  double porosity_floor = 0.3;    ///< lowest φ passed to the fluid, (0, 1)
-  bool sphere_equivalent = false; ///< 2D: convert the solid fraction of disks to spheres
+  DragParameters drag;             ///< C_d multiplier, β
+  double porosity_floor = 0.3;     ///< lowest φ passed to the fluid, (0, 1)
+  bool sphere_equivalent = false;  ///< 2D: convert the solid fraction of disks to spheres
   Vec3 gravity = Vec3(0, -9.81, 0);
   bool two_way = true;
   /// Grains held in place (a fixed packed bed): forces are computed as for m → ∞ (no
@@ -67,7 +67,8 @@ struct CoupledReport {
 class CoupledSolver {
  public:
   CoupledSolver(const Mesh& mesh, fluid::FluidSolver& fluid, nscd::GrainSystem& grains,
-                CouplingSettings settings, std::vector<GrainShape> shapes = {}, PhaseTimers* timers = nullptr);
+                CouplingSettings settings, std::vector<GrainShape> shapes = {},
+                PhaseTimers* timers = nullptr);
 
   /// φ⁰ from the initial grains (also sets the fluid's porosity). Call once before step().
   void initialize();

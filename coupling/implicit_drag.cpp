@@ -19,14 +19,17 @@ double ImplicitDrag::law_gamma(const DragGrain& grain, double slip, double phi) 
     in.crosswise_sphericity = settings_.shapes[grain.material].crosswise_sphericity;
   }
   double gamma = law_->gamma(in);
-  if (settings_.dim == 2) gamma *= 3.0 / (4.0 * grain.radius);  // sphere drag per unit disk thickness
+  if (settings_.dim == 2)
+    gamma *= 3.0 / (4.0 * grain.radius);  // sphere drag per unit disk thickness
   return gamma;
 }
 
-double ImplicitDrag::coefficient(const DragGrain& grain, double slip_free, double phi, double dt) const {
+double ImplicitDrag::coefficient(const DragGrain& grain, double slip_free, double phi,
+                                 double dt) const {
   const double im = grain.inv_mass;
   double gamma = law_gamma(grain, slip_free, phi);
-  for (int it = 1; it < n_passes; ++it) gamma = law_gamma(grain, slip_free / (1.0 + gamma * dt * im), phi);
+  for (int it = 1; it < n_passes; ++it)
+    gamma = law_gamma(grain, slip_free / (1.0 + gamma * dt * im), phi);
   return gamma / (1.0 + gamma * dt * im);
 }
 

@@ -55,12 +55,12 @@ struct GrainShape {
 
 struct ImplicitDragSettings {
   std::string law = "dallavalle";
-  DragParameters drag;              ///< C_d multiplier, β
-  double density = 1000.0;          ///< ρ, kg/m³
-  double viscosity = 1e-3;          ///< μ, Pa s
-  int dim = 3;                      ///< 2: disks (3/(4r) scaling), 3: spheres
-  double porosity_floor = 0.3;      ///< lowest φ passed to the law
-  std::vector<GrainShape> shapes;   ///< per material index
+  DragParameters drag;             ///< C_d multiplier, β
+  double density = 1000.0;         ///< ρ, kg/m³
+  double viscosity = 1e-3;         ///< μ, Pa s
+  int dim = 3;                     ///< 2: disks (3/(4r) scaling), 3: spheres
+  double porosity_floor = 0.3;     ///< lowest φ passed to the law
+  std::vector<GrainShape> shapes;  ///< per material index
 };
 
 /// The grain as the drag sees it.

@@ -18,7 +18,8 @@ namespace {
 class H5Reader {
  public:
   explicit H5Reader(const std::filesystem::path& p) : path_(p) {
-    if (!std::filesystem::exists(p)) throw InputError("one-way field: file " + p.string() + " not found");
+    if (!std::filesystem::exists(p))
+      throw InputError("one-way field: file " + p.string() + " not found");
     H5E_auto2_t func;
     void* data;
     H5Eget_auto2(H5E_DEFAULT, &func, &data);
@@ -30,10 +31,13 @@ class H5Reader {
   ~H5Reader() {
     if (file_ >= 0) H5Fclose(file_);
   }
-  bool exists(const std::string& name) const { return H5Lexists(file_, name.c_str(), H5P_DEFAULT) > 0; }
+  bool exists(const std::string& name) const {
+    return H5Lexists(file_, name.c_str(), H5P_DEFAULT) > 0;
+  }
 
   template <class T>
-  std::vector<T> read(const std::string& name, hid_t type, std::size_t& rows, std::size_t& cols) const {
+  std::vector<T> read(const std::string& name, hid_t type, std::size_t& rows,
+                      std::size_t& cols) const {
     if (!exists(name)) fail(name, "missing");
     hid_t ds = H5Dopen2(file_, name.c_str(), H5P_DEFAULT);
     if (ds < 0) fail(name, "cannot be opened");
@@ -76,8 +80,8 @@ std::string step_group(int i) {
 OneWayField::OneWayField(Mesh mesh, std::vector<Vec3> velocity)
     : mesh_(std::make_unique<Mesh>(std::move(mesh))), velocity_(std::move(velocity)) {
   if (velocity_.size() != mesh_->n_nodes())
-    throw std::invalid_argument("OneWayField: " + std::to_string(velocity_.size()) + " velocities for " +
-                                std::to_string(mesh_->n_nodes()) + " nodes");
+    throw std::invalid_argument("OneWayField: " + std::to_string(velocity_.size()) +
+                                " velocities for " + std::to_string(mesh_->n_nodes()) + " nodes");
   locator_ = std::make_unique<PointLocator>(*mesh_);
   // The copy box: the mesh's box widened by m (see the header), in the locator's dimensions.
   const Vec3 ext = mesh_->upper() - mesh_->lower();
@@ -94,19 +98,23 @@ OneWayField::OneWayField(Mesh mesh, std::vector<Vec3> velocity)
 OneWayField::OneWayField(OneWayField&&) noexcept = default;
 OneWayField::~OneWayField() = default;
 
-OneWayField OneWayField::load(const std::filesystem::path& h5, int step, const std::string& dataset) {
+OneWayField OneWayField::load(const std::filesystem::path& h5, int step,
+                              const std::string& dataset) {
   H5Reader in(h5);
   std::size_t nn, c3, nc, nv;
   const auto xyz = in.read<double>("/mesh/geometry", H5T_NATIVE_DOUBLE, nn, c3);
   if (c3 != 3) in.fail("/mesh/geometry", "must have 3 columns");
   auto topo = in.read<Index>("/mesh/topology", H5T_NATIVE_INT32, nc, nv);
-  if (nv != 3 && nv != 4) in.fail("/mesh/topology", "must have 3 (triangles) or 4 (tetrahedra) columns");
+  if (nv != 3 && nv != 4)
+    in.fail("/mesh/topology", "must have 3 (triangles) or 4 (tetrahedra) columns");
   for (Index n : topo)
-    if (n < 0 || static_cast<std::size_t>(n) >= nn) in.fail("/mesh/topology", "has a node index out of range");
+    if (n < 0 || static_cast<std::size_t>(n) >= nn)
+      in.fail("/mesh/topology", "has a node index out of range");
   if (step < 0) {
     step = 0;
     while (in.exists(step_group(step + 1))) ++step;
-    if (!in.exists(step_group(step))) in.fail(step_group(0), "missing (no output step in the file)");
+    if (!in.exists(step_group(step)))
+      in.fail(step_group(0), "missing (no output step in the file)");
   }
   const std::string name = step_group(step) + "/" + dataset;
   if (!in.exists(step_group(step))) in.fail(step_group(step), "missing");
@@ -118,12 +126,14 @@ OneWayField OneWayField::load(const std::filesystem::path& h5, int step, const s
     nodes[i] = Vec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
     vel[i] = Vec3(u[3 * i], u[3 * i + 1], u[3 * i + 2]);
   }
-  return OneWayField(Mesh(static_cast<int>(nv) - 1, std::move(nodes), std::move(topo), {}), std::move(vel));
+  return OneWayField(Mesh(static_cast<int>(nv) - 1, std::move(nodes), std::move(topo), {}),
+                     std::move(vel));
 }
 
 int OneWayField::add_copy(const Vec3& offset, std::vector<Interval> schedule) {
   for (const auto& iv : schedule)
-    if (!(iv.on <= iv.off)) throw std::invalid_argument("OneWayField: schedule interval with t_on > t_off");
+    if (!(iv.on <= iv.off))
+      throw std::invalid_argument("OneWayField: schedule interval with t_on > t_off");
   Copy c;
   c.offset = offset;
   c.always = schedule.empty();
@@ -194,7 +204,9 @@ void OneWayField::index_copies() {
   const double target = std::min(std::ceil(span / width), 4.0 * n);  // bins about one box wide
   b.inv_width = span > 0.0 && target >= 1.0 ? target / span : 0.0;
   b.n_bins = static_cast<int>(std::floor(span * b.inv_width)) + 1;
-  auto bin = [&](double x) { return std::clamp(static_cast<int>(std::floor((x - b.lo) * b.inv_width)), 0, b.n_bins - 1); };
+  auto bin = [&](double x) {
+    return std::clamp(static_cast<int>(std::floor((x - b.lo) * b.inv_width)), 0, b.n_bins - 1);
+  };
   b.offsets.assign(b.n_bins + 1, 0);
   for (int k = 0; k < n; ++k)
     for (int i = bin(end_lo[k]); i <= bin(end_hi[k]); ++i) ++b.offsets[i + 1];
@@ -276,9 +288,12 @@ ImplicitDragSettings drag_settings(const OneWaySettings& s, int dim) {
 
 }  // namespace
 
-OneWayCoupling::OneWayCoupling(const OneWayField& field, nscd::GrainSystem& grains, OneWaySettings settings,
-                               PhaseTimers* timers)
-    : field_(field), grains_(grains), settings_(std::move(settings)), timers_(timers ? timers : &own_timers_),
+OneWayCoupling::OneWayCoupling(const OneWayField& field, nscd::GrainSystem& grains,
+                               OneWaySettings settings, PhaseTimers* timers)
+    : field_(field),
+      grains_(grains),
+      settings_(std::move(settings)),
+      timers_(timers ? timers : &own_timers_),
       implicit_drag_(drag_settings(settings_, grains.dim())) {}
 
 nscd::StepDiagnostics OneWayCoupling::step(double dt) {
@@ -291,7 +306,8 @@ nscd::StepDiagnostics OneWayCoupling::step(double dt) {
     for (Index p = 0; p < n; ++p) {
       const double r = g.radius[p];
       const double V = grains_.dim() == 2 ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
-      const Vec3 f_b = settings_.buoyancy ? Vec3(-settings_.density * V * settings_.gravity) : Vec3::Zero();
+      const Vec3 f_b =
+          settings_.buoyancy ? Vec3(-settings_.density * V * settings_.gravity) : Vec3::Zero();
       const double im = g.inv_mass[p];
       const Vec3 v_tilde = g.v[p] + dt * (settings_.gravity + f_b * im);
       const Vec3 w = field_.sample(g.x[p], t_end) - v_tilde;
@@ -309,7 +325,8 @@ nscd::StepDiagnostics OneWayCoupling::step(double dt) {
   for (Index p = 0; p < g.size(); ++p)
     if (!g.x[p].allFinite() || !g.v[p].allFinite()) {
       std::ostringstream os;
-      os << "divergence at one-way step " << n_steps_ << ", t = " << time_ << " s: NaN in grain " << g.id[p];
+      os << "divergence at one-way step " << n_steps_ << ", t = " << time_ << " s: NaN in grain "
+         << g.id[p];
       throw RunError(os.str());
     }
   return grains_.diagnostics();

@@ -136,11 +136,11 @@ class OneWayField {
 
 struct OneWaySettings {
   std::string drag_law = "dallavalle";
-  DragParameters drag;        ///< C_d multiplier, β
-  double density = 1.225;     ///< fluid ρ, kg/m³ (air by default)
-  double viscosity = 1.79e-5; ///< fluid μ, Pa s
+  DragParameters drag;         ///< C_d multiplier, β
+  double density = 1.225;      ///< fluid ρ, kg/m³ (air by default)
+  double viscosity = 1.79e-5;  ///< fluid μ, Pa s
   Vec3 gravity = Vec3(0, -9.81, 0);
-  bool buoyancy = true;       ///< add −ρ V g
+  bool buoyancy = true;  ///< add −ρ V g
   /// Shape per material index (φ_s, φ_⊥) for the drag law; materials beyond it: spheres.
   std::vector<GrainShape> shapes;
 };

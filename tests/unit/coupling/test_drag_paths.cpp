@@ -47,7 +47,8 @@ void add_grains(nscd::GrainSystem& grains, int dim) {
   grains.laws().add_material({"glass", 2500.0});
   grains.laws().add_material({"flake", 1400.0});
   const double z = dim == 3 ? 0.55 : 0.0;
-  grains.grains().add(Vec3(0.31, 0.42, z), 1e-3, 2500.0, 0, Vec3(0.0, -0.05, dim == 3 ? 0.02 : 0.0));
+  grains.grains().add(Vec3(0.31, 0.42, z), 1e-3, 2500.0, 0,
+                      Vec3(0.0, -0.05, dim == 3 ? 0.02 : 0.0));
   grains.grains().add(Vec3(0.68, 0.27, z), 2e-3, 1400.0, 1, Vec3(0.03, 0.01, 0.0));
 }
 
@@ -55,7 +56,8 @@ void add_grains(nscd::GrainSystem& grains, int dim) {
 
 CATCH_REGISTER_LISTENER(PetscListener)
 
-TEST_CASE("the two-way and one-way paths give the same drag for the same grain and slip", "[drag][implicit]") {
+TEST_CASE("the two-way and one-way paths give the same drag for the same grain and slip",
+          "[drag][implicit]") {
   for (int dim : {2, 3}) {
     INFO("dim " << dim);
     Mesh mesh = make_box_mesh(dim, {2, 2, dim == 3 ? 2 : 0}, Vec3(1.0, 1.0, dim == 3 ? 1.0 : 0.0));
@@ -103,8 +105,8 @@ TEST_CASE("the two-way and one-way paths give the same drag for the same grain a
       const auto& r = ref.grains();
       const Vec3 w = U - (r.v[p] + dt * g);
       const Vec3 f = two.drag().force({r.radius[p], r.material[p], r.inv_mass[p]}, w, 1.0, dt);
-      std::printf("dim %d grain %d: |F| two-way %.15e, one-way %.15e N (rel. diff %.1e)\n", dim, p, f2.norm(),
-                  f1.norm(), (f2 - f1).norm() / f1.norm());
+      std::printf("dim %d grain %d: |F| two-way %.15e, one-way %.15e N (rel. diff %.1e)\n", dim, p,
+                  f2.norm(), f1.norm(), (f2 - f1).norm() / f1.norm());
       CHECK(f1.norm() > 0.0);
       CHECK((f2 - f1).norm() <= 1e-13 * f1.norm());
       CHECK((f1 - f).norm() <= 1e-13 * f.norm());

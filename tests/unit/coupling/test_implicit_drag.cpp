@@ -57,8 +57,8 @@ TEST_CASE("implicit drag on one grain by hand (dallavalle)", "[drag][implicit]")
   double g_conv = g;  // the fixed point itself (a contraction: 200 more passes)
   for (int pass = 0; pass < 200; ++pass) g_conv = dallavalle(s / (1.0 + g_conv * dt / m), phi, kD);
   const double gt = drag.coefficient(bead, s, phi, dt);
-  std::printf("implicit drag: gamma = %.10e (5 passes), %.10e (converged), gamma~ = %.10e kg/s\n", g, g_conv,
-              gt);
+  std::printf("implicit drag: gamma = %.10e (5 passes), %.10e (converged), gamma~ = %.10e kg/s\n",
+              g, g_conv, gt);
   CHECK(gt == Approx(g / (1.0 + g * dt / m)).epsilon(1e-14));
   CHECK(gt == Approx(g_conv / (1.0 + g_conv * dt / m)).epsilon(1e-8));
   CHECK(g == Approx(5.55518e-5).epsilon(1e-5));  // by hand: γ Δt/m = 0.0424, γ̃ = 5.329e-5
@@ -76,14 +76,16 @@ TEST_CASE("implicit drag in the Stokes regime and its limits", "[drag][implicit]
   // |w| → 0: (4.8)² μ/(ρ d φ) · φ^(−β) π d²/4 · ρ/2 = 2.88 π μ d φ^(−β−1).
   const double stokes = 2.88 * M_PI * kMu * kD * std::pow(phi, -kBeta - 1.0);
   CHECK(drag.coefficient(fixed, 0.0, phi, 1e-3) == Approx(stokes).epsilon(1e-12));
-  CHECK(drag.coefficient(fixed, 0.0, 1.0, 1e-3) == Approx(0.96 * 3.0 * M_PI * kMu * kD).epsilon(1e-12));
+  CHECK(drag.coefficient(fixed, 0.0, 1.0, 1e-3) ==
+        Approx(0.96 * 3.0 * M_PI * kMu * kD).epsilon(1e-12));
   // A fixed grain keeps the law's γ at any slip.
   CHECK(drag.coefficient(fixed, 0.2, phi, 1e-3) == drag.law_gamma(fixed, 0.2, phi));
   // The porosity floor 0.3.
   CHECK(drag.law_gamma(fixed, 0.1, 0.1) == drag.law_gamma(fixed, 0.1, 0.3));
   // 2D: the sphere coefficient per unit disk thickness, × 3/(4r).
   const ImplicitDrag drag2(water("dallavalle", 2));
-  CHECK(drag2.law_gamma(fixed, 0.1, phi) == Approx(drag.law_gamma(fixed, 0.1, phi) * 3.0 / (4.0 * kD / 2)).epsilon(1e-14));
+  CHECK(drag2.law_gamma(fixed, 0.1, phi) ==
+        Approx(drag.law_gamma(fixed, 0.1, phi) * 3.0 / (4.0 * kD / 2)).epsilon(1e-14));
   // Stiff drag (a 10 µm grain over a long step): γ̃ < m/Δt, close to it.
   const double d = 1e-5, m = kRhoP * M_PI * d * d * d / 6.0, dt = 1e-2;
   const DragGrain dust{d / 2, 0, 1.0 / m};
@@ -92,7 +94,8 @@ TEST_CASE("implicit drag in the Stokes regime and its limits", "[drag][implicit]
   CHECK(gt > 0.99 * m / dt);
 }
 
-TEST_CASE("shapes raise the holzer_sommerfeld drag, on the one-way path too", "[drag][implicit][one_way]") {
+TEST_CASE("shapes raise the holzer_sommerfeld drag, on the one-way path too",
+          "[drag][implicit][one_way]") {
   // Direction from the formula: for φ_s, φ_⊥ < 1 each term of
   //   C_D = 8/(Re √φ_⊥) + 16/(Re √φ_s) + 3/(√Re φ_s^¾) + 0.42·10^(0.4 (−log₁₀ φ_s)^0.2)/φ_⊥
   // and the area π d²/(4 φ_⊥) exceed the sphere's (1, 1), at the same Re (same volume, d).
@@ -108,7 +111,8 @@ TEST_CASE("shapes raise the holzer_sommerfeld drag, on the one-way path too", "[
     INFO("slip " << slip);
     CHECK(drag.law_gamma(shaped, slip, 1.0) > drag.law_gamma(sphere, slip, 1.0));
     CHECK(drag.coefficient(shaped, slip, 1.0, dt) > drag.coefficient(sphere, slip, 1.0, dt));
-    CHECK(drag.law_gamma(beyond, slip, 1.0) == drag.law_gamma(sphere, slip, 1.0));  // not listed: a sphere
+    CHECK(drag.law_gamma(beyond, slip, 1.0) ==
+          drag.law_gamma(sphere, slip, 1.0));  // not listed: a sphere
   }
   // The law sees the material's shape.
   auto law = drag_laws().get("holzer_sommerfeld")({1.0, kBeta});
@@ -134,12 +138,14 @@ TEST_CASE("shapes raise the holzer_sommerfeld drag, on the one-way path too", "[
   OneWayCoupling one_way(field, grains, ow);
   one_way.step(dt);
   const Vec3 f_sphere = one_way.drag_force()[0], f_flake = one_way.drag_force()[1];
-  std::printf("one-way holzer_sommerfeld at 10 m/s: |F| sphere %.6e N, flake (0.8, 0.7) %.6e N (x%.3f)\n",
-              f_sphere.norm(), f_flake.norm(), f_flake.norm() / f_sphere.norm());
+  std::printf(
+      "one-way holzer_sommerfeld at 10 m/s: |F| sphere %.6e N, flake (0.8, 0.7) %.6e N (x%.3f)\n",
+      f_sphere.norm(), f_flake.norm(), f_flake.norm() / f_sphere.norm());
   // By hand at Re = ρ d |U|/μ ≈ 3420 (the implicit reduction, γΔt/m ≈ 7e-5, aside): C_D 1.14
   // against 0.48 and the area / 0.7, so the flake's drag is 3.4 times the sphere's.
   const double re = 1.225 * d * 10.0 / 1.79e-5;
-  const double ratio = holzer_sommerfeld_cd(re, 0.8, 0.7) / holzer_sommerfeld_cd(re, 1.0, 1.0) / 0.7;
+  const double ratio =
+      holzer_sommerfeld_cd(re, 0.8, 0.7) / holzer_sommerfeld_cd(re, 1.0, 1.0) / 0.7;
   CHECK(ratio == Approx(3.40).epsilon(1e-2));
   CHECK(f_flake.x() / f_sphere.x() == Approx(ratio).epsilon(1e-3));
   CHECK((f_sphere - drag.force(sphere, U, 1.0, dt)).norm() <= 1e-12 * f_sphere.norm());

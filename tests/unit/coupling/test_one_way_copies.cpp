@@ -23,10 +23,13 @@ using namespace sortflow::coupling;
 namespace {
 
 // A jet-like field: |u| varies in space so overlapping copies compete.
-Vec3 jet(const Vec3& x) { return Vec3(0.3 - 0.2 * x.x() + x.y() * x.y(), 2.0 - 1.5 * x.y() + 0.4 * x.x(), 0.1 * x.z()); }
+Vec3 jet(const Vec3& x) {
+  return Vec3(0.3 - 0.2 * x.x() + x.y() * x.y(), 2.0 - 1.5 * x.y() + 0.4 * x.x(), 0.1 * x.z());
+}
 
 OneWayField make_field(int dim) {
-  Mesh m = dim == 2 ? make_box_mesh(2, {4, 6, 0}, Vec3(1.0, 1.5, 0.0)) : make_box_mesh(3, {3, 4, 2}, Vec3(1.0, 1.5, 0.5));
+  Mesh m = dim == 2 ? make_box_mesh(2, {4, 6, 0}, Vec3(1.0, 1.5, 0.0))
+                    : make_box_mesh(3, {3, 4, 2}, Vec3(1.0, 1.5, 0.5));
   std::vector<Vec3> u(m.n_nodes());
   for (std::size_t i = 0; i < m.n_nodes(); ++i) u[i] = jet(m.node(static_cast<Index>(i)));
   return OneWayField(std::move(m), std::move(u));
@@ -63,10 +66,10 @@ bool same_bits(const Vec3& a, const Vec3& b) {
 
 TEST_CASE("copies switched by the caller: active = switched OR scheduled", "[one_way]") {
   OneWayField f = make_field(2);
-  const int valve = f.add_switched_copy(Vec3(2.0, 0.0, 0.0));           // the caller's only
-  const int timed = f.add_copy(Vec3(4.0, 0.0, 0.0), {{0.1, 0.2}});       // a schedule
-  const int always = f.add_copy(Vec3(6.0, 0.0, 0.0));                    // always on
-  const int open = f.add_switched_copy(Vec3(8.0, 0.0, 0.0), true);       // starts open
+  const int valve = f.add_switched_copy(Vec3(2.0, 0.0, 0.0));       // the caller's only
+  const int timed = f.add_copy(Vec3(4.0, 0.0, 0.0), {{0.1, 0.2}});  // a schedule
+  const int always = f.add_copy(Vec3(6.0, 0.0, 0.0));               // always on
+  const int open = f.add_switched_copy(Vec3(8.0, 0.0, 0.0), true);  // starts open
   REQUIRE(f.n_copies() == 4);  // the implicit copy at 0 is replaced
   CHECK(!f.active(valve, 0.0));
   CHECK(f.active(open, 0.0));
@@ -158,8 +161,10 @@ TEST_CASE("locating only in the copies whose box holds the point is exact", "[on
       const Vec3 o = f.offset(k);
       for (double eps : {0.0, 1e-13, -1e-13, 1e-9, -1e-9}) {
         points.push_back(Vec3(o.x() + lo.x() - eps, o.y() + 0.3, dim == 3 ? o.z() + 0.2 : 0.0));
-        points.push_back(Vec3(o.x() + hi.x() + eps, o.y() + hi.y() + eps, dim == 3 ? o.z() + hi.z() + eps : 0.0));
-        points.push_back(Vec3(o.x() + 0.5, o.y() + lo.y() - eps, dim == 3 ? o.z() + lo.z() - eps : 0.0));
+        points.push_back(Vec3(o.x() + hi.x() + eps, o.y() + hi.y() + eps,
+                              dim == 3 ? o.z() + hi.z() + eps : 0.0));
+        points.push_back(
+            Vec3(o.x() + 0.5, o.y() + lo.y() - eps, dim == 3 ? o.z() + lo.z() - eps : 0.0));
       }
     }
     int n_mismatch = 0, n_nonzero = 0;
@@ -194,10 +199,11 @@ TEST_CASE("locating only in the copies whose box holds the point is exact", "[on
         }
       }
     }
-    std::printf("one-way copies (%dD, %d copies): %zu points x 3 switch states, %d nonzero, %d mismatches; "
-                "sample %.2f us, brute force %.2f us per point\n",
-                dim, n, points.size(), n_nonzero, n_mismatch, 1e6 * t_fast / (3.0 * points.size()),
-                1e6 * t_brute / (3.0 * points.size()));
+    std::printf(
+        "one-way copies (%dD, %d copies): %zu points x 3 switch states, %d nonzero, %d mismatches; "
+        "sample %.2f us, brute force %.2f us per point\n",
+        dim, n, points.size(), n_nonzero, n_mismatch, 1e6 * t_fast / (3.0 * points.size()),
+        1e6 * t_brute / (3.0 * points.size()));
     CHECK(n_mismatch == 0);
     CHECK(n_nonzero > 1000);  // the points exercise the copies, not only the space between
   }
