@@ -227,10 +227,9 @@ bool OneWayField::in_box(int copy, const Vec3& x) const {
   return true;
 }
 
-Vec3 OneWayField::interpolate(int copy, const Vec3& x, bool& found) const {
+Vec3 OneWayField::interpolate(int copy, const Vec3& x) const {
   const PointLocation loc = locator_->locate(x - copies_[copy].offset);
-  found = loc.found();
-  if (!found) return Vec3::Zero();
+  if (!loc.found()) return Vec3::Zero();
   const Index* c = mesh_->cell(loc.cell);
   Vec3 u = Vec3::Zero();
   for (int a = 0; a <= mesh_->dim(); ++a) u += loc.bary[a] * velocity_[c[a]];
@@ -238,8 +237,7 @@ Vec3 OneWayField::interpolate(int copy, const Vec3& x, bool& found) const {
 }
 
 Vec3 OneWayField::sample_copy(int copy, const Vec3& x) const {
-  bool found = false;
-  return in_box(copy, x) ? interpolate(copy, x, found) : Vec3::Zero();
+  return in_box(copy, x) ? interpolate(copy, x) : Vec3::Zero();
 }
 
 // Over the active copies in index order, the larger |u| wins, a copy not containing x counting
@@ -256,8 +254,7 @@ Vec3 OneWayField::sample(const Vec3& x, double t) const {
   for (int i = bins_.offsets[bin]; i < bins_.offsets[bin + 1]; ++i) {
     const int k = bins_.copies[i];
     if (!active(k, t) || !in_box(k, x)) continue;
-    bool found = false;
-    const Vec3 u = interpolate(k, x, found);
+    const Vec3 u = interpolate(k, x);
     const double n = u.squaredNorm();
     if (n > best_norm) {
       best = u;

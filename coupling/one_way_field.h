@@ -122,8 +122,8 @@ class OneWayField {
   int push_copy(Copy c);
   void index_copies();
   bool in_box(int copy, const Vec3& x) const;
-  /// u of copy k at x if x − o_k is in the mesh (found = true), else 0.
-  Vec3 interpolate(int copy, const Vec3& x, bool& found) const;
+  /// u of copy k at x: P1 at x − o_k if the locator finds it in the mesh, else 0.
+  Vec3 interpolate(int copy, const Vec3& x) const;
 
   std::unique_ptr<Mesh> mesh_;  ///< owned on the heap so the locator's reference survives moves
   std::vector<Vec3> velocity_;
