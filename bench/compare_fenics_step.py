@@ -9,7 +9,7 @@ The same discretisation on the same mesh, both sides on one rank:
   * P1-P1 velocity/pressure, plain Navier-Stokes (phi = 1, no grains), water (rho = 1000,
     mu = 1e-3), g = -9.81 e_y, backward Euler, dt = 1e-3 s, one Newton step per time step
     with the exact Jacobian (UFL `derivative`, which differentiates tau and tau_c too);
-  * the weak form of MODEL.md §1 / fluid_fem/vans_kernels.h: Galerkin terms with the degree-2
+  * the weak form of docs/MODEL.md §1 / fluid_fem/vans_kernels.h: Galerkin terms with the degree-2
     tetrahedron rule, momentum advection and continuity integrated by parts, phi grad p not
     integrated by parts; PSPG + SUPG + LSIC at the centroid (1-point rule) with
       tau   = [(2/dt)^2 + (2|u|/h)^2 + (4 nu/h^2)^2]^(-1/2),

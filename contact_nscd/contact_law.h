@@ -1,4 +1,4 @@
-// Materials and contact laws per material pair (MODEL.md §2.1).
+// Materials and contact laws per material pair (docs/MODEL.md §2.1).
 //
 // A Material is a name and a density. Obstacles carry a material too (a "wall", a "belt"),
 // so every contact has a pair (m_a, m_b) and the ContactLawTable gives its law, symmetric in

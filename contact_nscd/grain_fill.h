@@ -1,4 +1,4 @@
-// Initial grain configurations (seeded, deterministic: STYLE.md habit 13).
+// Initial grain configurations (seeded, deterministic: the same seed gives the same grains).
 //
 // lattice_fill: grain centres on a cubic (square) lattice of spacing s inside [lo, hi]
 //   (a centre at least r_max from every face), layer by layer from the bottom along `up`

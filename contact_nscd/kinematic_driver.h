@@ -1,5 +1,6 @@
-// Kinematic drivers of obstacle groups (MODEL.md §2, CASES.md §2): prescribed motions that
-// no contact force can change.
+// Kinematic drivers of obstacle groups (docs/MODEL.md §2: a belt, a vibrating feeder, a
+// lifted container): prescribed motions that no contact force can change. Case files choose
+// them by name through kinematic_drivers() (grain_scene.h).
 //
 // A driver gives, for a material point of the obstacle whose rest position is p0:
 //   d(p0, t)   its displacement (m): the geometry moves (vibrating plate, lifted container);

@@ -1,4 +1,4 @@
-// Obstacles: rigid, kinematically driven surfaces the grains cannot cross (MODEL.md §2).
+// Obstacles: rigid, kinematically driven surfaces the grains cannot cross (docs/MODEL.md §2).
 //
 // Primitives, each belonging to a group (a name, a material, a driver):
 //   Plane     point p and unit normal n pointing to the grains' side; gap = (x - p).n - r.

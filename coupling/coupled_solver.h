@@ -1,4 +1,4 @@
-// The coupled fluid–grain step of MODEL.md §3.5 (unresolved, explicit staggering, implicit
+// The coupled fluid–grain step of docs/MODEL.md §3.5 (unresolved, explicit staggering, implicit
 // drag). The only place that knows both fluid_fem and contact_nscd.
 //
 // One step(Δt):
@@ -13,8 +13,11 @@
 //                   nodal γ_i = Σₚ γ̃ₚ N_i(xₚ)/V_i and f_i = Σₚ γ̃ₚ ṽₚ N_i(xₚ)/V_i, so the
 //                   fluid sees −γ (u/φ − ṽ) implicitly in u;
 //   3. fluid solve  (u, p)ⁿ⁺¹ with φⁿ⁺¹, ∂φ/∂t = (φⁿ⁺¹ − φⁿ)/Δt, f and γ;
-//   4. grain forces from (u, p)ⁿ⁺¹: F_press = −Vₚ ∇p, F_drag = γ̃ₚ (u/φ|ₓₚ − ṽₚ),
-//                   force = mₚ g + F_press + F_drag, held fixed over the grain sub-steps;
+//   4. grain forces from (u, p)ⁿ⁺¹: F_press = −Vₚ ∇pⁿ⁺¹, ṽₚ = vₚ + Δt (g + F_press/mₚ)
+//                   recomputed with it, F_drag = γ̃ₚ (u/φ|ₓₚ − ṽₚ) with γ̃ₚ of step 2,
+//                   force = mₚ g + F_press + F_drag, held fixed over the grain sub-steps
+//                   (the fluid saw ṽₚ of ∇pⁿ: the two drags differ by γ̃ₚ Δt Vₚ (∇pⁿ⁺¹ − ∇pⁿ)/mₚ,
+//                   and reaction_density() is minus the grains' drag);
 //   5. grain step   NSCD sub-steps (GrainSystem::step);
 //   then checks: a NaN in the fluid or the grains, or a failed fluid step, is a RunError
 //   naming the step, the time and the cause.

@@ -1,4 +1,4 @@
-// One-way coupling (MODEL.md §3.5, last paragraph; issue 5 item 6): a fluid velocity field
+// One-way coupling (docs/MODEL.md §3.5, last paragraph; issue 5 item 6): a fluid velocity field
 // that the grains feel but do not change — the optical sorter's air jets.
 //
 // OneWayField: a P1 velocity field u(x) on a simplex mesh, loaded from an HDF5 file written

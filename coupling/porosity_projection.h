@@ -1,4 +1,4 @@
-// Porosity from grains (MODEL.md §3.1): each grain p (volume V_p) is located in its cell
+// Porosity from grains (docs/MODEL.md §3.1): each grain p (volume V_p) is located in its cell
 // and its volume spread to the cell's nodes with the P1 shape functions,
 //
 //     φ_i = 1 − Σ_p V_p N_i(x_p) / V_i,      V_i = ∫ N_i dΩ  (Mesh::nodal_volume),

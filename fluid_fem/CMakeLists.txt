@@ -1,4 +1,4 @@
-# fluid_fem: the stabilised P1–P1 VANS solver (MODEL.md §1)
+# fluid_fem: the stabilised P1–P1 VANS solver (docs/MODEL.md §1)
 sortflow_module(fluid_fem
   SOURCES
     time_table.cpp vans_kernels.cpp petsc_system.cpp fluid_solver.cpp probes.cpp fluid_keys.cpp

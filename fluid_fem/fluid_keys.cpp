@@ -31,7 +31,7 @@ void declare_fluid_keys(CaseSchema& s) {
       .string()
       .required()
       .choices({"wall", "slip", "inflow", "pressure"})
-      .doc("boundary condition of the physical group (MODEL.md 1.1)");
+      .doc("boundary condition of the physical group (docs/MODEL.md 1.1)");
   s.add("boundary.*.penalty")
       .real()
       .positive()

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Plots of a jig run (CASES.md §1): composition curves, density ratios, energies, speed maps.
+"""Plots of a jig run (docs/CASES.md §1): composition curves, density ratios, energies, speed maps.
 
 Usage: plot_jig.py RUN_DIR [--measured PROFILE.csv] [--cycles 0,5,10,20]
 

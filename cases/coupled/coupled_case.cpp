@@ -323,9 +323,12 @@ int run_coupled(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_coupled_case() {
-  CaseRunner r{"grains in a fluid: sedimentation, fixed or fluidised beds (two-way coupled, docs/MODEL.md 3)",
-               declare_coupled, check_coupled, run_coupled};
-  r.post_script = "plot_run.py";
+  CaseRunner r{.doc = "grains in a fluid: sedimentation, fixed or fluidised beds (two-way coupled, docs/MODEL.md 3)",
+                .declare = declare_coupled,
+                .check = check_coupled,
+                .run = run_coupled,
+                .post_script = "plot_run.py",
+                .post_options = {}};
   add_case_runner("coupled", std::move(r));
 }
 

@@ -165,9 +165,12 @@ int run_fluid(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_fluid_case() {
-  CaseRunner r{"fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)", declare_fluid_case,
-               check_fluid_case, run_fluid};
-  r.post_script = "plot_run.py";
+  CaseRunner r{.doc = "fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)",
+                .declare = declare_fluid_case,
+                .check = check_fluid_case,
+                .run = run_fluid,
+                .post_script = "plot_run.py",
+                .post_options = {}};
   add_case_runner("fluid", std::move(r));
 }
 

@@ -479,11 +479,13 @@ int run_jig(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_jig_case() {
-  CaseRunner r{"water jig: a binary bed in pulsed water stratifying by density (docs/CASES.md)", declare_jig,
-               check_jig, run_jig};
-  r.post_script = "plot_jig.py";
-  r.post_options = {{"--measured", "jig: CSV of a measured profile (height, x_L): Pearson correlation", true},
-                    {"--cycles", "jig: cycles to draw in the composition plot, e.g. 0,5,10,21", false}};
+  CaseRunner r{.doc = "water jig: a binary bed in pulsed water stratifying by density (docs/CASES.md)",
+               .declare = declare_jig,
+               .check = check_jig,
+               .run = run_jig,
+               .post_script = "plot_jig.py",
+               .post_options = {{"--measured", "jig: CSV of a measured profile (height, x_L): Pearson correlation", true},
+                                {"--cycles", "jig: cycles to draw in the composition plot, e.g. 0,5,10,21", false}}};
   add_case_runner("jig", std::move(r));
 }
 

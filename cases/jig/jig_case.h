@@ -1,4 +1,4 @@
-// The water-jig case runner, `case.kind = "jig"` (CASES.md §1): a binary bed of beads in a
+// The water-jig case runner, `case.kind = "jig"` (docs/CASES.md §1): a binary bed of beads in a
 // tank of water pulsed through the bottom grid, stratifying by density over the cycles.
 //
 // A run: load the tank mesh; build the fluid problem from [fluid]/[boundary]/[solver] (the

@@ -1,4 +1,4 @@
-// The jig's published metrics (CASES.md §1), computed from a snapshot of the grains.
+// The jig's published metrics (docs/CASES.md §1), computed from a snapshot of the grains.
 //
 // Conventions: y is vertical (height above the bottom grid, m); x and z horizontal; the
 // tank occupies [0, W_x] × [0, H] × [0, W_z]. Species 0 is the light material, 1 the heavy.

@@ -1,4 +1,4 @@
-// Initial piles of the jig (CASES.md §1): a binary bed of spheres with diameters uniform
+// Initial piles of the jig (docs/CASES.md §1): a binary bed of spheres with diameters uniform
 // in [d_min, d_max], the number of grains of each species following from its prescribed
 // mass, deposited under gravity (dry, inelastic, Coulomb friction) from a loose lattice
 // until at rest, in the tank [0, W_x] × [0, ∞) × [0, W_z] (y up).

@@ -83,7 +83,7 @@ TEST_CASE("a grain on a conveyor belt is carried", "[verification][belt]") {
 }
 
 TEST_CASE("a grain on a vibrating plate is conveyed", "[verification][belt]") {
-  // CASES.md §2 feeder: 50 Hz, 25° vibration angle, amplitude 0.3 mm.
+  // a laboratory sorter's feeder: 50 Hz, 25° vibration angle, amplitude 0.3 mm.
   const double f = 50, A = 3e-4, beta = 25 * std::numbers::pi / 180;
   const double omega = 2 * std::numbers::pi * f;
   const Vec3 dir(std::cos(beta), std::sin(beta), 0);

@@ -1,4 +1,4 @@
-// Conservation inside a coupled run (MODEL.md §3.1, §3.4, §1): 40 glass beads of 3 mm with
+// Conservation inside a coupled run (docs/MODEL.md §3.1, §3.4, §1): 40 glass beads of 3 mm with
 // random initial velocities (so φ changes quickly, ∂φ/∂t ≠ 0) in a 6 × 8 × 6 cm box of
 // water, walls on five sides and an open top (pressure), 20 coupled steps of 2 ms. After
 // every step:
