@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "core/case_mesh.h"
+
 namespace sortflow::cases {
 
 namespace {
@@ -91,6 +93,11 @@ long report_contact_warnings(const nscd::StepDiagnostics& d, long step, double t
                  "(max interpenetration %.3g m)\n",
                  step, t, d.n_warnings, d.max_interpenetration);
   return d.n_warnings;
+}
+
+Mesh timed_case_mesh(const Case& c, bool smoke, PhaseTimers& timers) {
+  auto _ = timers.scope("mesh");
+  return load_mesh(mesh_source_from_case(c, smoke));
 }
 
 int log_every(const Case& c, const RunContext& ctx) {

@@ -20,6 +20,7 @@
 #include "contact_nscd/grain_system.h"
 #include "core/case_file.h"
 #include "core/output.h"
+#include "core/progress.h"
 #include "core/runner.h"
 #include "fluid_fem/fluid_solver.h"
 #include "fluid_fem/probes.h"
@@ -70,6 +71,9 @@ void append_obstacle_forces(std::vector<double>& row, const nscd::StepDiagnostic
 
 /// Prints a warning for a contact solve accepted out of budget; returns the count.
 long report_contact_warnings(const nscd::StepDiagnostics& d, long step, double t);
+
+/// The case's mesh (mesh_source_from_case), timed as the phase "mesh".
+Mesh timed_case_mesh(const Case& c, bool smoke, PhaseTimers& timers);
 
 /// Steps between two progress lines (the command line's --log-every, else output.log_every).
 int log_every(const Case& c, const RunContext& ctx);

@@ -226,7 +226,7 @@ nscd::NscdSettings nscd_settings(const Case& c) { return nscd::read_nscd_keys(c,
 class CoupledRun {
  public:
   CoupledRun(const Case& c, const RunContext& ctx)
-      : c_(c), ctx_(ctx), root_(mpi_rank() == 0), mesh_(timed_mesh()),
+      : c_(c), ctx_(ctx), root_(mpi_rank() == 0), mesh_(timed_case_mesh(c, ctx.smoke, timers_)),
         problem_(fluid::fluid_problem_from_case(c, mesh_.dim())), fluid_(mesh_, problem_),
         grains_(mesh_.dim(), nscd_settings(c)) {
     fluid::check_fluid_boundaries(c, mesh_);
@@ -279,10 +279,6 @@ class CoupledRun {
   }
 
  private:
-  Mesh timed_mesh() {
-    auto _ = timers_.scope("mesh");
-    return load_mesh(mesh_source_from_case(c_, ctx_.smoke));
-  }
   void announce(double dt, long n_steps) const {
     if (!root_) return;
     std::printf("coupled: %zu grains (%s), %dD fluid %zu nodes / %zu cells / %ld dofs (%s), dt %.2e s, %ld steps%s\n",
@@ -323,13 +319,8 @@ int run_coupled(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_coupled_case() {
-  CaseRunner r{.doc = "grains in a fluid: sedimentation, fixed or fluidised beds (two-way coupled, docs/MODEL.md 3)",
-                .declare = declare_coupled,
-                .check = check_coupled,
-                .run = run_coupled,
-                .post_script = "plot_run.py",
-                .post_options = {}};
-  add_case_runner("coupled", std::move(r));
+  add_case_runner("coupled", {"grains in a fluid: sedimentation, fixed or fluidised beds (two-way coupled, docs/MODEL.md 3)",
+                            declare_coupled, check_coupled, run_coupled, "plot_run.py", {}});
 }
 
 }  // namespace sortflow::cases

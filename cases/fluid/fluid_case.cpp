@@ -106,11 +106,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   ensure_petsc_initialized();
   const bool root = mpi_rank() == 0;
   PhaseTimers timers;
-  Mesh mesh;
-  {
-    auto _ = timers.scope("mesh");
-    mesh = load_mesh(mesh_source_from_case(c, ctx.smoke));
-  }
+  const Mesh mesh = timed_case_mesh(c, ctx.smoke, timers);
   check_fluid_boundaries(c, mesh);
   FluidSolver fluid(mesh, fluid_problem_from_case(c, mesh.dim()));
   set_initial_state(c, mesh, fluid);
@@ -165,13 +161,8 @@ int run_fluid(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_fluid_case() {
-  CaseRunner r{.doc = "fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)",
-                .declare = declare_fluid_case,
-                .check = check_fluid_case,
-                .run = run_fluid,
-                .post_script = "plot_run.py",
-                .post_options = {}};
-  add_case_runner("fluid", std::move(r));
+  add_case_runner("fluid", {"fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)",
+                            declare_fluid_case, check_fluid_case, run_fluid, "plot_run.py", {}});
 }
 
 }  // namespace sortflow::cases

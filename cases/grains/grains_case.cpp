@@ -205,13 +205,8 @@ int run_grains(const Case& c, const RunContext& ctx) {
 }  // namespace
 
 void register_grains_case() {
-  CaseRunner r{.doc = "dry grains and obstacles (NSCD, no fluid): piles, belts, vibrating plates (docs/MODEL.md 2)",
-                .declare = declare_grains,
-                .check = check_grains,
-                .run = run_grains,
-                .post_script = "plot_run.py",
-                .post_options = {}};
-  add_case_runner("grains", std::move(r));
+  add_case_runner("grains", {"dry grains and obstacles (NSCD, no fluid): piles, belts, vibrating plates (docs/MODEL.md 2)",
+                            declare_grains, check_grains, run_grains, "plot_run.py", {}});
 }
 
 }  // namespace sortflow::cases

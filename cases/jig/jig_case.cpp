@@ -360,7 +360,7 @@ nscd::NscdSettings nscd_settings(const Case& c) { return nscd::read_nscd_keys(c,
 class JigRun {
  public:
   JigRun(const Case& c, const RunContext& ctx)
-      : c_(c), ctx_(ctx), root_(mpi_rank() == 0), mesh_(timed_mesh()), problem_(jig_fluid_problem(c, mesh_.dim())),
+      : c_(c), ctx_(ctx), root_(mpi_rank() == 0), mesh_(cases::timed_case_mesh(c, ctx.smoke, timers_)), problem_(jig_fluid_problem(c, mesh_.dim())),
         spec_(pile_spec(c)) {
     fluid::check_fluid_boundaries(c, mesh_);
     if (ctx.smoke) thin_smoke_bed(spec_);
@@ -435,10 +435,6 @@ class JigRun {
   }
 
  private:
-  Mesh timed_mesh() {
-    auto _ = timers_.scope("mesh");
-    return load_mesh(mesh_source_from_case(c_, ctx_.smoke));
-  }
   void announce(double dt, double cycles) const {
     if (!root_) return;
     std::printf("jig: %zu grains (%s below %s: %s), fluid %zu nodes / %zu tets / %ld dofs (%s), dt %.2e s, %.3g cycles, %d grain thread(s)\n",

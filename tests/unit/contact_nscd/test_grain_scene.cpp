@@ -42,7 +42,8 @@ driver = "oscillation"
 frequency = 50.0
 direction = [0.0, 1.0, 1.0]
 corner_amplitudes = [0.24e-3, 0.40e-3, 0.30e-3, 0.36e-3]
-plate_origin = [0.1, 0.0, -0.1]
+)";
+const std::string kFrame = R"(plate_origin = [0.1, 0.0, -0.1]
 plate_edge1 = [0.3, 0.0, 0.0]
 plate_edge2 = [0.0, 0.0, 0.2]
 )";
@@ -50,7 +51,7 @@ plate_edge2 = [0.0, 0.0, 0.2]
 }  // namespace
 
 TEST_CASE("a vibrating plate's four corner amplitudes are interpolated bilinearly", "[grain_scene]") {
-  const Case c = load(kPlate);
+  const Case c = load(kPlate + kFrame);
   GrainSystem sys(3);
   build_grain_scene(c, nullptr, SceneOptions{}, sys);
   REQUIRE(sys.obstacles().n_groups() == 1);
@@ -79,21 +80,8 @@ TEST_CASE("a vibrating plate's four corner amplitudes are interpolated bilinearl
 }
 
 TEST_CASE("corner amplitudes need the plate frame and exclude a uniform amplitude", "[grain_scene]") {
-  const std::string no_frame = R"(
-[materials.steel]
-density = 7800.0
-[obstacles.feeder]
-kind = "plane"
-material = "steel"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 1.0, 0.0]
-driver = "oscillation"
-frequency = 50.0
-direction = [0.0, 1.0, 0.0]
-corner_amplitudes = [1e-4, 1e-4, 1e-4, 1e-4]
-)";
-  CHECK_THROWS_WITH(load(no_frame), Catch::Contains("obstacles.feeder.plate_origin is required"));
-  CHECK_THROWS_WITH(load(kPlate + "amplitude = 1e-4\n"),
+  CHECK_THROWS_WITH(load(kPlate), Catch::Contains("obstacles.feeder.plate_origin is required"));
+  CHECK_THROWS_WITH(load(kPlate + kFrame + "amplitude = 1e-4\n"),
                     Catch::Contains("obstacles.feeder.amplitude") && Catch::Contains("c.toml:17"));
 }
 
