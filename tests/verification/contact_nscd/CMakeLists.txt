@@ -3,3 +3,5 @@ foreach(t incline rolling impacts friction_cone pile drivers)
   sortflow_test(test_contact_${t} LABEL verification SOURCES test_contact_${t}.cpp
     DEPS sortflow_contact_nscd)
 endforeach()
+sortflow_test(test_rigid_rotation_free LABEL verification SOURCES test_rigid_rotation_free.cpp
+  DEPS sortflow_contact_nscd)
