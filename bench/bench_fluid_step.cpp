@@ -9,8 +9,8 @@
 // PETSc matrix, per tetrahedron (wall clock, median over the timed steps);
 // assembly_cpu_ns_per_tet: the same in process CPU time, median of --assembly-repeats
 // assemblies after the steps (less sensitive to other load on the machine); bytes_per_dof:
-// resident size after the run minus after meshing (both after malloc_trim), over the dofs (matrix, ILU factors,
-// Krylov basis, the solver's arrays). Options: --size h,
+// resident size after the run minus after meshing (both after malloc_trim), over the dofs (matrix,
+// ILU factors, Krylov basis, the solver's arrays). Options: --size h,
 // --steps n, --warmup n, --assembly-repeats n (CPU-timed assemblies at the end, 10),
 // --newton one_step|converged (default one_step: one linearised
 // solve per step, MigFlow's default), --export-mesh PREFIX (write the mesh as PREFIX.xml in
@@ -99,44 +99,38 @@ Expression constant(const std::string& text) {
   return Expression(text, "bench", SourcePos{"bench", 0});
 }
 
-}  // namespace
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
-int main(int argc, char** argv) {
-  MpiSession mpi(&argc, &argv);
+struct Options {
   double size = 0.015;
   int steps = 20, warmup = 2, repeats = 10;
   bool one_step = true;
   std::string export_prefix;
+};
+
+Options parse_options(int argc, char** argv) {
+  Options o;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--size") && i + 1 < argc)
-      size = std::atof(argv[++i]);
+      o.size = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc)
-      steps = std::atoi(argv[++i]);
+      o.steps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--warmup") && i + 1 < argc)
-      warmup = std::atoi(argv[++i]);
+      o.warmup = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--newton") && i + 1 < argc)
-      one_step = std::strcmp(argv[++i], "converged") != 0;
+      o.one_step = std::strcmp(argv[++i], "converged") != 0;
     else if (!std::strcmp(argv[i], "--assembly-repeats") && i + 1 < argc)
-      repeats = std::max(1, std::atoi(argv[++i]));
+      o.repeats = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--export-mesh") && i + 1 < argc)
-      export_prefix = argv[++i];
+      o.export_prefix = argv[++i];
   }
-  ensure_petsc_initialized(&argc, &argv);
-  const bool root = mpi_rank() == 0;
+  return o;
+}
 
-  auto t0 = std::chrono::steady_clock::now();
-  MeshSource src;
-  src.file = std::string(SORTFLOW_SOURCE_DIR) + "/meshes/jig_tank.geo";
-  src.parameters = {{"lc", size}};
-  const Mesh mesh = load_mesh(src);
-  const double t_mesh =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  // return the heap gmsh freed to the system first, so that the solver's allocations show up
-  // as new resident pages instead of reusing it (which would hide them)
-  malloc_trim(0);
-  const double rss_mesh = rss_bytes();
-  if (!export_prefix.empty() && mpi_rank() == 0) export_mesh(mesh, export_prefix);
-
+/// Water in the jig tank: bottom inflow 0.28 m/s, pressure top, Nitsche walls C = 1000.
+FluidProblem jig_tank_problem(bool one_step) {
   FluidProblem pb;
   pb.properties.density = 1000.0;
   pb.properties.viscosity = 1e-3;
@@ -153,83 +147,135 @@ int main(int argc, char** argv) {
   walls.kind = BoundaryKind::wall;
   walls.penalty = 1000.0;
   pb.boundaries = {bottom, top, walls};
-  t0 = std::chrono::steady_clock::now();
-  FluidSolver fluid(mesh, pb);
-  malloc_trim(0);
-  const double rss_setup = rss_bytes();  // + matrix (pattern, values), solver arrays
-  const double t_setup =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return pb;
+}
 
-  const long nodes = static_cast<long>(mesh.n_nodes()), tets = static_cast<long>(mesh.n_cells());
-  if (root) {
-    std::printf("bench_fluid_step: jig tank 0.33 x 0.35 x 0.33 m, size %.4g m, %d ranks\n", size,
-                mpi_size());
-    std::printf(
-        "  nodes %ld  tets %ld  dofs %ld  mesh %.2f s  setup %.2f s  solver %s  newton %s\n", nodes,
-        tets, fluid.n_dofs(), t_mesh, t_setup, fluid.solver_description().c_str(),
-        one_step ? "one_step" : "converged");
-    std::printf("  %5s %10s %10s %10s %8s %8s %13s\n", "step", "step_s", "assembly_s", "solve_s",
-                "newton", "ksp", "residual");
-  }
-  std::vector<double> step_s, solve_s, asm_ns, step_cpu;
-  const double dt = 1e-3;
-  double rss_first = rss_setup;
-  for (int k = 0; k < warmup + steps; ++k) {
+/// Resident sizes (bytes, after malloc_trim) after meshing, after set-up, after the first
+/// step, at the end.
+struct Memory {
+  double mesh = 0, setup = 0, first_step = 0, end = 0;
+};
+
+/// Per timed step: wall and CPU seconds, solve seconds, assembly ns per tet.
+struct StepTimes {
+  std::vector<double> step_s, step_cpu, solve_s, asm_ns;
+};
+
+/// warmup + steps time steps of Δt = 1e-3 s, one table line each (root).
+StepTimes run_steps(FluidSolver& fluid, const Options& o, double dt, Memory& mem, bool root) {
+  const double tets = static_cast<double>(fluid.mesh().n_cells());
+  StepTimes t;
+  mem.first_step = mem.setup;
+  for (int k = 0; k < o.warmup + o.steps; ++k) {
     if (k == 1) {
       malloc_trim(0);
-      rss_first = rss_bytes();  // + preconditioner, Krylov basis, PETSc solver code pages
+      mem.first_step = rss_bytes();  // + preconditioner, Krylov basis, PETSc solver code pages
     }
     const long a0 = fluid.n_assemblies();
     const auto s0 = std::chrono::steady_clock::now();
     const double c0 = cpu_seconds();
     const StepReport r = fluid.step(dt);
     const double cpu = cpu_seconds() - c0;
-    const double wall =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+    const double wall = seconds_since(s0);
     const long na = std::max(1L, fluid.n_assemblies() - a0);
     if (root)
       std::printf("  %5d %10.4f %10.4f %10.4f %8d %8d %13.6e%s\n", k + 1, wall, r.assembly_seconds,
                   r.solve_seconds, r.newton_iterations, r.ksp_iterations, r.residual0,
-                  k < warmup ? "  (warm-up)" : "");
-    if (k < warmup) continue;
-    step_s.push_back(wall);
-    step_cpu.push_back(cpu);
-    solve_s.push_back(r.solve_seconds);
-    asm_ns.push_back(r.assembly_seconds / na / static_cast<double>(tets) * 1e9);
+                  k < o.warmup ? "  (warm-up)" : "");
+    if (k < o.warmup) continue;
+    t.step_s.push_back(wall);
+    t.step_cpu.push_back(cpu);
+    t.solve_s.push_back(r.solve_seconds);
+    t.asm_ns.push_back(r.assembly_seconds / na / tets * 1e9);
   }
-  // assembly alone, CPU time: `repeats` Jacobian + residual assemblies at the final state
+  return t;
+}
+
+/// Assembly alone, CPU time: `repeats` Jacobian + residual assemblies at the final state,
+/// ns per tet each.
+std::vector<double> cpu_assembly_ns(FluidSolver& fluid, int repeats, double dt) {
+  const double tets = static_cast<double>(fluid.mesh().n_cells());
   std::vector<double> asm_cpu;
   for (int k = 0; k < repeats; ++k) {
     const double c0 = cpu_seconds();
     fluid.residual(dt);
-    asm_cpu.push_back((cpu_seconds() - c0) / static_cast<double>(tets) * 1e9);
+    asm_cpu.push_back((cpu_seconds() - c0) / tets * 1e9);
   }
+  return asm_cpu;
+}
+
+void print_summary(const FluidSolver& fluid, const Options& o, const StepTimes& t,
+                   const std::vector<double>& asm_cpu, const Memory& mem, double peak_rss_kb) {
+  const long nodes = static_cast<long>(fluid.mesh().n_nodes());
+  const long tets = static_cast<long>(fluid.mesh().n_cells());
+  const double nd = static_cast<double>(fluid.n_dofs());
+  const double bytes_per_dof = (mem.end - mem.mesh) / nd;
+  std::printf(
+      "  memory (resident, B/dof over the after-meshing size): after set-up %.0f, after the "
+      "first step %.0f, at the end %.0f\n",
+      (mem.setup - mem.mesh) / nd, (mem.first_step - mem.mesh) / nd, bytes_per_dof);
+  std::printf(
+      "  medians over %d steps: step %.4f s, solve %.4f s, assembly %.0f ns/tet; "
+      "peak RSS %.0f MB, solver memory %.0f B/dof (rank 0)\n",
+      o.steps, median(t.step_s), median(t.solve_s), median(t.asm_ns), peak_rss_kb / 1024.0,
+      bytes_per_dof);
+  std::printf(
+      "  CPU time: step %.4f s (median), assembly %.0f ns/tet (median of %d at the final "
+      "state, min %.0f)\n",
+      median(t.step_cpu), median(asm_cpu), o.repeats,
+      *std::min_element(asm_cpu.begin(), asm_cpu.end()));
+  std::printf(
+      "RESULT fluid_step nodes=%ld tets=%ld dofs=%ld assembly_ns_per_tet=%.0f "
+      "assembly_cpu_ns_per_tet=%.0f solve_s_per_step=%.4f step_s=%.4f bytes_per_dof=%.0f\n",
+      nodes, tets, fluid.n_dofs(), median(t.asm_ns), median(asm_cpu), median(t.solve_s),
+      median(t.step_s), bytes_per_dof);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  MpiSession mpi(&argc, &argv);
+  const Options o = parse_options(argc, argv);
+  ensure_petsc_initialized(&argc, &argv);
+  const bool root = mpi_rank() == 0;
+
+  auto t0 = std::chrono::steady_clock::now();
+  MeshSource src;
+  src.file = std::string(SORTFLOW_SOURCE_DIR) + "/meshes/jig_tank.geo";
+  src.parameters = {{"lc", o.size}};
+  const Mesh mesh = load_mesh(src);
+  const double t_mesh = seconds_since(t0);
+  // return the heap gmsh freed to the system first, so that the solver's allocations show up
+  // as new resident pages instead of reusing it (which would hide them)
+  malloc_trim(0);
+  Memory mem;
+  mem.mesh = rss_bytes();
+  if (!o.export_prefix.empty() && root) export_mesh(mesh, o.export_prefix);
+
+  t0 = std::chrono::steady_clock::now();
+  FluidSolver fluid(mesh, jig_tank_problem(o.one_step));
+  malloc_trim(0);
+  mem.setup = rss_bytes();  // + matrix (pattern, values), solver arrays
+  const double t_setup = seconds_since(t0);
+
+  if (root) {
+    std::printf("bench_fluid_step: jig tank 0.33 x 0.35 x 0.33 m, size %.4g m, %d ranks\n", o.size,
+                mpi_size());
+    std::printf(
+        "  nodes %ld  tets %ld  dofs %ld  mesh %.2f s  setup %.2f s  solver %s  newton %s\n",
+        static_cast<long>(mesh.n_nodes()), static_cast<long>(mesh.n_cells()), fluid.n_dofs(),
+        t_mesh, t_setup, fluid.solver_description().c_str(), o.one_step ? "one_step" : "converged");
+    std::printf("  %5s %10s %10s %10s %8s %8s %13s\n", "step", "step_s", "assembly_s", "solve_s",
+                "newton", "ksp", "residual");
+  }
+  const double dt = 1e-3;
+  const StepTimes times = run_steps(fluid, o, dt, mem, root);
+  const std::vector<double> asm_cpu = cpu_assembly_ns(fluid, o.repeats, dt);
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
   // the solver's memory: resident size now minus the size after meshing (gmsh, the mesh)
   malloc_trim(0);
-  const double bytes_per_dof = (rss_bytes() - rss_mesh) / static_cast<double>(fluid.n_dofs());
-  if (root) {
-    const double nd = static_cast<double>(fluid.n_dofs());
-    std::printf(
-        "  memory (resident, B/dof over the after-meshing size): after set-up %.0f, after the "
-        "first step %.0f, at the end %.0f\n",
-        (rss_setup - rss_mesh) / nd, (rss_first - rss_mesh) / nd, bytes_per_dof);
-    std::printf(
-        "  medians over %d steps: step %.4f s, solve %.4f s, assembly %.0f ns/tet; "
-        "peak RSS %.0f MB, solver memory %.0f B/dof (rank 0)\n",
-        steps, median(step_s), median(solve_s), median(asm_ns), ru.ru_maxrss / 1024.0,
-        bytes_per_dof);
-    std::printf(
-        "  CPU time: step %.4f s (median), assembly %.0f ns/tet (median of %d at the final "
-        "state, min %.0f)\n",
-        median(step_cpu), median(asm_cpu), repeats,
-        *std::min_element(asm_cpu.begin(), asm_cpu.end()));
-    std::printf(
-        "RESULT fluid_step nodes=%ld tets=%ld dofs=%ld assembly_ns_per_tet=%.0f "
-        "assembly_cpu_ns_per_tet=%.0f solve_s_per_step=%.4f step_s=%.4f bytes_per_dof=%.0f\n",
-        nodes, tets, fluid.n_dofs(), median(asm_ns), median(asm_cpu), median(solve_s),
-        median(step_s), bytes_per_dof);
-  }
+  mem.end = rss_bytes();
+  if (root) print_summary(fluid, o, times, asm_cpu, mem, static_cast<double>(ru.ru_maxrss));
   return 0;
 }

@@ -22,7 +22,7 @@
 namespace sortflow {
 
 struct PointLocation {
-  Index cell = -1;                ///< -1: outside the mesh
+  Index cell = -1;               ///< -1: outside the mesh
   std::array<double, 4> bary{};  ///< λ_0..λ_d (P1 shape-function values at x)
   bool found() const { return cell >= 0; }
 };
@@ -36,7 +36,9 @@ class PointLocator {
   /// Barycentric coordinates of x in cell c (may be negative outside).
   std::array<double, 4> barycentric(Index c, const Vec3& x) const;
   /// Cell across local face f (opposite local node f) of cell c, or -1 on the boundary.
-  Index neighbour(Index c, int f) const { return neighbours_[static_cast<std::size_t>(c) * nv_ + f]; }
+  Index neighbour(Index c, int f) const {
+    return neighbours_[static_cast<std::size_t>(c) * nv_ + f];
+  }
 
   std::size_t n_bins() const { return bin_offsets_.size() - 1; }
   double mean_candidates() const;
@@ -44,7 +46,13 @@ class PointLocator {
  private:
   bool inside(const std::array<double, 4>& l) const;
   bool walk_from(Index start, const Vec3& x, PointLocation& out) const;
+  void build_inverse_jacobians();
+  void build_neighbours();
+  void build_bins();
   void build_representatives();
+  template <class F>
+  void for_each_overlap(F&& f) const;
+  void overlapped_bins(Index c, std::array<int, 3>& b0, std::array<int, 3>& b1) const;
   const Mesh& mesh_;
   int dim_, nv_;
   double tol_;

@@ -1,14 +1,14 @@
 // The data a FluidSolver is built from and the small structs it exchanges with its callers
 // (the fluid-only runner, the coupling module, the tests).
 //
-// Equations (MODEL.md §1), unknowns u = φ u_f (superficial velocity, m/s) and p (Pa):
+// Equations (docs/MODEL.md §1), unknowns u = φ u_f (superficial velocity, m/s) and p (Pa):
 //
 //     ∂φ/∂t + ∇·u = s_m
 //     ρ ∂u/∂t + ∇·(ρ u⊗u/φ) = ∇·(2 μ φ D(u/φ)) − φ ∇p + φ ρ g + f − γ u/φ + s_u
 //
 // f (N/m³) is the caller's nodal volume force, γ (kg m⁻³ s⁻¹) its nodal implicit drag
 // coefficient: the drag a grain exerts, γ (v_p − u/φ), is passed as f = γ v_p and γ, so that
-// the u-dependent part is implicit (MODEL.md §3.3). s_m and s_u are optional analytic sources
+// the u-dependent part is implicit (docs/MODEL.md §3.3). s_m and s_u are optional analytic sources
 // (manufactured-solution tests).
 #pragma once
 
@@ -29,7 +29,7 @@ struct FluidProperties {
   Vec3 gravity = Vec3::Zero();
 };
 
-/// Boundary kinds of MODEL.md §1.1, all imposed weakly.
+/// Boundary kinds of docs/MODEL.md §1.1, all imposed weakly.
 enum class BoundaryKind {
   wall,      ///< u·n = 0 through the continuity flux, u = φ v_w by Nitsche (C μ / h_n)
   slip,      ///< u·n = 0 (continuity flux and a Nitsche normal penalty), no tangential stress
@@ -76,7 +76,7 @@ enum class ElementSize {
   longest_edge,  ///< Mesh::cell_diameter
 };
 
-/// Stabilisation switches (MODEL.md §1: PSPG + SUPG + LSIC, τ with the drag term on request).
+/// Stabilisation switches (docs/MODEL.md §1: PSPG + SUPG + LSIC, τ with the drag term on request).
 struct Stabilisation {
   bool pspg = true;
   bool supg = true;

@@ -55,13 +55,78 @@ Vec3 eval3(const VectorExpression& e, const Vec3& x, double t) {
   for (std::size_t i = 0; i < e.size() && i < 3; ++i) v[i] = e[i](x[0], x[1], x[2], t);
   return v;
 }
+
+/// u_n(x, t) of an inflow (positive into the domain): its table of t if given, else its
+/// expression.
+double inflow_normal_speed(const BoundaryCondition& bc, const Vec3& x, double t) {
+  return bc.normal_velocity_table.empty() ? bc.normal_velocity(x[0], x[1], x[2], t)
+                                          : bc.normal_velocity_table(t);
+}
+
+/// The superficial velocity u_Γ(x, t) an inflow imposes: −u_n n + (v_t − (v_t·n) n), or its
+/// velocity function.
+Vec3 inflow_velocity(const BoundaryCondition& bc, const Vec3& x, const Vec3& n, double t) {
+  if (bc.velocity_function) return bc.velocity_function(x, t);
+  const Vec3 vt = eval3(bc.tangential_velocity, x, t);
+  const double un = inflow_normal_speed(bc, x, t);
+  return -un * n + (vt - vt.dot(n) * n);
+}
+
+/// ∇N_a of cell c at gr[a·D + i]: ∇N_1..∇N_D are the columns of J⁻ᵀ, J = [x_1 − x_0 ..
+/// x_D − x_0], and ∇N_0 = −Σ_{a≥1} ∇N_a (the N_a sum to 1).
+void shape_gradients(const Mesh& mesh, Index c, double* gr) {
+  const int D = mesh.dim(), NB = D + 1;
+  const Index* cn = mesh.cell(c);
+  Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
+  for (int a = 1; a < NB; ++a) J.col(a - 1).head(D) = (mesh.node(cn[a]) - mesh.node(cn[0])).head(D);
+  Eigen::MatrixXd Jd = J.topLeftCorner(D, D);
+  Eigen::MatrixXd Gt = Jd.inverse().transpose();  // columns: ∇N_1..∇N_D
+  for (int i = 0; i < D; ++i) {
+    double s = 0.0;
+    for (int a = 1; a < NB; ++a) {
+      gr[a * D + i] = Gt(i, a - 1);
+      s += Gt(i, a - 1);
+    }
+    gr[i] = -s;
+  }
+}
+
+/// The element length h of τ and τ_c (Stabilisation::element_size): the longest edge, or the
+/// diameter of the ball of the cell's measure, (4|K|/π)^½ in 2D, (6|K|/π)^⅓ in 3D.
+double element_length(const Mesh& mesh, Index c, ElementSize size) {
+  const double vol = mesh.cell_volume(c);
+  return size == ElementSize::longest_edge
+             ? mesh.cell_diameter(c)
+             : (mesh.dim() == 2 ? std::sqrt(4.0 * vol / M_PI) : std::cbrt(6.0 * vol / M_PI));
+}
+
+/// ∇N_a, |K| and h of every cell.
+template <int D>
+void compute_cell_geometry(const Mesh& mesh, ElementSize size,
+                           std::vector<CellGeometry<D>>& cells) {
+  cells.resize(mesh.n_cells());
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    const Index ci = static_cast<Index>(c);
+    shape_gradients(mesh, ci, cells[c].grad);
+    cells[c].volume = mesh.cell_volume(ci);
+    cells[c].h = element_length(mesh, ci, size);
+  }
+}
+
+/// The lowest node of cell c: its owner assembles the cell.
+Index lowest_node(const Mesh& mesh, Index c) {
+  const Index* cn = mesh.cell(c);
+  Index lowest = cn[0];
+  for (int a = 1; a < mesh.n_cell_nodes(); ++a) lowest = std::min(lowest, cn[a]);
+  return lowest;
+}
 }  // namespace
 
 struct FluidSolver::Geometry {
   /// per cell, computed once per mesh: ∇N_a, |K|, h (one of the two is used, by dimension)
   std::vector<CellGeometry<2>> cells2;
   std::vector<CellGeometry<3>> cells3;
-  std::vector<Index> my_cells;      ///< cells assembled on this rank
+  std::vector<Index> my_cells;  ///< cells assembled on this rank
   /// per my cell: (D+1)² block offsets into the value array (32 bits: half the memory and
   /// the traffic of 64-bit offsets; the constructor checks that they fit)
   std::vector<std::int32_t> pos;
@@ -82,6 +147,14 @@ struct FluidSolver::Geometry {
     Vec3 normal = Vec3::Zero();
     double measure = 0.0, h_n = 0.0;
     std::array<Vec3, 3> qp{};
+    /// the kernels' view of the facet: its local nodes in the cell and |F|
+    template <int D>
+    FacetData<D> data() const {
+      FacetData<D> fd;
+      for (int j = 0; j < D; ++j) fd.local[j] = local[j];
+      fd.measure = measure;
+      return fd;
+    }
   };
   struct Group {
     const BoundaryCondition* bc = nullptr;
@@ -92,6 +165,12 @@ struct FluidSolver::Geometry {
   /// cell_facets[cell_facet_off[s] .. cell_facet_off[s + 1])
   std::vector<Index> cell_facet_off;
   std::vector<std::pair<int, Index>> cell_facets;
+
+  void build_cells(const Mesh& mesh, ElementSize size, const PetscSystem& sys);
+  void build_block_positions(const Mesh& mesh, PetscSystem& sys);
+  void build_facets(const Mesh& mesh, const std::vector<BoundaryCondition>& conditions);
+  static Facet make_facet(const Mesh& mesh, const BoundaryGroup& bg, std::size_t f);
+  void index_cell_facets();
 };
 
 FluidSolver::FluidSolver(const Mesh& mesh, FluidProblem problem, MPI_Comm comm)
@@ -146,109 +225,106 @@ FluidSolver::~FluidSolver() = default;
 
 void FluidSolver::build_geometry() {
   geo_ = std::make_unique<Geometry>();
-  Geometry& g = *geo_;
-  const int D = dim_, NB = D + 1;
-  const std::size_t nc = mesh_.n_cells();
-  if (D == 2)
-    g.cells2.resize(nc);
+  geo_->build_cells(mesh_, problem_.stabilisation.element_size, *sys_);
+  geo_->build_block_positions(mesh_, *sys_);
+  geo_->build_facets(mesh_, problem_.boundaries);
+  geo_->index_cell_facets();
+}
+
+/// ∇N_a, |K|, h of every cell, and the cells this rank assembles (those whose lowest node
+/// it owns).
+void FluidSolver::Geometry::build_cells(const Mesh& mesh, ElementSize size,
+                                        const PetscSystem& sys) {
+  if (mesh.dim() == 2)
+    compute_cell_geometry<2>(mesh, size, cells2);
   else
-    g.cells3.resize(nc);
-  g.my_cell_slot.assign(nc, -1);
-  std::vector<char> touched(mesh_.n_nodes(), 0);
-  for (std::size_t c = 0; c < nc; ++c) {
-    const Index* cn = mesh_.cell(static_cast<Index>(c));
-    Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
-    for (int a = 1; a < NB; ++a)
-      J.col(a - 1).head(D) = (mesh_.node(cn[a]) - mesh_.node(cn[0])).head(D);
-    Eigen::MatrixXd Jd = J.topLeftCorner(D, D);
-    Eigen::MatrixXd Gt = Jd.inverse().transpose();  // columns: ∇N_1..∇N_D
-    double* gr = D == 2 ? g.cells2[c].grad : g.cells3[c].grad;
-    for (int i = 0; i < D; ++i) {
-      double s = 0.0;
-      for (int a = 1; a < NB; ++a) {
-        gr[a * D + i] = Gt(i, a - 1);
-        s += Gt(i, a - 1);
-      }
-      gr[i] = -s;
-    }
-    const double vol = mesh_.cell_volume(static_cast<Index>(c));
-    const double h = problem_.stabilisation.element_size == ElementSize::longest_edge
-                         ? mesh_.cell_diameter(static_cast<Index>(c))
-                         : (D == 2 ? std::sqrt(4.0 * vol / M_PI) : std::cbrt(6.0 * vol / M_PI));
-    if (D == 2) {
-      g.cells2[c].volume = vol;
-      g.cells2[c].h = h;
-    } else {
-      g.cells3[c].volume = vol;
-      g.cells3[c].h = h;
-    }
-    Index lowest = cn[0];
-    for (int a = 1; a < NB; ++a) lowest = std::min(lowest, cn[a]);
-    if (sys_->owner(lowest) != sys_->rank()) continue;
-    g.my_cells.push_back(static_cast<Index>(c));
-  }
-  if (sys_->n_nonzeros() > std::numeric_limits<std::int32_t>::max())
+    compute_cell_geometry<3>(mesh, size, cells3);
+  for (std::size_t c = 0; c < mesh.n_cells(); ++c)
+    if (sys.owner(lowest_node(mesh, static_cast<Index>(c))) == sys.rank())
+      my_cells.push_back(static_cast<Index>(c));
+}
+
+/// Per cell of this rank, where its (D+1)² node blocks lie in the matrix's value array; the
+/// rows this rank adds into.
+void FluidSolver::Geometry::build_block_positions(const Mesh& mesh, PetscSystem& sys) {
+  const int NB = mesh.n_cell_nodes();
+  if (sys.n_nonzeros() > std::numeric_limits<std::int32_t>::max())
     throw std::runtime_error("fluid: more than 2^31 matrix entries on one rank; use more ranks");
-  g.pos.reserve(g.my_cells.size() * NB * NB);
-  for (std::size_t s = 0; s < g.my_cells.size(); ++s) {
-    const Index c = g.my_cells[s];
-    const Index* cn = mesh_.cell(c);
-    g.my_cell_slot[c] = static_cast<Index>(s);
+  my_cell_slot.assign(mesh.n_cells(), -1);
+  std::vector<char> touched(mesh.n_nodes(), 0);
+  pos.reserve(my_cells.size() * NB * NB);
+  for (std::size_t s = 0; s < my_cells.size(); ++s) {
+    const Index c = my_cells[s];
+    const Index* cn = mesh.cell(c);
+    my_cell_slot[c] = static_cast<Index>(s);
     for (int a = 0; a < NB; ++a) {
       touched[cn[a]] = 1;
       for (int b = 0; b < NB; ++b)
-        g.pos.push_back(static_cast<std::int32_t>(sys_->block_offset(cn[a], cn[b])));
+        pos.push_back(static_cast<std::int32_t>(sys.block_offset(cn[a], cn[b])));
     }
   }
-  sys_->set_touched_rows(touched);
+  sys.set_touched_rows(touched);
+}
 
-  const auto& qpts = facet_points(D);
-  for (const auto& bc : problem_.boundaries) {
-    Geometry::Group grp;
+/// This rank's facets of every boundary group, in the order of their cells, so that the
+/// assembly (cell by cell) reads each group's facets front to back instead of at random (a
+/// cache miss per facet otherwise).
+void FluidSolver::Geometry::build_facets(const Mesh& mesh,
+                                         const std::vector<BoundaryCondition>& conditions) {
+  for (const auto& bc : conditions) {
+    Group grp;
     grp.bc = &bc;
-    const BoundaryGroup* bg = mesh_.boundary(bc.group);
-    for (std::size_t f = 0; f < bg->n_facets(); ++f) {
-      Geometry::Facet fc;
-      fc.cell = bg->facet_cell[f];
-      if (g.my_cell_slot[fc.cell] < 0) continue;
-      const Index* cn = mesh_.cell(fc.cell);
-      for (int j = 0; j < D; ++j) {
-        const Index node = bg->facet_nodes[f * D + j];
-        int loc = -1;
-        for (int a = 0; a < NB; ++a)
-          if (cn[a] == node) loc = a;
-        if (loc < 0) throw std::logic_error("fluid: boundary facet not on its cell");
-        fc.local[j] = loc;
-      }
-      fc.normal = bg->facet_normal[f];
-      fc.measure = bg->facet_measure[f];
-      fc.h_n = D * mesh_.cell_volume(fc.cell) / fc.measure;
-      for (std::size_t q = 0; q < qpts.size(); ++q) {
-        Vec3 x = Vec3::Zero();
-        for (int j = 0; j < D; ++j) x += qpts[q][j] * mesh_.node(bg->facet_nodes[f * D + j]);
-        fc.qp[q] = x;
-      }
-      grp.facets.push_back(fc);
-    }
-    // in the order of their cells, so that the assembly (cell by cell) reads each group's
-    // facets front to back instead of at random (a cache miss per facet otherwise)
-    std::stable_sort(grp.facets.begin(), grp.facets.end(),
-                     [&g](const Geometry::Facet& x, const Geometry::Facet& y) {
-                       return g.my_cell_slot[x.cell] < g.my_cell_slot[y.cell];
-                     });
-    g.groups.push_back(std::move(grp));
+    const BoundaryGroup* bg = mesh.boundary(bc.group);
+    for (std::size_t f = 0; f < bg->n_facets(); ++f)
+      if (my_cell_slot[bg->facet_cell[f]] >= 0) grp.facets.push_back(make_facet(mesh, *bg, f));
+    std::stable_sort(grp.facets.begin(), grp.facets.end(), [this](const Facet& x, const Facet& y) {
+      return my_cell_slot[x.cell] < my_cell_slot[y.cell];
+    });
+    groups.push_back(std::move(grp));
   }
-  // the facets of each cell, so that assembly adds them to the cell's element system
-  std::vector<Index> count(g.my_cells.size() + 1, 0);
-  for (const auto& grp : g.groups)
-    for (const auto& f : grp.facets) ++count[g.my_cell_slot[f.cell] + 1];
-  for (std::size_t s = 0; s < g.my_cells.size(); ++s) count[s + 1] += count[s];
-  g.cell_facet_off = count;
-  g.cell_facets.resize(count.back());
-  for (int gi = 0; gi < static_cast<int>(g.groups.size()); ++gi)
-    for (std::size_t fi = 0; fi < g.groups[gi].facets.size(); ++fi)
-      g.cell_facets[count[g.my_cell_slot[g.groups[gi].facets[fi].cell]]++] = {
-          gi, static_cast<Index>(fi)};
+}
+
+/// Facet f of group bg: its local nodes in its cell, n, |F|, the cell height over it
+/// h_n = D |K| / |F|, and its quadrature points x_q = Σ_j λ_qj x_j.
+FluidSolver::Geometry::Facet FluidSolver::Geometry::make_facet(const Mesh& mesh,
+                                                               const BoundaryGroup& bg,
+                                                               std::size_t f) {
+  const int D = mesh.dim(), NB = D + 1;
+  const auto& qpts = facet_points(D);
+  Facet fc;
+  fc.cell = bg.facet_cell[f];
+  const Index* cn = mesh.cell(fc.cell);
+  for (int j = 0; j < D; ++j) {
+    const Index node = bg.facet_nodes[f * D + j];
+    int loc = -1;
+    for (int a = 0; a < NB; ++a)
+      if (cn[a] == node) loc = a;
+    if (loc < 0) throw std::logic_error("fluid: boundary facet not on its cell");
+    fc.local[j] = loc;
+  }
+  fc.normal = bg.facet_normal[f];
+  fc.measure = bg.facet_measure[f];
+  fc.h_n = D * mesh.cell_volume(fc.cell) / fc.measure;
+  for (std::size_t q = 0; q < qpts.size(); ++q) {
+    Vec3 x = Vec3::Zero();
+    for (int j = 0; j < D; ++j) x += qpts[q][j] * mesh.node(bg.facet_nodes[f * D + j]);
+    fc.qp[q] = x;
+  }
+  return fc;
+}
+
+/// The facets of each cell of this rank (CSR over the slots), so that the assembly adds them
+/// to the cell's element system.
+void FluidSolver::Geometry::index_cell_facets() {
+  std::vector<Index> count(my_cells.size() + 1, 0);
+  for (const auto& grp : groups)
+    for (const auto& f : grp.facets) ++count[my_cell_slot[f.cell] + 1];
+  for (std::size_t s = 0; s < my_cells.size(); ++s) count[s + 1] += count[s];
+  cell_facet_off = count;
+  cell_facets.resize(count.back());
+  for (int gi = 0; gi < static_cast<int>(groups.size()); ++gi)
+    for (std::size_t fi = 0; fi < groups[gi].facets.size(); ++fi)
+      cell_facets[count[my_cell_slot[groups[gi].facets[fi].cell]]++] = {gi, static_cast<Index>(fi)};
 }
 
 // ---------------------------------------------------------------------------------------
@@ -311,234 +387,292 @@ void FluidSolver::prepare_time_level(double dt, bool bdf2) {
   }
 }
 
-double FluidSolver::assemble(bool jacobian) {
-  const auto t0 = Clock::now();
-  const double norm = dim_ == 2 ? assemble_impl<2>(jacobian) : assemble_impl<3>(jacobian);
-  assembly_seconds_ += seconds_since(t0);
-  ++n_assemblies_;
-  return norm;
-}
-
+/// One assembly of the residual R(u, p) of the weak form of vans_kernels.h at the current
+/// state and time level (and, if `jacobian`, of J = ∂R/∂(u, p)), cell by cell over this
+/// rank's cells K:
+///   cell_terms   the integrals over K: Galerkin momentum and continuity with the coupling
+///                terms (drag ∫ γ u/φ·w, force ∫ f·w, ∫ q ∂φ/∂t), SUPG, PSPG and LSIC;
+///   facet_terms  the integrals over K's boundary facets, by kind: Nitsche wall and inflow,
+///                slip, pressure outlet; added to K's element system;
+///   scatter      K's element system into the PETSc residual and matrix, once, at the
+///                block positions computed with the geometry;
+/// then PetscSystem::end pins the closed domain's pressure dof and returns ‖R‖₂.
+/// Everything per cell is inlined into run(); the kernels are vans_kernels.cpp's.
 template <int D>
-double FluidSolver::assemble_impl(bool jacobian) {
-  constexpr int NB = D + 1, BS = D + 1;
-  const Geometry& g = *geo_;
-  const std::vector<CellGeometry<D>>& cgeo = g.cells<D>();
-  const auto& props = problem_.properties;
-  KernelParams kp;
-  kp.rho = props.density;
-  kp.mu = props.viscosity;
-  kp.gravity = props.gravity;
-  kp.alpha = level_.alpha;
-  kp.inv_dt = level_.inv_dt;
-  kp.time = time_;
-  kp.stab = problem_.stabilisation;
-  if (problem_.momentum_source) kp.momentum_source = &problem_.momentum_source;
-  if (problem_.mass_source) kp.mass_source = &problem_.mass_source;
-  // Cells with uniform φ and γ = 0 at their nodes take cell_kernel_uniform when there is
-  // no analytic source; the others the quadrature kernel.
-  const bool uniform_allowed = !(kp.momentum_source || kp.mass_source);
+class FluidSolver::Assembly {
+ public:
+  Assembly(FluidSolver& solver, bool jacobian)
+      : s_(solver),
+        mesh_(solver.mesh_),
+        g_(*solver.geo_),
+        cgeo_(g_.cells<D>()),
+        sys_(*solver.sys_),
+        jacobian_(jacobian),
+        blocked_(sys_.blocked()),
+        kp_(kernel_params(solver)),
+        uniform_allowed_(!(kp_.momentum_source || kp_.mass_source)),
+        nq_(facet_points(D).size()),
+        row_zeroed_(solver.row_zeroed_) {
+    // The value array is zeroed block row by block row, when a cell first adds into it
+    // (instead of one pass over the whole array before: the row is then written while in
+    // cache).
+    sys_.begin(jacobian_, false);
+    if (jacobian_) row_zeroed_.assign(mesh_.n_nodes(), 0);
+    vals_ = sys_.values();
+    res_ = sys_.residual();
+  }
 
-  // The value array is zeroed block row by block row, when a cell first adds into it
-  // (instead of one pass over the whole array before: the row is then written while in cache).
-  sys_->begin(jacobian, false);
-  std::vector<char>& row_zeroed = row_zeroed_;
-  if (jacobian) row_zeroed.assign(mesh_.n_nodes(), 0);
-  double* vals = sys_->values();
-  double* res = sys_->residual();
-  CellData<D> cd;
-  ElemSystem<D> E;
-  UniformCellState<D> us;
-  ElemBlock<D> eb;
+  double run() {
+    for (std::size_t s = 0; s < g_.my_cells.size(); ++s) {
+      const Index c = g_.my_cells[s];
+      const Index* cn = mesh_.cell(c);
+      prefetch_rows(s + 1);
+      const bool uniform = cell_terms(c, cn);
+      if (g_.cell_facet_off[s + 1] > g_.cell_facet_off[s]) facet_terms(c, s, uniform);
+      scatter(cn, static_cast<Index>(s));
+    }
+    if (jacobian_) zero_rows_not_added_to();
+    return sys_.end(jacobian_, s_.pinned_);
+  }
 
-  auto gather = [&](Index c) {
+ private:
+  static constexpr int NB = D + 1, BS = D + 1;
+
+  /// ρ, μ, g, the BDF coefficient α and 1/Δt of the level, its time t, the stabilisation and
+  /// the analytic sources s_u, s_m.
+  static KernelParams kernel_params(const FluidSolver& s) {
+    const auto& props = s.problem_.properties;
+    KernelParams kp;
+    kp.rho = props.density;
+    kp.mu = props.viscosity;
+    kp.gravity = props.gravity;
+    kp.alpha = s.level_.alpha;
+    kp.inv_dt = s.level_.inv_dt;
+    kp.time = s.time_;
+    kp.stab = s.problem_.stabilisation;
+    if (s.problem_.momentum_source) kp.momentum_source = &s.problem_.momentum_source;
+    if (s.problem_.mass_source) kp.mass_source = &s.problem_.mass_source;
+    return kp;
+  }
+
+  // ---- cell terms ----
+  /// The cell terms of cell c into eb_. Cells with uniform φ and γ = 0 at their nodes take
+  /// cell_kernel_uniform (closed-form integrals) when there is no analytic source; the others
+  /// the quadrature kernel cell_kernel. Returns true for the uniform kernel.
+  bool cell_terms(Index c, const Index* cn) {
+    if (uniform_allowed_ && gather_uniform(cn)) {
+      cell_kernel_uniform<D>(cgeo_[c], us_, kp_, eb_, jacobian_);
+      return true;
+    }
+    gather_cell(c);
+    cell_kernel<D>(cd_, kp_, E_, jacobian_);
+    interlace<D>(E_, eb_, jacobian_);
+    return false;
+  }
+
+  /// cd_ := cell c for cell_kernel: ∇N_a, |K|, h, and at its nodes the state u, p, the BDF
+  /// history b, the coupling fields φ, ∂φ/∂t, f, γ, and x (sources).
+  void gather_cell(Index c) {
     const Index* cn = mesh_.cell(c);
-    const double* gr = cgeo[c].grad;
+    const double* gr = cgeo_[c].grad;
     for (int a = 0; a < NB; ++a) {
       const Index n = cn[a];
-      const double* xs = &x_[static_cast<std::size_t>(n) * BS];
+      const double* xs = &s_.x_[static_cast<std::size_t>(n) * BS];
       for (int i = 0; i < D; ++i) {
-        cd.grad(i, a) = gr[a * D + i];
-        cd.u(i, a) = xs[i];
-        cd.hist(i, a) = hist_[static_cast<std::size_t>(n) * D + i];
-        cd.f(i, a) = force_[n][i];
+        cd_.grad(i, a) = gr[a * D + i];
+        cd_.u(i, a) = xs[i];
+        cd_.hist(i, a) = s_.hist_[static_cast<std::size_t>(n) * D + i];
+        cd_.f(i, a) = s_.force_[n][i];
       }
-      cd.p[a] = xs[D];
-      cd.phi[a] = phi_[n];
-      cd.phidot[a] = phidot_[n];
-      cd.gamma[a] = gamma_[n];
-      cd.x[a] = mesh_.node(n);
+      cd_.p[a] = xs[D];
+      cd_.phi[a] = s_.phi_[n];
+      cd_.phidot[a] = s_.phidot_[n];
+      cd_.gamma[a] = s_.gamma_[n];
+      cd_.x[a] = mesh_.node(n);
     }
-    cd.volume = cgeo[c].volume;
-    cd.h = cgeo[c].h;
-  };
-  // the state of cell c for cell_kernel_uniform; false if φ is not uniform or γ ≠ 0 on it
-  auto gather_uniform = [&](const Index* cn) {
-    const double phi0 = phi_[cn[0]];
+    cd_.volume = cgeo_[c].volume;
+    cd_.h = cgeo_[c].h;
+  }
+
+  /// us_ := the state of the cell of nodes cn for cell_kernel_uniform (u, p, b, f, ∂φ/∂t and
+  /// the one φ); false if φ is not uniform or γ ≠ 0 on it.
+  bool gather_uniform(const Index* cn) {
+    const double phi0 = s_.phi_[cn[0]];
     for (int a = 0; a < NB; ++a)
-      if (phi_[cn[a]] != phi0 || gamma_[cn[a]] != 0.0) return false;
-    us.phi = phi0;
+      if (s_.phi_[cn[a]] != phi0 || s_.gamma_[cn[a]] != 0.0) return false;
+    us_.phi = phi0;
     for (int a = 0; a < NB; ++a) {
       const std::size_t n = static_cast<std::size_t>(cn[a]);
-      const double* xs = &x_[n * BS];
-      const double* hs = &hist_[n * D];
-      const Vec3& f = force_[n];
+      const double* xs = &s_.x_[n * BS];
+      const double* hs = &s_.hist_[n * D];
+      const Vec3& f = s_.force_[n];
       for (int i = 0; i < D; ++i) {
-        us.u[a][i] = xs[i];
-        us.hist[a][i] = hs[i];
-        us.f[a][i] = f[i];
+        us_.u[a][i] = xs[i];
+        us_.hist[a][i] = hs[i];
+        us_.f[a][i] = f[i];
       }
-      us.p[a] = xs[D];
-      us.phidot[a] = phidot_[n];
+      us_.p[a] = xs[D];
+      us_.phidot[a] = s_.phidot_[n];
     }
     return true;
-  };
-  // add eb into the residual and the matrix at the precomputed positions
-  const bool blocked = sys_->blocked();
-  auto scatter = [&](const Index* cn, Index slot) {
-    for (int a = 0; a < NB; ++a) {
-      double* r = res + static_cast<std::size_t>(cn[a]) * BS;
-      for (int i = 0; i < BS; ++i) r[i] += eb.r[a * BS + i];
-    }
-    if (!jacobian) return;
-    for (int a = 0; a < NB; ++a)
-      if (!row_zeroed[cn[a]]) {
-        sys_->zero_block_row(cn[a]);
-        row_zeroed[cn[a]] = 1;
-      }
-    const std::int32_t* pos = &g.pos[static_cast<std::size_t>(slot) * NB * NB];
-    if (blocked) {  // BAIJ: the value array's blocks have eb's layout (column-major)
-      for (int a = 0; a < NB; ++a)
-        for (int b = 0; b < NB; ++b) add_block<BS * BS>(vals + pos[a * NB + b], eb.block(a, b));
-      return;
-    }
-    for (int a = 0; a < NB; ++a) {  // AIJ: BS row segments per block
-      const long stride = sys_->row_step(cn[a]);
-      for (int b = 0; b < NB; ++b) {
-        const double* src = eb.block(a, b);
-        for (int i = 0; i < BS; ++i) {
-          double* d = vals + pos[a * NB + b] + i * stride;
-          for (int k = 0; k < BS; ++k) d[k] += src[k * BS + i];
-        }
-      }
-    }
-  };
+  }
 
-  // The matrix rows a cell adds into are mostly not in cache (the value array is far larger
-  // than the cache, and a cell's nodes lie hundreds of rows apart): prefetch the next
-  // cell's blocks (BAIJ: BS² contiguous doubles; AIJ: BS row segments) while this cell's
-  // kernel runs.
-  auto prefetch_rows = [&](std::size_t slot) {
-    if (!jacobian || slot >= g.my_cells.size()) return;
-    const std::int32_t* pos = &g.pos[slot * NB * NB];
-    if (blocked) {  // a block spans 2-3 cache lines (PETSc aligns its array to 16 B only)
-      for (int ab = 0; ab < NB * NB; ++ab) {
-        const double* blk = vals + pos[ab];
-        for (int l = 0; l < BS * BS; l += 8) __builtin_prefetch(blk + l, 1, 3);
-        __builtin_prefetch(blk + BS * BS - 1, 1, 3);
+  // ---- facet terms ----
+  /// Adds the facet terms of cell c (slot s) to eb_, before the scatter (the matrix blocks
+  /// are then written once, while in cache). `uniform`: the cell took cell_kernel_uniform
+  /// (us_ holds it, φ is uniform on it), so do its facets, with facet_kernel_uniform straight
+  /// into eb_; else facet_kernel on cd_, interlaced, then added.
+  void facet_terms(Index c, std::size_t s, bool uniform) {
+    const Index k0 = g_.cell_facet_off[s], k1 = g_.cell_facet_off[s + 1];
+    if (uniform) {
+      for (Index k = k0; k < k1; ++k) {
+        const Geometry::Facet& f = facet(k);
+        facet_condition(group(k), f, fc_);
+        facet_kernel_uniform<D>(cgeo_[c], us_, f.data<D>(), fc_, kp_, eb_, jacobian_);
       }
       return;
     }
-    const Index* cn = mesh_.cell(g.my_cells[slot]);
-    for (int a = 0; a < NB; ++a) {
-      const long stride = sys_->row_step(cn[a]);
-      for (int b = 0; b < NB; ++b)
-        for (int i = 0; i < BS; ++i) __builtin_prefetch(vals + pos[a * NB + b] + i * stride, 1, 3);
+    E_.zero(jacobian_);
+    for (Index k = k0; k < k1; ++k) {
+      const Geometry::Facet& f = facet(k);
+      facet_condition(group(k), f, fc_);
+      facet_kernel<D>(cd_, f.data<D>(), fc_, kp_, E_, jacobian_);
     }
-  };
+    interlace<D>(E_, ef_, jacobian_);
+    for (int l = 0; l < NB * BS; ++l) eb_.r[l] += ef_.r[l];
+    if (jacobian_)
+      for (int l = 0; l < NB * BS * NB * BS; ++l) eb_.K[l] += ef_.K[l];
+  }
+  const Geometry::Group& group(Index k) const { return g_.groups[g_.cell_facets[k].first]; }
+  const Geometry::Facet& facet(Index k) const { return group(k).facets[g_.cell_facets[k].second]; }
 
-  // The boundary facets of a cell are added to its element system before the scatter (the
-  // matrix blocks are then written once, while in cache). facet_condition: what facet f of
-  // group grp imposes at the current time.
-  const auto& qpts = facet_points(D);
-  auto facet_condition = [&](const Geometry::Group& grp, const Geometry::Facet& f,
-                             FacetCondition& fc) {
+  /// What facet f of group grp imposes at the current time: the Nitsche coefficients C_t,
+  /// C_n, n, h_n, and at the facet's quadrature points the wall velocity v_w, the inflow's
+  /// u_Γ or the outlet's p_ref (a slip facet imposes u·n = 0 only).
+  void facet_condition(const Geometry::Group& grp, const Geometry::Facet& f,
+                       FacetCondition& fc) const {
     const BoundaryCondition& bc = *grp.bc;
+    const double t = s_.time_;
     fc.kind = bc.kind;
     fc.c_t = bc.penalty;
     fc.c_n = bc.normal_penalty < 0 ? bc.penalty : bc.normal_penalty;
     fc.symmetric = bc.symmetric;
     fc.normal = f.normal;
     fc.h_n = f.h_n;
-    for (std::size_t q = 0; q < qpts.size(); ++q) {
-      const Vec3& x = f.qp[q];
-      switch (bc.kind) {
-        case BoundaryKind::wall:
-          fc.value[q] = eval3(bc.wall_velocity, x, time_);
-          break;
-        case BoundaryKind::inflow:
-          if (bc.velocity_function) {
-            fc.value[q] = bc.velocity_function(x, time_);
-          } else {
-            const Vec3 vt = eval3(bc.tangential_velocity, x, time_);
-            const Vec3& n = f.normal;
-            const double un = bc.normal_velocity_table.empty()
-                                  ? bc.normal_velocity(x[0], x[1], x[2], time_)
-                                  : bc.normal_velocity_table(time_);
-            fc.value[q] = -un * n + (vt - vt.dot(n) * n);
-          }
-          break;
-        case BoundaryKind::pressure:
-          fc.p_ref[q] = bc.pressure(x[0], x[1], x[2], time_);
-          break;
-        case BoundaryKind::slip:
-          break;
+    switch (bc.kind) {
+      case BoundaryKind::wall:
+        for (std::size_t q = 0; q < nq_; ++q) fc.value[q] = eval3(bc.wall_velocity, f.qp[q], t);
+        break;
+      case BoundaryKind::inflow:
+        for (std::size_t q = 0; q < nq_; ++q)
+          fc.value[q] = inflow_velocity(bc, f.qp[q], f.normal, t);
+        break;
+      case BoundaryKind::pressure:
+        for (std::size_t q = 0; q < nq_; ++q) {
+          const Vec3& x = f.qp[q];
+          fc.p_ref[q] = bc.pressure(x[0], x[1], x[2], t);
+        }
+        break;
+      case BoundaryKind::slip:
+        break;
+    }
+  }
+
+  // ---- into the PETSc system ----
+  /// Adds eb_ into the residual and (with the Jacobian) the matrix, at the precomputed
+  /// positions of the cell of nodes cn (slot).
+  void scatter(const Index* cn, Index slot) {
+    for (int a = 0; a < NB; ++a) {
+      double* r = res_ + static_cast<std::size_t>(cn[a]) * BS;
+      for (int i = 0; i < BS; ++i) r[i] += eb_.r[a * BS + i];
+    }
+    if (!jacobian_) return;
+    for (int a = 0; a < NB; ++a)
+      if (!row_zeroed_[cn[a]]) {
+        sys_.zero_block_row(cn[a]);
+        row_zeroed_[cn[a]] = 1;
+      }
+    const std::int32_t* pos = &g_.pos[static_cast<std::size_t>(slot) * NB * NB];
+    if (blocked_)
+      scatter_blocks(pos);
+    else
+      scatter_rows(cn, pos);
+  }
+  /// BAIJ: the value array's blocks have eb_'s layout (column-major).
+  void scatter_blocks(const std::int32_t* pos) {
+    for (int a = 0; a < NB; ++a)
+      for (int b = 0; b < NB; ++b) add_block<BS * BS>(vals_ + pos[a * NB + b], eb_.block(a, b));
+  }
+  /// AIJ: BS row segments per block.
+  void scatter_rows(const Index* cn, const std::int32_t* pos) {
+    for (int a = 0; a < NB; ++a) {
+      const long stride = sys_.row_step(cn[a]);
+      for (int b = 0; b < NB; ++b) {
+        const double* src = eb_.block(a, b);
+        for (int i = 0; i < BS; ++i) {
+          double* d = vals_ + pos[a * NB + b] + i * stride;
+          for (int k = 0; k < BS; ++k) d[k] += src[k * BS + i];
+        }
       }
     }
-  };
-  ElemBlock<D> ef;
-  FacetCondition fc;
-  // add the terms of the facets of cell c (slot s) to eb; `uniform`: the cell took
-  // cell_kernel_uniform (us holds it, φ is uniform on it), so do its facets, straight into
-  // eb; else cd holds cell c
-  auto add_facets = [&](Index c, std::size_t s, bool uniform) {
-    auto facet_data = [&](const Geometry::Facet& f) {
-      FacetData<D> fd;
-      for (int j = 0; j < D; ++j) fd.local[j] = f.local[j];
-      fd.measure = f.measure;
-      return fd;
-    };
-    if (uniform) {
-      for (Index k = g.cell_facet_off[s]; k < g.cell_facet_off[s + 1]; ++k) {
-        const auto& grp = g.groups[g.cell_facets[k].first];
-        const auto& f = grp.facets[g.cell_facets[k].second];
-        facet_condition(grp, f, fc);
-        facet_kernel_uniform<D>(cgeo[c], us, facet_data(f), fc, kp, eb, jacobian);
+  }
+
+  /// The matrix rows a cell adds into are mostly not in cache (the value array is far larger
+  /// than the cache, and a cell's nodes lie hundreds of rows apart): prefetch the blocks of
+  /// the cell of `slot` (BAIJ: BS² contiguous doubles; AIJ: BS row segments) while this
+  /// cell's kernel runs.
+  void prefetch_rows(std::size_t slot) const {
+    if (!jacobian_ || slot >= g_.my_cells.size()) return;
+    const std::int32_t* pos = &g_.pos[slot * NB * NB];
+    if (blocked_) {  // a block spans 2-3 cache lines (PETSc aligns its array to 16 B only)
+      for (int ab = 0; ab < NB * NB; ++ab) {
+        const double* blk = vals_ + pos[ab];
+        for (int l = 0; l < BS * BS; l += 8) __builtin_prefetch(blk + l, 1, 3);
+        __builtin_prefetch(blk + BS * BS - 1, 1, 3);
       }
       return;
     }
-    E.zero(jacobian);
-    for (Index k = g.cell_facet_off[s]; k < g.cell_facet_off[s + 1]; ++k) {
-      const auto& grp = g.groups[g.cell_facets[k].first];
-      const auto& f = grp.facets[g.cell_facets[k].second];
-      facet_condition(grp, f, fc);
-      facet_kernel<D>(cd, facet_data(f), fc, kp, E, jacobian);
+    const Index* cn = mesh_.cell(g_.my_cells[slot]);
+    for (int a = 0; a < NB; ++a) {
+      const long stride = sys_.row_step(cn[a]);
+      for (int b = 0; b < NB; ++b)
+        for (int i = 0; i < BS; ++i) __builtin_prefetch(vals_ + pos[a * NB + b] + i * stride, 1, 3);
     }
-    interlace<D>(E, ef, jacobian);
-    for (int l = 0; l < NB * BS; ++l) eb.r[l] += ef.r[l];
-    if (jacobian)
-      for (int l = 0; l < NB * BS * NB * BS; ++l) eb.K[l] += ef.K[l];
-  };
-
-  for (std::size_t s = 0; s < g.my_cells.size(); ++s) {
-    const Index c = g.my_cells[s];
-    const Index* cn = mesh_.cell(c);
-    prefetch_rows(s + 1);
-    const bool uniform = uniform_allowed && gather_uniform(cn);
-    if (uniform) {
-      cell_kernel_uniform<D>(cgeo[c], us, kp, eb, jacobian);
-    } else {
-      gather(c);
-      cell_kernel<D>(cd, kp, E, jacobian);
-      interlace<D>(E, eb, jacobian);
-    }
-    if (g.cell_facet_off[s + 1] > g.cell_facet_off[s]) add_facets(c, s, uniform);
-    scatter(cn, static_cast<Index>(s));
   }
-  if (jacobian)  // rows no cell of this rank adds into (other ranks' rows, lone nodes)
-    for (Index i = 0; i < static_cast<Index>(row_zeroed.size()); ++i)
-      if (!row_zeroed[i]) sys_->zero_block_row(i);
-  return sys_->end(jacobian, pinned_);
+
+  /// Zeroes the block rows no cell of this rank added into (other ranks' rows, lone nodes).
+  void zero_rows_not_added_to() {
+    for (Index i = 0; i < static_cast<Index>(row_zeroed_.size()); ++i)
+      if (!row_zeroed_[i]) sys_.zero_block_row(i);
+  }
+
+  const FluidSolver& s_;
+  const Mesh& mesh_;
+  const Geometry& g_;
+  const std::vector<CellGeometry<D>>& cgeo_;
+  PetscSystem& sys_;
+  const bool jacobian_, blocked_;
+  const KernelParams kp_;
+  const bool uniform_allowed_;
+  const std::size_t nq_;           ///< facet quadrature points
+  std::vector<char>& row_zeroed_;  ///< matrix block rows zeroed yet
+  double* vals_ = nullptr;         ///< the matrix's value array
+  double* res_ = nullptr;          ///< the residual array
+  // per-cell scratch: gathered cell data, element systems, facet condition
+  CellData<D> cd_;
+  ElemSystem<D> E_;
+  UniformCellState<D> us_;
+  ElemBlock<D> eb_, ef_;
+  FacetCondition fc_;
+};
+
+double FluidSolver::assemble(bool jacobian) {
+  const auto t0 = Clock::now();
+  const double norm =
+      dim_ == 2 ? Assembly<2>(*this, jacobian).run() : Assembly<3>(*this, jacobian).run();
+  assembly_seconds_ += seconds_since(t0);
+  ++n_assemblies_;
+  return norm;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -740,12 +874,9 @@ void FluidSolver::fluxes_impl(std::vector<BoundaryFlux>& out) const {
         cd.p[a] = x_[static_cast<std::size_t>(cn[a]) * bs_ + D];
         cd.phi[a] = phi_[cn[a]];
       }
-      FacetData<D> fd;
-      for (int j = 0; j < D; ++j) fd.local[j] = f.local[j];
-      fd.measure = f.measure;
       Vec3 force;
       double vflux = 0.0;
-      facet_traction<D>(cd, fd, f.normal, problem_.properties.viscosity, force, vflux);
+      facet_traction<D>(cd, f.data<D>(), f.normal, problem_.properties.viscosity, force, vflux);
       bf.force += force;
       bf.velocity_flux += vflux;
       bf.area += f.measure;
@@ -754,15 +885,11 @@ void FluidSolver::fluxes_impl(std::vector<BoundaryFlux>& out) const {
       if (bc.kind == BoundaryKind::inflow)
         for (std::size_t q = 0; q < qpts.size(); ++q) {
           const Vec3& x = f.qp[q];
-          Vec3 ug;
-          if (bc.velocity_function) {
+          Vec3 ug;  // the imposed normal flux only (the tangential part carries none)
+          if (bc.velocity_function)
             ug = bc.velocity_function(x, time_);
-          } else {
-            const double un = bc.normal_velocity_table.empty()
-                                  ? bc.normal_velocity(x[0], x[1], x[2], time_)
-                                  : bc.normal_velocity_table(time_);
-            ug = -un * f.normal;
-          }
+          else
+            ug = -inflow_normal_speed(bc, x, time_) * f.normal;
           bf.flux += qw[q] * f.measure * ug.dot(f.normal);
         }
     }

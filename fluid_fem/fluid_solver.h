@@ -1,4 +1,4 @@
-// FluidSolver: the stabilised P1–P1 VANS solver of MODEL.md §1 on a triangle or tetrahedron
+// FluidSolver: the stabilised P1–P1 VANS solver of docs/MODEL.md §1 on a triangle or tetrahedron
 // mesh (see vans_kernels.h for the weak form), with Newton's method on the exact Jacobian,
 // backward Euler or BDF2 in time, weak boundary conditions by physical-group name, and
 // PETSc (prefix `fluid_`) for the linear systems.
@@ -116,9 +116,10 @@ class FluidSolver {
   };
   void build_geometry();
   void prepare_time_level(double dt, bool bdf2);
+  /// Assembles R (and J) at the current state; returns ‖R‖₂. One Assembly<D> a call.
   double assemble(bool jacobian);
   template <int D>
-  double assemble_impl(bool jacobian);
+  class Assembly;
   bool newton(StepReport& report);
   bool advance(double dt, int depth, StepReport& report);
   void shift_mean_pressure();

@@ -60,6 +60,16 @@ struct PetscSystem::Handles {
   VecScatter to_all = nullptr;
   KSP ksp = nullptr;
   std::vector<PetscInt> cols;  ///< block columns of all rows (PetscInt copy of adj)
+
+  /// The distributed vector v gathered on every rank (through dx_all): its n entries.
+  void gather(Vec v, std::vector<double>& out, std::size_t n) {
+    check(VecScatterBegin(to_all, v, dx_all, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+    check(VecScatterEnd(to_all, v, dx_all, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+    const PetscScalar* a = nullptr;
+    check(VecGetArrayRead(dx_all, &a), "VecGetArrayRead");
+    out.assign(a, a + n);
+    check(VecRestoreArrayRead(dx_all, &a), "VecRestoreArrayRead");
+  }
 };
 
 void PetscSystem::insert_options(const std::string& text) {
@@ -111,10 +121,26 @@ PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
   res_.assign(static_cast<std::size_t>(n_nodes_) * bs_, 0.0);
   h_->cols.assign(adj_.begin(), adj_.end());
 
+  const bool direct_default = n_dofs() <= direct_limit;
+  format_ = resolve_format(format, direct_default);
+  create_matrix();
+  // Sequential: write into PETSc's value array directly if its (block) CSR equals ours.
+  if (size_ == 1) direct_write_ = blocked() ? petsc_has_our_block_csr() : petsc_has_our_csr();
+  if (!direct_write_) {
+    local_vals_.assign(static_cast<std::size_t>(nnz_), 0.0);
+    vals_ = local_vals_.data();
+  }
+  check(MatCreateVecs(h_->A, &h_->dx, &h_->r), "MatCreateVecs");
+  check(VecSetBlockSize(h_->r, bs_), "VecSetBlockSize");
+  check(VecScatterCreateToAll(h_->dx, &h_->to_all, &h_->dx_all), "VecScatterCreateToAll");
+  create_solver(direct_default);
+}
+
+/// The matrix, preallocated exactly from the node graph (per owned block row: columns in /
+/// outside the owned range), its whole pattern filled with explicit zeros, then locked.
+void PetscSystem::create_matrix() {
   const PetscInt n_local = static_cast<PetscInt>(own_end_ - own_begin_) * bs_;
   const PetscInt n_global = static_cast<PetscInt>(n_nodes_) * bs_;
-  const bool direct_default = n_global <= direct_limit;
-  format_ = resolve_format(format, direct_default);
   std::vector<PetscInt> dnnz(own_end_ - own_begin_), onnz(own_end_ - own_begin_);
   for (Index i = own_begin_; i < own_end_; ++i) {
     PetscInt d = 0, o = 0;
@@ -124,75 +150,70 @@ PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
     onnz[i - own_begin_] = o;
   }
   Mat& A = h_->A;
-  check(MatCreate(comm, &A), "MatCreate");
+  check(MatCreate(h_->comm, &A), "MatCreate");
   check(MatSetSizes(A, n_local, n_local, n_global, n_global), "MatSetSizes");
   check(MatSetType(A, blocked() ? MATBAIJ : MATAIJ), "MatSetType");
   check(MatSetBlockSize(A, bs_), "MatSetBlockSize");
   check(MatXAIJSetPreallocation(A, bs_, dnnz.data(), onnz.data(), nullptr, nullptr),
         "MatXAIJSetPreallocation");
-  // Fill the whole pattern with explicit zeros, then lock it.
-  {
-    std::vector<double> zeros;
-    for (Index i = own_begin_; i < own_end_; ++i) {
-      const PetscInt row = i, nc = adj_off_[i + 1] - adj_off_[i];
-      zeros.assign(static_cast<std::size_t>(nc) * bs_ * bs_, 0.0);
-      check(MatSetValuesBlocked(A, 1, &row, nc, h_->cols.data() + adj_off_[i], zeros.data(),
-                                INSERT_VALUES),
-            "MatSetValuesBlocked");
-    }
-    check(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
-    check(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  std::vector<double> zeros;
+  for (Index i = own_begin_; i < own_end_; ++i) {
+    const PetscInt row = i, nc = adj_off_[i + 1] - adj_off_[i];
+    zeros.assign(static_cast<std::size_t>(nc) * bs_ * bs_, 0.0);
+    check(MatSetValuesBlocked(A, 1, &row, nc, h_->cols.data() + adj_off_[i], zeros.data(),
+                              INSERT_VALUES),
+          "MatSetValuesBlocked");
   }
+  check(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+  check(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   check(MatSetOption(A, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
   check(MatSetOption(A, MAT_KEEP_NONZERO_PATTERN, PETSC_TRUE), "MatSetOption");
+}
 
-  // Sequential: verify that PETSc's (block) CSR equals ours, then write into its array
-  // directly.
-  if (size_ == 1 && blocked()) {
-    PetscInt nrows = 0;
-    const PetscInt *ia = nullptr, *ja = nullptr;
-    PetscBool done = PETSC_FALSE;
-    check(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &nrows, &ia, &ja, &done), "MatGetRowIJ");
-    bool same = done && nrows == n_nodes_ && ia[nrows] == static_cast<PetscInt>(adj_.size());
-    for (Index i = 0; same && i <= n_nodes_; ++i) same = ia[i] == adj_off_[i];
-    for (std::size_t k = 0; same && k < adj_.size(); ++k) same = ja[k] == adj_[k];
-    check(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &nrows, &ia, &ja, &done),
-          "MatRestoreRowIJ");
-    direct_write_ = same;
-  } else if (size_ == 1) {
-    PetscInt nrows = 0;
-    const PetscInt *ia = nullptr, *ja = nullptr;
-    PetscBool done = PETSC_FALSE;
-    check(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &nrows, &ia, &ja, &done), "MatGetRowIJ");
-    bool same = done && nrows == n_global && ia[nrows] == nnz_;
-    for (Index i = 0; same && i < n_nodes_; ++i)
-      for (int a = 0; same && a < bs_; ++a) {
-        const PetscInt row = i * bs_ + a;
-        PetscInt pos = ia[row];
-        if (pos != block_offset(i, adj_[adj_off_[i]]) + a * row_step(i)) same = false;
-        for (Index k = adj_off_[i]; same && k < adj_off_[i + 1]; ++k)
-          for (int c = 0; c < bs_; ++c, ++pos)
-            if (ja[pos] != adj_[k] * bs_ + c) same = false;
-      }
-    check(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_FALSE, &nrows, &ia, &ja, &done),
-          "MatRestoreRowIJ");
-    direct_write_ = same;
-  }
-  if (!direct_write_) {
-    local_vals_.assign(static_cast<std::size_t>(nnz_), 0.0);
-    vals_ = local_vals_.data();
-  }
+/// One rank, BAIJ: PETSc's block CSR is our node graph.
+bool PetscSystem::petsc_has_our_block_csr() {
+  PetscInt nrows = 0;
+  const PetscInt *ia = nullptr, *ja = nullptr;
+  PetscBool done = PETSC_FALSE;
+  check(MatGetRowIJ(h_->A, 0, PETSC_FALSE, PETSC_TRUE, &nrows, &ia, &ja, &done), "MatGetRowIJ");
+  bool same = done && nrows == n_nodes_ && ia[nrows] == static_cast<PetscInt>(adj_.size());
+  for (Index i = 0; same && i <= n_nodes_; ++i) same = ia[i] == adj_off_[i];
+  for (std::size_t k = 0; same && k < adj_.size(); ++k) same = ja[k] == adj_[k];
+  check(MatRestoreRowIJ(h_->A, 0, PETSC_FALSE, PETSC_TRUE, &nrows, &ia, &ja, &done),
+        "MatRestoreRowIJ");
+  return same;
+}
 
-  check(MatCreateVecs(A, &h_->dx, &h_->r), "MatCreateVecs");
-  check(VecSetBlockSize(h_->r, bs_), "VecSetBlockSize");
-  check(VecScatterCreateToAll(h_->dx, &h_->to_all, &h_->dx_all), "VecScatterCreateToAll");
+/// One rank, AIJ: PETSc's CSR has the rows and columns block_offset and row_step describe.
+bool PetscSystem::petsc_has_our_csr() {
+  PetscInt nrows = 0;
+  const PetscInt *ia = nullptr, *ja = nullptr;
+  PetscBool done = PETSC_FALSE;
+  check(MatGetRowIJ(h_->A, 0, PETSC_FALSE, PETSC_FALSE, &nrows, &ia, &ja, &done), "MatGetRowIJ");
+  bool same = done && nrows == n_dofs() && ia[nrows] == nnz_;
+  for (Index i = 0; same && i < n_nodes_; ++i)
+    for (int a = 0; same && a < bs_; ++a) {
+      const PetscInt row = i * bs_ + a;
+      PetscInt pos = ia[row];
+      if (pos != block_offset(i, adj_[adj_off_[i]]) + a * row_step(i)) same = false;
+      for (Index k = adj_off_[i]; same && k < adj_off_[i + 1]; ++k)
+        for (int c = 0; c < bs_; ++c, ++pos)
+          if (ja[pos] != adj_[k] * bs_ + c) same = false;
+    }
+  check(MatRestoreRowIJ(h_->A, 0, PETSC_FALSE, PETSC_FALSE, &nrows, &ia, &ja, &done),
+        "MatRestoreRowIJ");
+  return same;
+}
 
+/// The KSP (prefix fluid_): MUMPS LU up to direct_limit dofs, else GMRES(100) with ILU(0)
+/// (one rank) or ASM (several), rtol 1e-8; then the options database.
+void PetscSystem::create_solver(bool direct) {
   KSP& ksp = h_->ksp;
-  check(KSPCreate(comm, &ksp), "KSPCreate");
+  check(KSPCreate(h_->comm, &ksp), "KSPCreate");
   check(KSPSetOptionsPrefix(ksp, "fluid_"), "KSPSetOptionsPrefix");
   PC pc;
   check(KSPGetPC(ksp, &pc), "KSPGetPC");
-  if (direct_default) {
+  if (direct) {
     check(KSPSetType(ksp, KSPPREONLY), "KSPSetType");
     check(PCSetType(pc, PCLU), "PCSetType");
     check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
@@ -202,7 +223,7 @@ PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
     check(PCSetType(pc, size_ == 1 ? PCILU : PCASM), "PCSetType");
     check(KSPSetTolerances(ksp, 1e-8, 1e-30, PETSC_DEFAULT, 1000), "KSPSetTolerances");
   }
-  check(KSPSetOperators(ksp, A, A), "KSPSetOperators");
+  check(KSPSetOperators(ksp, h_->A, h_->A), "KSPSetOperators");
   check(KSPSetFromOptions(ksp), "KSPSetFromOptions");
 }
 
@@ -357,27 +378,14 @@ LinearSolveResult PetscSystem::solve(std::vector<double>& dx) {
   out.reason = static_cast<int>(reason);
   out.iterations = static_cast<int>(its);
   out.converged = reason > 0;
-  check(VecScatterBegin(h_->to_all, h_->dx, h_->dx_all, INSERT_VALUES, SCATTER_FORWARD),
-        "VecScatterBegin");
-  check(VecScatterEnd(h_->to_all, h_->dx, h_->dx_all, INSERT_VALUES, SCATTER_FORWARD),
-        "VecScatterEnd");
-  const PetscScalar* a = nullptr;
-  check(VecGetArrayRead(h_->dx_all, &a), "VecGetArrayRead");
-  dx.assign(a, a + static_cast<std::size_t>(n_nodes_) * bs_);
-  check(VecRestoreArrayRead(h_->dx_all, &a), "VecRestoreArrayRead");
+  h_->gather(h_->dx, dx, static_cast<std::size_t>(n_dofs()));
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 
 std::vector<double> PetscSystem::gathered_residual() {
-  check(VecScatterBegin(h_->to_all, h_->r, h_->dx_all, INSERT_VALUES, SCATTER_FORWARD),
-        "VecScatterBegin");
-  check(VecScatterEnd(h_->to_all, h_->r, h_->dx_all, INSERT_VALUES, SCATTER_FORWARD),
-        "VecScatterEnd");
-  const PetscScalar* a = nullptr;
-  check(VecGetArrayRead(h_->dx_all, &a), "VecGetArrayRead");
-  std::vector<double> out(a, a + static_cast<std::size_t>(n_nodes_) * bs_);
-  check(VecRestoreArrayRead(h_->dx_all, &a), "VecRestoreArrayRead");
+  std::vector<double> out;
+  h_->gather(h_->r, out, static_cast<std::size_t>(n_dofs()));
   return out;
 }
 
@@ -390,14 +398,9 @@ std::vector<double> PetscSystem::multiply(const std::vector<double>& v) {
   Vec y;
   check(VecDuplicate(h_->dx, &y), "VecDuplicate");
   check(MatMult(h_->A, h_->dx, y), "MatMult");
-  check(VecScatterBegin(h_->to_all, y, h_->dx_all, INSERT_VALUES, SCATTER_FORWARD),
-        "VecScatterBegin");
-  check(VecScatterEnd(h_->to_all, y, h_->dx_all, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+  std::vector<double> out;
+  h_->gather(y, out, static_cast<std::size_t>(n_dofs()));
   VecDestroy(&y);
-  const PetscScalar* b = nullptr;
-  check(VecGetArrayRead(h_->dx_all, &b), "VecGetArrayRead");
-  std::vector<double> out(b, b + static_cast<std::size_t>(n_nodes_) * bs_);
-  check(VecRestoreArrayRead(h_->dx_all, &b), "VecRestoreArrayRead");
   return out;
 }
 

@@ -127,6 +127,10 @@ class PetscSystem {
 
  private:
   struct Handles;
+  void create_matrix();
+  bool petsc_has_our_block_csr();
+  bool petsc_has_our_csr();
+  void create_solver(bool direct);
   std::unique_ptr<Handles> h_;
   int rank_ = 0, size_ = 1, bs_ = 1;
   MatrixFormat format_ = MatrixFormat::aij;

@@ -1,5 +1,5 @@
 // Element and boundary-facet kernels of the stabilised P1–P1 VANS discretisation
-// (MODEL.md §1), residual and exact Jacobian, for triangles (D = 2) and tetrahedra (D = 3).
+// (docs/MODEL.md §1), residual and exact Jacobian, for triangles (D = 2) and tetrahedra (D = 3).
 //
 // Element unknowns: u_{a,i} (node a, component i) and p_a; globally they are interlaced per
 // node, [u_0..u_{D-1}, p] (block size D+1). Test functions (w, q) = (N_a e_i, N_a).
