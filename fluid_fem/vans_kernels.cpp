@@ -44,6 +44,31 @@ const std::vector<double>& facet_weights(int D) {
   return D == 2 ? w2 : w3;
 }
 
+namespace {
+
+/// The P1 fields at facet quadrature point qi of facet f of cell c: the weight
+/// w = w_q |F|, the shape functions N_a there (0 at the node off the facet), φ, 1/φ and u.
+template <int D>
+struct FacetPoint {
+  FacetPoint(const CellData<D>& c, const FacetData<D>& f, std::size_t qi)
+      : w(facet_weights(D)[qi] * f.measure),
+        N(shape_values(f, qi)),
+        phi(N.dot(c.phi)),
+        iphi(1.0 / phi),
+        u(c.u * N) {}
+  static Eigen::Matrix<double, D + 1, 1> shape_values(const FacetData<D>& f, std::size_t qi) {
+    Eigen::Matrix<double, D + 1, 1> N = Eigen::Matrix<double, D + 1, 1>::Zero();
+    for (int j = 0; j < D; ++j) N[f.local[j]] = facet_points(D)[qi][j];
+    return N;
+  }
+  double w;
+  Eigen::Matrix<double, D + 1, 1> N;
+  double phi, iphi;
+  Eigen::Matrix<double, D, 1> u;
+};
+
+}  // namespace
+
 // -------------------------------------------------------------------------------------
 // Cell kernel
 // -------------------------------------------------------------------------------------
@@ -425,7 +450,6 @@ void facet_kernel(const CellData<D>& c, const FacetData<D>& f, const FacetCondit
   const MatD G = c.u * c.grad.transpose();
   const VecD gphi = c.grad * c.phi;
   const auto& pts = facet_points(D);
-  const auto& wts = facet_weights(D);
   const bool is_pressure = bc.kind == BoundaryKind::pressure;
   const bool is_slip = bc.kind == BoundaryKind::slip;
   const MatD Pm = is_slip ? nn : MatD::Identity();
@@ -433,11 +457,7 @@ void facet_kernel(const CellData<D>& c, const FacetData<D>& f, const FacetCondit
   if (!is_slip) Pi += mu / bc.h_n * bc.c_t * (MatD::Identity() - nn);
 
   for (std::size_t qi = 0; qi < pts.size(); ++qi) {
-    const double w = wts[qi] * f.measure;
-    Eigen::Matrix<double, NB, 1> N = Eigen::Matrix<double, NB, 1>::Zero();
-    for (int j = 0; j < D; ++j) N[f.local[j]] = pts[qi][j];
-    const double phi = N.dot(c.phi), iphi = 1.0 / phi;
-    const VecD u = c.u * N;
+    const auto [w, N, phi, iphi, u] = FacetPoint<D>(c, f, qi);
     const double pq = N.dot(c.p);
     const double un_u = u.dot(n);
     if (is_pressure) {
@@ -686,22 +706,16 @@ void facet_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>&
 template <int D>
 void facet_traction(const CellData<D>& c, const FacetData<D>& f, const Vec3& normal, double mu,
                     Vec3& force, double& velocity_flux) {
-  constexpr int NB = D + 1;
   using VecD = Eigen::Matrix<double, D, 1>;
   using MatD = Eigen::Matrix<double, D, D>;
   const VecD n = head<D>(normal);
   const MatD G = c.u * c.grad.transpose();
   const VecD gphi = c.grad * c.phi;
   const auto& pts = facet_points(D);
-  const auto& wts = facet_weights(D);
   force.setZero();
   velocity_flux = 0.0;
   for (std::size_t qi = 0; qi < pts.size(); ++qi) {
-    const double w = wts[qi] * f.measure;
-    Eigen::Matrix<double, NB, 1> N = Eigen::Matrix<double, NB, 1>::Zero();
-    for (int j = 0; j < D; ++j) N[f.local[j]] = pts[qi][j];
-    const double phi = N.dot(c.phi), iphi = 1.0 / phi;
-    const VecD u = c.u * N;
+    const auto [w, N, phi, iphi, u] = FacetPoint<D>(c, f, qi);
     const MatD gv = G * iphi - u * gphi.transpose() * (iphi * iphi);
     const VecD t = 2.0 * mu * phi * (0.5 * (gv + gv.transpose())) * n - phi * N.dot(c.p) * n;
     force.template head<D>() -= w * t;
