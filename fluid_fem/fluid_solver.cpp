@@ -397,7 +397,10 @@ void FluidSolver::prepare_time_level(double dt, bool bdf2) {
 ///   scatter      K's element system into the PETSc residual and matrix, once, at the
 ///                block positions computed with the geometry;
 /// then PetscSystem::end pins the closed domain's pressure dof and returns ‖R‖₂.
-/// Everything per cell is inlined into run(); the kernels are vans_kernels.cpp's.
+/// Everything per cell is inlined into run(), and run() into assemble(); the kernels are
+/// vans_kernels.cpp's. What the kernels see (Scratch) is apart from this object, which does
+/// not escape, so that its members stay in registers across the kernel calls (members of
+/// this object, they cost 3 % of the quadrature path's time, and more in some code layouts).
 template <int D>
 class FluidSolver::Assembly {
  public:
@@ -409,8 +412,7 @@ class FluidSolver::Assembly {
         sys_(*solver.sys_),
         jacobian_(jacobian),
         blocked_(sys_.blocked()),
-        kp_(kernel_params(solver)),
-        uniform_allowed_(!(kp_.momentum_source || kp_.mass_source)),
+        uniform_allowed_(!(solver.problem_.momentum_source || solver.problem_.mass_source)),
         nq_(facet_points(D).size()),
         row_zeroed_(solver.row_zeroed_) {
     // The value array is zeroed block row by block row, when a cell first adds into it
@@ -422,14 +424,16 @@ class FluidSolver::Assembly {
     res_ = sys_.residual();
   }
 
-  double run() {
+  [[gnu::always_inline]] double run() {
+    Scratch w;
+    w.kp = kernel_params(s_);
     for (std::size_t s = 0; s < g_.my_cells.size(); ++s) {
       const Index c = g_.my_cells[s];
       const Index* cn = mesh_.cell(c);
       prefetch_rows(s + 1);
-      const bool uniform = cell_terms(c, cn);
-      if (g_.cell_facet_off[s + 1] > g_.cell_facet_off[s]) facet_terms(c, s, uniform);
-      scatter(cn, static_cast<Index>(s));
+      const bool uniform = cell_terms(c, cn, w);
+      if (g_.cell_facet_off[s + 1] > g_.cell_facet_off[s]) facet_terms(c, s, uniform, w);
+      scatter(cn, static_cast<Index>(s), w.eb);
     }
     if (jacobian_) zero_rows_not_added_to();
     return sys_.end(jacobian_, s_.pinned_);
@@ -437,6 +441,17 @@ class FluidSolver::Assembly {
 
  private:
   static constexpr int NB = D + 1, BS = D + 1;
+
+  /// What the kernels read and write: their parameters, the gathered cell data, the element
+  /// systems (eb: the cell's, in the interlaced order), the facet condition.
+  struct Scratch {
+    KernelParams kp;
+    CellData<D> cd;
+    ElemSystem<D> E;
+    UniformCellState<D> us;
+    ElemBlock<D> eb, ef;
+    FacetCondition fc;
+  };
 
   /// ρ, μ, g, the BDF coefficient α and 1/Δt of the level, its time t, the stabilisation and
   /// the analytic sources s_u, s_m.
@@ -456,92 +471,92 @@ class FluidSolver::Assembly {
   }
 
   // ---- cell terms ----
-  /// The cell terms of cell c into eb_. Cells with uniform φ and γ = 0 at their nodes take
+  /// The cell terms of cell c into w.eb. Cells with uniform φ and γ = 0 at their nodes take
   /// cell_kernel_uniform (closed-form integrals) when there is no analytic source; the others
   /// the quadrature kernel cell_kernel. Returns true for the uniform kernel.
-  bool cell_terms(Index c, const Index* cn) {
-    if (uniform_allowed_ && gather_uniform(cn)) {
-      cell_kernel_uniform<D>(cgeo_[c], us_, kp_, eb_, jacobian_);
+  bool cell_terms(Index c, const Index* cn, Scratch& w) const {
+    if (uniform_allowed_ && gather_uniform(cn, w.us)) {
+      cell_kernel_uniform<D>(cgeo_[c], w.us, w.kp, w.eb, jacobian_);
       return true;
     }
-    gather_cell(c);
-    cell_kernel<D>(cd_, kp_, E_, jacobian_);
-    interlace<D>(E_, eb_, jacobian_);
+    gather_cell(c, w.cd);
+    cell_kernel<D>(w.cd, w.kp, w.E, jacobian_);
+    interlace<D>(w.E, w.eb, jacobian_);
     return false;
   }
 
-  /// cd_ := cell c for cell_kernel: ∇N_a, |K|, h, and at its nodes the state u, p, the BDF
+  /// cd := cell c for cell_kernel: ∇N_a, |K|, h, and at its nodes the state u, p, the BDF
   /// history b, the coupling fields φ, ∂φ/∂t, f, γ, and x (sources).
-  void gather_cell(Index c) {
+  void gather_cell(Index c, CellData<D>& cd) const {
     const Index* cn = mesh_.cell(c);
     const double* gr = cgeo_[c].grad;
     for (int a = 0; a < NB; ++a) {
       const Index n = cn[a];
       const double* xs = &s_.x_[static_cast<std::size_t>(n) * BS];
       for (int i = 0; i < D; ++i) {
-        cd_.grad(i, a) = gr[a * D + i];
-        cd_.u(i, a) = xs[i];
-        cd_.hist(i, a) = s_.hist_[static_cast<std::size_t>(n) * D + i];
-        cd_.f(i, a) = s_.force_[n][i];
+        cd.grad(i, a) = gr[a * D + i];
+        cd.u(i, a) = xs[i];
+        cd.hist(i, a) = s_.hist_[static_cast<std::size_t>(n) * D + i];
+        cd.f(i, a) = s_.force_[n][i];
       }
-      cd_.p[a] = xs[D];
-      cd_.phi[a] = s_.phi_[n];
-      cd_.phidot[a] = s_.phidot_[n];
-      cd_.gamma[a] = s_.gamma_[n];
-      cd_.x[a] = mesh_.node(n);
+      cd.p[a] = xs[D];
+      cd.phi[a] = s_.phi_[n];
+      cd.phidot[a] = s_.phidot_[n];
+      cd.gamma[a] = s_.gamma_[n];
+      cd.x[a] = mesh_.node(n);
     }
-    cd_.volume = cgeo_[c].volume;
-    cd_.h = cgeo_[c].h;
+    cd.volume = cgeo_[c].volume;
+    cd.h = cgeo_[c].h;
   }
 
-  /// us_ := the state of the cell of nodes cn for cell_kernel_uniform (u, p, b, f, ∂φ/∂t and
+  /// us := the state of the cell of nodes cn for cell_kernel_uniform (u, p, b, f, ∂φ/∂t and
   /// the one φ); false if φ is not uniform or γ ≠ 0 on it.
-  bool gather_uniform(const Index* cn) {
+  bool gather_uniform(const Index* cn, UniformCellState<D>& us) const {
     const double phi0 = s_.phi_[cn[0]];
     for (int a = 0; a < NB; ++a)
       if (s_.phi_[cn[a]] != phi0 || s_.gamma_[cn[a]] != 0.0) return false;
-    us_.phi = phi0;
+    us.phi = phi0;
     for (int a = 0; a < NB; ++a) {
       const std::size_t n = static_cast<std::size_t>(cn[a]);
       const double* xs = &s_.x_[n * BS];
       const double* hs = &s_.hist_[n * D];
       const Vec3& f = s_.force_[n];
       for (int i = 0; i < D; ++i) {
-        us_.u[a][i] = xs[i];
-        us_.hist[a][i] = hs[i];
-        us_.f[a][i] = f[i];
+        us.u[a][i] = xs[i];
+        us.hist[a][i] = hs[i];
+        us.f[a][i] = f[i];
       }
-      us_.p[a] = xs[D];
-      us_.phidot[a] = s_.phidot_[n];
+      us.p[a] = xs[D];
+      us.phidot[a] = s_.phidot_[n];
     }
     return true;
   }
 
   // ---- facet terms ----
-  /// Adds the facet terms of cell c (slot s) to eb_, before the scatter (the matrix blocks
+  /// Adds the facet terms of cell c (slot s) to w.eb, before the scatter (the matrix blocks
   /// are then written once, while in cache). `uniform`: the cell took cell_kernel_uniform
-  /// (us_ holds it, φ is uniform on it), so do its facets, with facet_kernel_uniform straight
-  /// into eb_; else facet_kernel on cd_, interlaced, then added.
-  void facet_terms(Index c, std::size_t s, bool uniform) {
+  /// (w.us holds it, φ is uniform on it), so do its facets, with facet_kernel_uniform
+  /// straight into w.eb; else facet_kernel on w.cd, interlaced, then added.
+  void facet_terms(Index c, std::size_t s, bool uniform, Scratch& w) const {
     const Index k0 = g_.cell_facet_off[s], k1 = g_.cell_facet_off[s + 1];
     if (uniform) {
       for (Index k = k0; k < k1; ++k) {
         const Geometry::Facet& f = facet(k);
-        facet_condition(group(k), f, fc_);
-        facet_kernel_uniform<D>(cgeo_[c], us_, f.data<D>(), fc_, kp_, eb_, jacobian_);
+        facet_condition(group(k), f, w.fc);
+        facet_kernel_uniform<D>(cgeo_[c], w.us, f.data<D>(), w.fc, w.kp, w.eb, jacobian_);
       }
       return;
     }
-    E_.zero(jacobian_);
+    w.E.zero(jacobian_);
     for (Index k = k0; k < k1; ++k) {
       const Geometry::Facet& f = facet(k);
-      facet_condition(group(k), f, fc_);
-      facet_kernel<D>(cd_, f.data<D>(), fc_, kp_, E_, jacobian_);
+      facet_condition(group(k), f, w.fc);
+      facet_kernel<D>(w.cd, f.data<D>(), w.fc, w.kp, w.E, jacobian_);
     }
-    interlace<D>(E_, ef_, jacobian_);
-    for (int l = 0; l < NB * BS; ++l) eb_.r[l] += ef_.r[l];
+    interlace<D>(w.E, w.ef, jacobian_);
+    for (int l = 0; l < NB * BS; ++l) w.eb.r[l] += w.ef.r[l];
     if (jacobian_)
-      for (int l = 0; l < NB * BS * NB * BS; ++l) eb_.K[l] += ef_.K[l];
+      for (int l = 0; l < NB * BS * NB * BS; ++l) w.eb.K[l] += w.ef.K[l];
   }
   const Geometry::Group& group(Index k) const { return g_.groups[g_.cell_facets[k].first]; }
   const Geometry::Facet& facet(Index k) const { return group(k).facets[g_.cell_facets[k].second]; }
@@ -579,12 +594,12 @@ class FluidSolver::Assembly {
   }
 
   // ---- into the PETSc system ----
-  /// Adds eb_ into the residual and (with the Jacobian) the matrix, at the precomputed
+  /// Adds eb into the residual and (with the Jacobian) the matrix, at the precomputed
   /// positions of the cell of nodes cn (slot).
-  void scatter(const Index* cn, Index slot) {
+  void scatter(const Index* cn, Index slot, const ElemBlock<D>& eb) const {
     for (int a = 0; a < NB; ++a) {
       double* r = res_ + static_cast<std::size_t>(cn[a]) * BS;
-      for (int i = 0; i < BS; ++i) r[i] += eb_.r[a * BS + i];
+      for (int i = 0; i < BS; ++i) r[i] += eb.r[a * BS + i];
     }
     if (!jacobian_) return;
     for (int a = 0; a < NB; ++a)
@@ -594,21 +609,21 @@ class FluidSolver::Assembly {
       }
     const std::int32_t* pos = &g_.pos[static_cast<std::size_t>(slot) * NB * NB];
     if (blocked_)
-      scatter_blocks(pos);
+      scatter_blocks(pos, eb);
     else
-      scatter_rows(cn, pos);
+      scatter_rows(cn, pos, eb);
   }
-  /// BAIJ: the value array's blocks have eb_'s layout (column-major).
-  void scatter_blocks(const std::int32_t* pos) {
+  /// BAIJ: the value array's blocks have eb's layout (column-major).
+  void scatter_blocks(const std::int32_t* pos, const ElemBlock<D>& eb) const {
     for (int a = 0; a < NB; ++a)
-      for (int b = 0; b < NB; ++b) add_block<BS * BS>(vals_ + pos[a * NB + b], eb_.block(a, b));
+      for (int b = 0; b < NB; ++b) add_block<BS * BS>(vals_ + pos[a * NB + b], eb.block(a, b));
   }
   /// AIJ: BS row segments per block.
-  void scatter_rows(const Index* cn, const std::int32_t* pos) {
+  void scatter_rows(const Index* cn, const std::int32_t* pos, const ElemBlock<D>& eb) const {
     for (int a = 0; a < NB; ++a) {
       const long stride = sys_.row_step(cn[a]);
       for (int b = 0; b < NB; ++b) {
-        const double* src = eb_.block(a, b);
+        const double* src = eb.block(a, b);
         for (int i = 0; i < BS; ++i) {
           double* d = vals_ + pos[a * NB + b] + i * stride;
           for (int k = 0; k < BS; ++k) d[k] += src[k * BS + i];
@@ -641,7 +656,7 @@ class FluidSolver::Assembly {
   }
 
   /// Zeroes the block rows no cell of this rank added into (other ranks' rows, lone nodes).
-  void zero_rows_not_added_to() {
+  void zero_rows_not_added_to() const {
     for (Index i = 0; i < static_cast<Index>(row_zeroed_.size()); ++i)
       if (!row_zeroed_[i]) sys_.zero_block_row(i);
   }
@@ -652,18 +667,11 @@ class FluidSolver::Assembly {
   const std::vector<CellGeometry<D>>& cgeo_;
   PetscSystem& sys_;
   const bool jacobian_, blocked_;
-  const KernelParams kp_;
   const bool uniform_allowed_;
   const std::size_t nq_;           ///< facet quadrature points
   std::vector<char>& row_zeroed_;  ///< matrix block rows zeroed yet
   double* vals_ = nullptr;         ///< the matrix's value array
   double* res_ = nullptr;          ///< the residual array
-  // per-cell scratch: gathered cell data, element systems, facet condition
-  CellData<D> cd_;
-  ElemSystem<D> E_;
-  UniformCellState<D> us_;
-  ElemBlock<D> eb_, ef_;
-  FacetCondition fc_;
 };
 
 double FluidSolver::assemble(bool jacobian) {
