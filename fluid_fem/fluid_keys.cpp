@@ -7,9 +7,10 @@
 
 namespace sortflow::fluid {
 
-void declare_fluid_keys(CaseSchema& s) {
-  declare_mesh_keys(s, true);
+namespace {
 
+/// [fluid]: the fluid's properties and initial state.
+void declare_fluid_properties(CaseSchema& s) {
   s.add("fluid.density").real().positive().def(1000.0).unit("kg/m^3").doc("fluid density rho");
   s.add("fluid.viscosity").real().positive().def(1e-3).unit("Pa s").doc("dynamic viscosity mu");
   s.add("fluid.gravity")
@@ -25,7 +26,10 @@ void declare_fluid_keys(CaseSchema& s) {
       .unit("m/s")
       .doc("initial superficial velocity u(x, y, z, 0)");
   s.add("fluid.initial_pressure").expression().def(0.0).unit("Pa").doc("initial pressure");
+}
 
+/// [boundary.<group>]: the condition of each physical group, by kind (docs/MODEL.md §1.1).
+void declare_boundary_keys(CaseSchema& s) {
   const std::vector<std::string> nitsche = {"wall", "slip", "inflow"};
   s.add("boundary.*.kind")
       .string()
@@ -87,7 +91,10 @@ void declare_fluid_keys(CaseSchema& s) {
       .when("kind", {"pressure"})
       .unit("Pa")
       .doc("p_ref(x, y, z, t)");
+}
 
+/// [solver]: Newton, PETSc and the stabilisation.
+void declare_solver_keys(CaseSchema& s) {
   s.add("solver.newton")
       .string()
       .choices({"converged", "one_step"})
@@ -115,6 +122,15 @@ void declare_fluid_keys(CaseSchema& s) {
       .choices({"equivalent_diameter", "longest_edge"})
       .def_str("equivalent_diameter")
       .doc("h in tau: ball of the cell volume, or longest edge");
+}
+
+}  // namespace
+
+void declare_fluid_keys(CaseSchema& s) {
+  declare_mesh_keys(s, true);
+  declare_fluid_properties(s);
+  declare_boundary_keys(s);
+  declare_solver_keys(s);
 }
 
 namespace {
