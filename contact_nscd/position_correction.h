@@ -74,22 +74,59 @@ class PositionCorrector {
   const std::vector<Index>& moved() const { return moved_; }
 
  private:
-  PositionResult solve_regions(const PositionProblem& p);
-  /// The end-of-sub-step gaps of the rows of the moved bodies (each row once).
-  void update_gaps(const PositionProblem& p);
-  /// A region's queue and the lists its pops fill (the last one: the serial phases'); on
-  /// cache lines of its own (its head, count and pops are written at every pop).
-  struct alignas(128) RegionWork {
+  /// A queue of rows and the lists its pops fill: the serial solve's, or a region's and the
+  /// serial phases' (the last one) in solve_regions; on cache lines of its own (its head, count
+  /// and pops are written at every pop).
+  struct alignas(128) RowQueue {
     RowFifo q;
+    /// bodies moved in this solve, bodies moved since the last check, rows popped with a
+    /// change, interface rows the region's pops touched (queued by the serial phase)
     std::vector<Index> moved, touched, seen, pend;
     long pops = 0;
+    void reset(Index n_rows);
   };
-  std::vector<RegionWork> regions_;
+  /// The arrays of the previous solve forgotten (dx, flags), sized for p.
+  void reset(const PositionProblem& p);
+  PositionResult solve_serial(const PositionProblem& p);
+  PositionResult solve_regions(const PositionProblem& p);
+  /// One pop of row r into w (shared by the serial and the region solves): the local solve,
+  /// the moves of its bodies and, when the change exceeds requeue * tol, requeue(s) for every
+  /// other row s of its bodies not queued.
+  template <class Requeue>
+  void pop(const PositionProblem& p, Index r, RowQueue& w, Requeue&& requeue);
+  /// The check pass over the rows of the bodies in w.touched: requeue(s) for every active row s
+  /// not queued that violates its law by more than tol.
+  template <class Requeue>
+  void check(const PositionProblem& p, RowQueue& w, Requeue&& requeue);
+  /// Body i moved by d in w's pop (the lists of w updated).
+  void move(Index i, const Vec3& d, RowQueue& w);
+  /// solve_regions: s into its group's queue (a region's, or the interface queue).
+  void queue_row(const PositionProblem& p, Index s);
+  /// solve_regions: s requeued by the pop or the check of region w: an interface row into
+  /// w.pend (the serial phase queues it), a region row into its queue.
+  void queue_from_region(const PositionProblem& p, RowQueue& w, Index s);
+  /// solve_regions: the regions' queues drained in parallel and the interface queue serially,
+  /// until all are empty; false when the budget ran out.
+  bool drain_regions(const PositionProblem& p, long budget);
+  /// solve_regions: the check pass, the regions' touched bodies in parallel, then the serial
+  /// phases'.
+  void check_regions(const PositionProblem& p);
+  /// solve_regions: the interface rows the regions' pops touched into the interface queue.
+  void queue_pending();
+  bool queues_empty() const;
+  /// After a solve: w's popped rows forgotten (lambda, flags), its moved bodies into moved_.
+  void forget(RowQueue& w);
+  /// The end-of-sub-step gaps of the rows of the moved bodies (each row once).
+  void update_gaps(const PositionProblem& p);
+  /// Leave the queue flags clear (a budget stop leaves rows queued).
+  void clear_queue(RowQueue& w);
+
+  std::vector<RowQueue> regions_;  ///< solve_regions: per region, then the serial phases'
+  RowQueue serial_;                ///< the serial solve's
   std::vector<Vec3> dx_;
   std::vector<double> lambda_;  ///< per row, zero outside a solve
   std::vector<char> queued_, moved_flag_, row_seen_;
-  RowFifo queue_;
-  std::vector<Index> moved_, rows_seen_, checked_;
+  std::vector<Index> moved_, gap_rows_;
 };
 
 }  // namespace sortflow::nscd

@@ -109,25 +109,28 @@ void warm_start(const ContactProblem& p, QueueWork& work) {
     warm_start_packed<false>(p, work.bodies.data());
 }
 
-using Fifo = RowFifo;
+/// Prefetch the bodies of row c.
+[[gnu::always_inline]] inline void prefetch_bodies(const ContactRow& c, const BodyState* bs) {
+  __builtin_prefetch(bs + c.a, 1);
+  if (c.b >= 0) __builtin_prefetch(bs + c.b, 1);
+}
 
-/// Prefetch the row four pops ahead and the bodies of the row two pops ahead.
-inline void prefetch_ahead(const Fifo& f, const ContactRow* rows, const BodyState* bs) {
-  if (f.count > 4) {
-    const ContactRow* r2 = rows + f.peek(4);
+/// How many pops ahead of the queue's head a drain prefetches a row's two lines, and the bodies
+/// of a row (whose line was prefetched kRowAhead - kBodyAhead pops before).
+constexpr std::size_t kRowAhead = 4, kBodyAhead = 2;
+
+/// Prefetch, after a pop from queue q (a RowRing or a RowFifo), the row kRowAhead pops ahead and
+/// the bodies of the row kBodyAhead pops ahead, so the inner loop waits on memory less.
+template <class Queue>
+[[gnu::always_inline]] inline void prefetch_ahead(const Queue& q, const ContactRow* rows,
+                                                  const BodyState* bs) {
+  if (q.count > kRowAhead) {
+    const ContactRow* r2 = rows + q.peek(kRowAhead);
     __builtin_prefetch(r2, 1);
     __builtin_prefetch(reinterpret_cast<const char*>(r2) + 64, 1);
   }
-  if (f.count > 2) {
-    const ContactRow& r1 = rows[f.peek(2)];
-    __builtin_prefetch(bs + r1.a, 1);
-    if (r1.b >= 0) __builtin_prefetch(bs + r1.b, 1);
-  }
+  if (q.count > kBodyAhead) prefetch_bodies(rows[q.peek(kBodyAhead)], bs);
 }
-
-}  // namespace
-
-namespace {
 
 /// The drift bookkeeping of the check pass (see drain_queue): per body the summed |dv| of the
 /// pops below the requeue threshold, per row the drift of its bodies when its violation was
@@ -236,9 +239,26 @@ struct DriftBook {
     const BodyPair pr = refresh(r, c);
     stamp[r] = (friction ? pr.kfac * sv + pr.lever * sw : sv) - residual(pr, c, dpn);
   }
-  /// The check pass over the rows of the touched bodies: calls push(s) for every row s not
-  /// queued whose violation (of the normal law; with `friction`, of both local laws) may
-  /// exceed (bound) and does exceed du_tol.
+  /// Row s's check (s not queued): its violation is evaluated only when its drift bound
+  /// exceeds du_tol (n_checked counts the evaluations); push(s) when the violation does, else
+  /// its stamp is lowered by the violation. Returns whether s was pushed.
+  template <class Push>
+  [[gnu::always_inline]] bool check_row(Index s, const ContactRow* rows, const BodyState* bs,
+                                        double du_tol, long& n_checked, Push&& push) {
+    const double ds = drift_of(s);
+    if (ds - stamp[s] <= du_tol) return false;  // cannot violate by more than du_tol
+    ++n_checked;
+    const double viol = violation(rows[s], bs);
+    if (viol > du_tol) {
+      push(s);
+      return true;
+    }
+    stamp[s] = ds - viol;
+    return false;
+  }
+  /// The check pass over the rows of the touched bodies: check_row for every row s not queued
+  /// (calls push(s) for those whose violation of the normal law, with `friction` of both local
+  /// laws, may exceed (bound) and does exceed du_tol).
   ///
   /// With n_rows > 0, !mark_unchanged and more than a quarter of the n_bodies touched (a
   /// settled pile: nearly all), one sequential sweep over the rows replaces the walk through the
@@ -251,33 +271,14 @@ struct DriftBook {
     if (n_rows > 0 && !mark_unchanged && 4 * static_cast<Index>(touched_list.size()) > n_bodies) {
       for (Index body : touched_list) touched[body] = 0;
       touched_list.clear();
-      for (Index s = 0; s < n_rows; ++s) {
-        if (in_q(s)) continue;
-        const double ds = drift_of(s);
-        if (ds - stamp[s] <= du_tol) continue;
-        ++checked;
-        const double viol = violation(rows[s], bs);
-        if (viol > du_tol)
-          push(s);
-        else
-          stamp[s] = ds - viol;
-      }
+      for (Index s = 0; s < n_rows; ++s)
+        if (!in_q(s)) check_row(s, rows, bs, du_tol, checked, push);
       return;
     }
     for (Index body : touched_list) {
       touched[body] = 0;
-      for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
-        const Index s = adj[k];
-        if (in_q(s)) continue;
-        const double ds = drift_of(s);
-        if (ds - stamp[s] <= du_tol) continue;  // cannot violate by more than du_tol
-        ++checked;
-        const double viol = violation(rows[s], bs);
-        if (viol > du_tol)
-          push(s);
-        else
-          stamp[s] = ds - viol;
-      }
+      for (Index k = off[body], e = off[body + 1]; k < e; ++k)
+        if (!in_q(adj[k])) check_row(adj[k], rows, bs, du_tol, checked, push);
     }
     touched_list.clear();
   }
@@ -315,12 +316,59 @@ template <bool Rolling>
              : PopResult::below;
 }
 
-/// solve_exceeds on row r of p, with its rolling resistance if the problem has any.
-inline PopResult solve_row_exceeds(const ContactProblem& p, Index r, BodyState* bs, double du_tol2,
-                                   double relax, double& dpn, double& dpt2) {
-  ContactRow& c = p.rows[r];
-  return p.rolling ? solve_exceeds<true>(c, rolling_row(p, r), bs, du_tol2, relax, dpn, dpt2)
-                   : solve_exceeds<false>(c, nullptr, bs, du_tol2, relax, dpn, dpt2);
+/// fn(s) for every row s of c's bodies: a's rows, then b's (c itself among them).
+template <class Fn>
+[[gnu::always_inline]] inline void for_rows_of_bodies(const ContactRow& c, const Index* off,
+                                                      const Index* adj, Fn&& fn) {
+  for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k) fn(adj[k]);
+  if (c.b >= 0)
+    for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k) fn(adj[k]);
+}
+
+/// The pop of every queue of the solver (the serial drain, a region's drain, the region solve's
+/// serial phase): what a pop reads besides its queue, and pop() itself.
+struct RowPop {
+  ContactRow* rows;
+  RollingRow* rolling;  ///< the rows' rolling resistance (read with Rolling only)
+  BodyState* bs;
+  char* queued;
+  double du_tol2;  ///< the requeue threshold (solve_exceeds)
+  double relax;    ///< over-relaxation of the normal impulse (1 in the region solve)
+
+  /// One pop of row r: its exact local solve and the check pass's bookkeeping (DriftBook).
+  /// A change above the requeue threshold calls requeue(c) to queue the rows of its bodies; r
+  /// stays marked queued meanwhile, so it is not queued again, and is unmarked after.
+  template <bool Rolling, class Requeue>
+  [[gnu::always_inline]] void pop(Index r, DriftBook& book, TouchedList& touched,
+                                  Requeue&& requeue) const {
+    ContactRow& c = rows[r];
+    double dpn, dpt2;
+    RollingRow* rr = Rolling ? rolling + r : nullptr;
+    const PopResult pr = solve_exceeds<Rolling>(c, rr, bs, du_tol2, relax, dpn, dpt2);
+    if (pr == PopResult::exceeded) {
+      requeue(c);
+      book.exceeded(r, c, dpn);
+    } else if (pr == PopResult::below) {
+      book.below(r, c, bs, dpn, dpt2, touched);
+    } else {
+      book.unchanged(r, c, dpn, touched);
+    }
+    queued[r] = 0;
+  }
+};
+
+/// The first pass of the serial drain: pop(r) for the first n_first rows of the initial order
+/// (`order`, or row order when null), the rows read in sequence and the bodies of the row
+/// kBodyAhead pops ahead prefetched.
+template <class Pop>
+[[gnu::always_inline]] inline void sweep_in_order(const ContactRow* rows, const BodyState* bs,
+                                                  const Index* order, Index n, Index n_first,
+                                                  Pop&& pop) {
+  constexpr Index ahead = static_cast<Index>(kBodyAhead);
+  for (Index k = 0; k < n_first; ++k) {
+    if (k + ahead < n) prefetch_bodies(rows[order ? order[k + ahead] : k + ahead], bs);
+    pop(order ? order[k] : k);
+  }
 }
 
 /// The serial queue (see queue_solver.h); `Rolling` = false when no row has rolling resistance.
@@ -351,9 +399,8 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
-  work.queue.resize(n + 1);  // one slot more than rows: see push_unqueued
+  work.queue.resize(n + 1);  // one slot more than rows: see RowRing::push_unqueued
   work.queued.assign(n, 1);
-  Index* q = work.queue.data();
   char* in_q = work.queued.data();
   TouchedList& touched_list = work.touched_list;
   const Index* order = p.order.size() == static_cast<std::size_t>(n) ? p.order.data() : nullptr;
@@ -362,181 +409,412 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
                               !Rolling && checks_friction(p));
   // the ring buffer of the rows requeued (all rows start queued: the first sweep visits them in
   // the initial order, and the rows its pops requeue line up behind them, as in one FIFO)
-  std::size_t head = 0, count = 0;
-  const std::size_t cap = static_cast<std::size_t>(n) + 1;
+  RowRing ring{work.queue.data(), static_cast<std::size_t>(n) + 1};
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
   const double du_tol = p.tol / p.h;
   const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
-  auto push = [&](Index s) {
-    in_q[s] = 1;
-    std::size_t tail = head + count;
-    if (tail >= cap) tail -= cap;
-    q[tail] = s;
-    ++count;
+  const RowPop kernel{rows, p.rolling_rows.data(), bs, in_q, du_tol2, relax};
+  auto requeue = [&](const ContactRow& c) __attribute__((always_inline)) {
+    for_rows_of_bodies(c, off, adj, [&](Index s) { ring.push_unqueued(s, in_q); });
   };
-  // push(s) unless s is queued, without a branch on it (in a fluidised bed it is not
-  // predictable: the neighbour loops below were ~1/5 of the drain): the tail slot is always
-  // written and taken only when s was not queued (count <= n, so the slot is free: the ring
-  // has n + 1).
-  auto push_unqueued = [&](Index s) __attribute__((always_inline)) {
-    std::size_t tail = head + count;
-    if (tail >= cap) tail -= cap;
-    q[tail] = s;
-    count += !in_q[s];
-    in_q[s] = 1;
-  };
-  auto prefetch_bodies = [&](const ContactRow& c) {
-    __builtin_prefetch(bs + c.a, 1);
-    if (c.b >= 0) __builtin_prefetch(bs + c.b, 1);
-  };
-  // one pop of row r; r stays marked while its neighbours are pushed, so it is not pushed again
   auto pop = [&](Index r) __attribute__((always_inline)) {
     ++res.pops;
-    ContactRow& c = rows[r];
-    double dpn, dpt2;
-    RollingRow* rr = Rolling ? p.rolling_rows.data() + r : nullptr;
-    const PopResult pr = solve_exceeds<Rolling>(c, rr, bs, du_tol2, relax, dpn, dpt2);
-    if (pr == PopResult::exceeded) {
-      for (Index k = off[c.a], e = off[c.a + 1]; k < e; ++k) push_unqueued(adj[k]);
-      if (c.b >= 0)
-        for (Index k = off[c.b], e = off[c.b + 1]; k < e; ++k) push_unqueued(adj[k]);
-      book.exceeded(r, c, dpn);
-    } else if (pr == PopResult::below) {
-      book.below(r, c, bs, dpn, dpt2, touched_list);
-    } else {
-      book.unchanged(r, c, dpn, touched_list);
-    }
-    in_q[r] = 0;
+    kernel.pop<Rolling>(r, book, touched_list, requeue);
   };
-  // the first sweep, in the initial order; rows are read in sequence (the bodies of the row two
-  // pops ahead are prefetched)
-  constexpr Index kBodyAhead = 2;
   const Index n_first = static_cast<Index>(std::min<long>(n, budget));
-  for (Index k = 0; k < n_first; ++k) {
-    if (k + kBodyAhead < n) prefetch_bodies(rows[order ? order[k + kBodyAhead] : k + kBodyAhead]);
-    pop(order ? order[k] : k);
-  }
+  sweep_in_order(rows, bs, order, n, n_first, pop);
   if (n_first < n) {
     res.status = SolveStatus::budget_exhausted;
     return res;
   }
+  auto is_queued = [&](Index s) { return in_q[s] != 0; };
+  auto push = [&](Index s) {
+    in_q[s] = 1;
+    ring.push(s);
+  };
   for (;;) {
-    if (count == 0) {
+    if (ring.empty()) {
       // Empty queue: small changes of several neighbours may add up to an overlap beyond tol;
       // requeue the violators among the rows of the touched bodies.
       ++res.sweeps;
-      book.check(
-          touched_list, rows, bs, off, adj, du_tol, [&](Index s) { return in_q[s] != 0; }, push, n,
-          n_bodies);
-      if (count == 0) break;
+      book.check(touched_list, rows, bs, off, adj, du_tol, is_queued, push, n, n_bodies);
+      if (ring.empty()) break;
     }
     if (res.pops >= budget) {
       res.status = SolveStatus::budget_exhausted;
       break;
     }
-    const Index r = q[head];
-    head = head + 1 == cap ? 0 : head + 1;
-    --count;
-    // prefetch a few pops ahead: the row kRowAhead pops ahead, and the bodies of the row
-    // kBodyAhead pops ahead (its line was prefetched kRowAhead - kBodyAhead pops ago)
-    constexpr std::size_t kRowAhead = 4;
-    if (count > kRowAhead) {
-      std::size_t k2 = head + kRowAhead;
-      if (k2 >= cap) k2 -= cap;
-      const ContactRow* r2 = rows + q[k2];
-      __builtin_prefetch(r2, 1);
-      __builtin_prefetch(reinterpret_cast<const char*>(r2) + 64, 1);
-    }
-    if (count > static_cast<std::size_t>(kBodyAhead)) {
-      std::size_t k1 = head + kBodyAhead;
-      if (k1 >= cap) k1 -= cap;
-      prefetch_bodies(rows[q[k1]]);
-    }
+    const Index r = ring.pop();
+    prefetch_ahead(ring, rows, bs);
     pop(r);
   }
   res.checked = book.checked;
   return res;
 }
 
-}  // namespace
-
-namespace {
-
-/// One region's drain in the parallel phase of solve_regions: pops the region's queue f until
-/// it is empty or `pops` reaches `budget`; a pop above the requeue threshold queues the region
-/// rows of its bodies in f and appends their interface rows not queued to `pend` (the serial
-/// phase queues them). Everything a pop writes (the queue's head and count, the counters) is a
-/// local: side by side in the solver's vectors, the threads' heads, counts and sizes share
-/// cache lines, and writing them at every pop cost ~4x the pop (a 3,000-grain pile on 2
-/// threads: 171 ns per pop against 47 serial).
+/// One region's drain in the parallel phase of the region solve: pops the region's queue f
+/// until it is empty or `pops` reaches `budget`; a pop above the requeue threshold queues the
+/// region rows of its bodies in f and appends their interface rows not queued to `pend` (the
+/// serial phase queues them). Everything a pop writes (the queue's head and count, the
+/// counters, the book's copy) is a local: side by side in the solver's vectors, the threads'
+/// heads, counts and sizes share cache lines, and writing them at every pop cost ~4x the pop
+/// (a 3,000-grain pile on 2 threads: 171 ns per pop against 47 serial).
 template <bool Rolling>
 void drain_region(const ContactProblem& p, BodyState* bs, const int* reg, char* queued,
-                  DriftBook& book_ref, RowFifo& f, TouchedList& tl, std::vector<Index>& pend,
+                  const DriftBook& book_ref, RowFifo& f, TouchedList& tl, std::vector<Index>& pend,
                   long& pops, long budget, double du_tol2) {
   DriftBook book = book_ref;
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
-  Index* qb = f.buf.data();
-  const std::size_t cap = f.buf.size();
-  std::size_t head = f.head, count = f.count;
+  RowRing ring = f.ring();
   long pk = pops;
-  // a region row is pushed unless queued without a branch on it (as drain_queue's
-  // push_unqueued; the region's ring has one slot more than its rows)
-  auto push_rows_of = [&](Index body) {
-    for (Index k = off[body], e = off[body + 1]; k < e; ++k) {
-      const Index s = adj[k];
-      if (reg[s] < 0) {  // interface row (few): deferred to the serial phase
-        if (!queued[s]) pend.push_back(s);
-        continue;
-      }
-      std::size_t tail = head + count;
-      if (tail >= cap) tail -= cap;
-      qb[tail] = s;
-      count += !queued[s];
-      queued[s] = 1;
-    }
+  // no over-relaxation in the region solve (RegionSolve::kRelax)
+  const RowPop kernel{rows, p.rolling_rows.data(), bs, queued, du_tol2, 1.0};
+  // a region row is queued unless queued already, without a branch on it (the region's ring
+  // has one slot more than its rows); an interface row (few) is deferred to the serial phase
+  auto requeue = [&](const ContactRow& c) {
+    for_rows_of_bodies(c, off, adj, [&](Index s) {
+      if (reg[s] >= 0)
+        ring.push_unqueued(s, queued);
+      else if (!queued[s])
+        pend.push_back(s);
+    });
   };
-  while (count > 0 && pk < budget) {
-    // prefetch: the row four pops ahead, the bodies of the row two pops ahead
-    if (count > 4) {
-      std::size_t k2 = head + 4;
-      if (k2 >= cap) k2 -= cap;
-      const ContactRow* r2 = rows + qb[k2];
-      __builtin_prefetch(r2, 1);
-      __builtin_prefetch(reinterpret_cast<const char*>(r2) + 64, 1);
-    }
-    if (count > 2) {
-      std::size_t k1 = head + 2;
-      if (k1 >= cap) k1 -= cap;
-      const ContactRow& r1 = rows[qb[k1]];
-      __builtin_prefetch(bs + r1.a, 1);
-      if (r1.b >= 0) __builtin_prefetch(bs + r1.b, 1);
-    }
-    const Index r = qb[head];
-    head = head + 1 == cap ? 0 : head + 1;
-    --count;
+  while (!ring.empty() && pk < budget) {
+    const Index r = ring.pop();
+    prefetch_ahead(ring, rows, bs);
     ++pk;
-    ContactRow& c = rows[r];
-    double dpn, dpt2;
-    RollingRow* rr = Rolling ? p.rolling_rows.data() + r : nullptr;
-    // no over-relaxation in the region queue (see solve_regions)
-    const PopResult pr = solve_exceeds<Rolling>(c, rr, bs, du_tol2, 1.0, dpn, dpt2);
-    if (pr == PopResult::exceeded) {
-      // r stays marked while its neighbours are pushed, so it is not pushed again
-      push_rows_of(c.a);
-      if (c.b >= 0) push_rows_of(c.b);
-      book.exceeded(r, c, dpn);
-    } else if (pr == PopResult::below) {
-      book.below(r, c, bs, dpn, dpt2, tl);
-    } else {
-      book.unchanged(r, c, dpn, tl);
-    }
-    queued[r] = 0;
+    kernel.pop<Rolling>(r, book, tl, requeue);
   }
-  f.head = head;
-  f.count = count;
+  f.take(ring);
   pops = pk;
+}
+
+/// The region-parallel queue (see queue_solver.h): one QueueSolver::solve_regions call. The
+/// rows are grouped by region (group k < n_regions) with the interface rows last (group
+/// n_regions); each group has its queue, its touched list (a region's rows only move its own
+/// grains, so the parallel phase writes drift and touched flags without races) and its
+/// counters. A round is a parallel phase (each region drains its own queue) and a serial phase
+/// (the interface queue); when every queue is empty, the check pass.
+class RegionSolve {
+ public:
+  RegionSolve(const ContactProblem& p, const std::vector<int>& region_of_row, int n_regions,
+              QueueWork& work);
+  template <bool Rolling>
+  SolveResult run();
+
+ private:
+  /// No over-relaxation here: with friction the relaxed iteration is not guaranteed to converge
+  /// for every visiting order, and with omega = 1.5 this interleaving of regions and interface
+  /// did not converge within the budget at tol 1e-13 (test_contact_pile); omega = 1 did.
+  static constexpr double kRelax = 1.0;
+  /// The serial phase also pops the regions' rows while they hold fewer queued rows than this.
+  static constexpr std::size_t kMinParallelWork = 256;
+
+  int group_of(Index r) const { return reg_[r] < 0 ? n_regions_ : reg_[r]; }
+  const Index* group_begin(int k) const { return work_.group_rows.data() + work_.group_offsets[k]; }
+  Index group_size(int k) const { return work_.group_offsets[k + 1] - work_.group_offsets[k]; }
+  void group_rows();
+  void pack_and_warm_start();
+  void warm_group(int k);
+  void start_queues();
+  template <bool Rolling>
+  void parallel_phase();
+  void queue_pending();
+  template <bool Rolling>
+  void serial_phase();
+  bool check_pass();
+  bool check_group(int k, RowFifo& f);
+  bool check_row(Index s, RowFifo& f, long& n_checked);
+  std::size_t region_work() const;
+  bool queues_empty() const;
+  void unpack();
+
+  const ContactProblem& p_;
+  QueueWork& work_;
+  const int* reg_;
+  const int n_regions_, n_threads_;
+  const Index n_, n_bodies_;
+  ContactRow* rows_;
+  const Index *off_, *adj_;
+  const double du_tol_, du_tol2_;
+  /// Each queue (regions, interface) may use the whole budget of the problem: the interface
+  /// queue holds few rows but is drained many times (a budget per queue's own size exhausted
+  /// it on test_contact_pile at tol 1e-13, where the region queue needs ~25x the pops of GS).
+  const long budget_;
+  BodyState* bs_ = nullptr;
+  char* queued_ = nullptr;
+  DriftBook book_{};
+  std::vector<TouchedList>& touched_;        ///< per group
+  std::vector<RowFifo> q_;                   ///< per group
+  std::vector<std::vector<Index>> pending_;  ///< per region: interface rows it touched
+  std::vector<long> pops_;                   ///< per group
+  /// Rows evaluated, per group (a group's check runs on one thread; the serial check of the
+  /// interface-touched bodies' rows counts as the interface group's).
+  std::vector<long> checked_;
+  std::vector<char> found_;  ///< per group: its check pushed a row
+  bool exhausted_ = false;
+};
+
+RegionSolve::RegionSolve(const ContactProblem& p, const std::vector<int>& region_of_row,
+                         int n_regions, QueueWork& work)
+    : p_(p),
+      work_(work),
+      reg_(region_of_row.data()),
+      n_regions_(n_regions),
+      n_threads_(std::min(n_regions, omp_get_max_threads())),
+      n_(static_cast<Index>(p.rows.size())),
+      n_bodies_(static_cast<Index>(p.v.size())),
+      rows_(p.rows.data()),
+      off_(p.body_offsets.data()),
+      adj_(p.body_rows.data()),
+      du_tol_(p.tol / p.h),
+      du_tol2_(du_tol_ * du_tol_ * p.requeue * p.requeue),
+      budget_(static_cast<long>(p.max_pops_per_contact * n_)),
+      touched_(work.region_touched) {
+  group_rows();
+  pack_and_warm_start();
+  book_ = start_book(work_, n_, n_bodies_, 0.0, false, checks_friction(p_));
+  start_queues();
+}
+
+/// The rows of each region and the interface rows (group n_regions), in the initial order
+/// (CSR: work_.group_offsets, work_.group_rows).
+void RegionSolve::group_rows() {
+  std::vector<Index>& group_off = work_.group_offsets;
+  std::vector<Index>& group = work_.group_rows;
+  group_off.assign(n_regions_ + 2, 0);
+  for (Index r = 0; r < n_; ++r) ++group_off[group_of(r) + 1];
+  for (int k = 0; k <= n_regions_; ++k) group_off[k + 1] += group_off[k];
+  group.resize(n_);
+  std::vector<Index> fill(group_off.begin(), group_off.end() - 1);
+  const bool ordered = p_.order.size() == static_cast<std::size_t>(n_);
+  for (Index k = 0; k < n_; ++k) {
+    const Index r = ordered ? p_.order[k] : k;
+    group[fill[group_of(r)]++] = r;
+  }
+}
+
+/// The packed bodies, and the warm start: a region's rows move only its own grains (in
+/// parallel), then the interface rows.
+void RegionSolve::pack_and_warm_start() {
+  work_.bodies.resize(n_bodies_);
+  BodyState* bs = bs_ = work_.bodies.data();
+  const ContactProblem& p = p_;
+#pragma omp parallel for schedule(static) num_threads(n_threads_)
+  for (Index i = 0; i < n_bodies_; ++i)
+    bs[i] = BodyState{p.v[i], p.w[i], p.inv_mass[i], p.inv_inertia[i]};
+  if (!p_.warm_start) return;
+#pragma omp parallel for schedule(static, 1) num_threads(n_threads_)
+  for (int k = 0; k < n_regions_; ++k) warm_group(k);
+  warm_group(n_regions_);
+}
+
+/// The warm start of group k's rows (their P and M applied to their bodies).
+void RegionSolve::warm_group(int k) {
+  const Index* list = group_begin(k);
+  for (Index j = 0, e = group_size(k); j < e; ++j) {
+    const ContactRow& c = p_.rows[list[j]];
+    const RollingRow* rr = rolling_row(p_, list[j]);
+    const Vec3 nxp = c.n.cross(c.P);
+    const Vec3 M = rr ? rr->M : Vec3::Zero();
+    BodyState& A = bs_[c.a];
+    A.v += A.im * c.P;
+    A.w += A.ii * (M - c.ra * nxp);
+    if (c.b >= 0) {
+      BodyState& B = bs_[c.b];
+      B.v -= B.im * c.P;
+      B.w -= B.ii * (M + c.rb * nxp);
+    }
+  }
+}
+
+/// Every row queued in its group's queue, in the initial order; the counters at zero.
+void RegionSolve::start_queues() {
+  touched_.resize(n_regions_ + 1);
+  for (TouchedList& tl : touched_) tl.reset(n_bodies_);
+  work_.queued.assign(n_, 1);
+  queued_ = work_.queued.data();
+  q_.resize(n_regions_ + 1);  // q_[n_regions_]: interface rows
+  for (int k = 0; k <= n_regions_; ++k) {
+    q_[k].reset(group_size(k) + 1);  // + 1: drain_region's branch-free push
+    for (Index j = 0, e = group_size(k); j < e; ++j) q_[k].push(group_begin(k)[j]);
+  }
+  pending_.resize(n_regions_);
+  pops_.assign(n_regions_ + 1, 0);
+  checked_.assign(n_regions_ + 1, 0);
+  found_.assign(n_regions_ + 1, 0);
+}
+
+template <bool Rolling>
+SolveResult RegionSolve::run() {
+  SolveResult res;
+  while (!exhausted_) {
+    ++res.sweeps;  // rounds of (parallel region phase, serial interface phase)
+    parallel_phase<Rolling>();
+    queue_pending();
+    serial_phase<Rolling>();
+    if (exhausted_) break;
+    if (queues_empty() && !check_pass()) break;
+  }
+  unpack();
+  for (long x : pops_) res.pops += x;
+  for (long x : checked_) res.checked += x;
+  if (exhausted_) res.status = SolveStatus::budget_exhausted;
+  return res;
+}
+
+/// Each region drains its own queue (drain_region), on thread-local copies of its queue,
+/// touched list and pending rows.
+template <bool Rolling>
+void RegionSolve::parallel_phase() {
+#pragma omp parallel for schedule(static, 1) num_threads(n_threads_)
+  for (int k = 0; k < n_regions_; ++k) {
+    RowFifo f = std::move(q_[k]);
+    TouchedList tl = std::move(touched_[k]);
+    std::vector<Index> pend = std::move(pending_[k]);
+    long pk = pops_[k];
+    drain_region<Rolling>(p_, bs_, reg_, queued_, book_, f, tl, pend, pk, budget_, du_tol2_);
+    q_[k] = std::move(f);
+    touched_[k] = std::move(tl);
+    pending_[k] = std::move(pend);
+    pops_[k] = pk;
+  }
+}
+
+/// After the parallel phase: a region queue left non-empty has used its budget; the interface
+/// rows the regions' pops touched go into the interface queue.
+void RegionSolve::queue_pending() {
+  for (int k = 0; k < n_regions_; ++k) {
+    if (!q_[k].empty()) exhausted_ = true;
+    for (Index s : pending_[k])
+      if (!queued_[s]) {
+        queued_[s] = 1;
+        q_[n_regions_].push(s);
+      }
+    pending_[k].clear();
+  }
+}
+
+/// The serial phase: the interface rows, and also the regions' rows while the regions hold
+/// too little work to pay for a parallel phase (the tail of a solve is many short waves
+/// across the interface: a fork/join per wave cost more than the wave itself).
+template <bool Rolling>
+void RegionSolve::serial_phase() {
+  const RowPop kernel{rows_, p_.rolling_rows.data(), bs_, queued_, du_tol2_, kRelax};
+  std::size_t work_left = region_work();  // queued region rows
+  // the serial phase's requeue: a row into its region's queue or the interface queue
+  auto requeue = [&](const ContactRow& c) {
+    for_rows_of_bodies(c, off_, adj_, [&](Index s) {
+      if (queued_[s]) return;
+      queued_[s] = 1;
+      q_[group_of(s)].push(s);
+    });
+    work_left = region_work();
+  };
+  int next_region = 0;
+  while (!exhausted_) {
+    int src = n_regions_;
+    if (q_[n_regions_].empty()) {
+      if (work_left == 0 || work_left >= kMinParallelWork) break;
+      while (q_[next_region].empty()) next_region = (next_region + 1) % n_regions_;
+      src = next_region;
+    }
+    RowFifo& f = q_[src];
+    if (pops_[src] >= budget_) {
+      exhausted_ = true;
+      break;
+    }
+    const Index r = f.pop();
+    prefetch_ahead(f, rows_, bs_);
+    if (src < n_regions_) --work_left;
+    ++pops_[src];
+    kernel.pop<Rolling>(r, book_, touched_[n_regions_], requeue);
+  }
+}
+
+/// Empty queues: the check pass (drain_queue's). First the region rows of the bodies the
+/// interface pops moved (serially: those bodies belong to any region), then the regions' rows
+/// in parallel (each pushes only into its own queue), then the interface rows. Returns whether
+/// a row was pushed.
+bool RegionSolve::check_pass() {
+  bool any = false;
+  TouchedList& serial_touched = touched_[n_regions_];
+  for (Index body : serial_touched) {
+    book_.touched[body] = 0;
+    for (Index j = off_[body], e = off_[body + 1]; j < e; ++j)
+      if (reg_[adj_[j]] >= 0) any |= check_row(adj_[j], q_[reg_[adj_[j]]], checked_[n_regions_]);
+  }
+  serial_touched.clear();
+#pragma omp parallel for schedule(static, 1) num_threads(n_threads_)
+  for (int k = 0; k < n_regions_; ++k) {
+    RowFifo f = std::move(q_[k]);
+    found_[k] = check_group(k, f);
+    q_[k] = std::move(f);
+  }
+  found_[n_regions_] = check_group(n_regions_, q_[n_regions_]);
+  for (char f : found_) any = any || f != 0;
+  return any;
+}
+
+/// The check of group k's rows into its queue f. The rows evaluated are those whose drift
+/// bound exceeds du_tol: of the region's touched bodies, or, when more than a quarter of the
+/// region's share of the bodies is touched (a settled pile), a sweep over all the region's rows
+/// (the same rows, in row order); the interface group is always swept. Returns whether a row
+/// was pushed.
+bool RegionSolve::check_group(int k, RowFifo& f) {
+  bool any = false;
+  long n_checked = 0;  // a local: the groups' counters side by side would share a line
+  TouchedList& tl = touched_[k];
+  if (k == n_regions_ || 4 * static_cast<Index>(tl.size()) * n_regions_ > n_bodies_) {
+    for (Index body : tl) book_.touched[body] = 0;
+    tl.clear();
+    const Index* list = group_begin(k);
+    for (Index j = 0, e = group_size(k); j < e; ++j) any |= check_row(list[j], f, n_checked);
+  } else {
+    for (Index body : tl) {
+      book_.touched[body] = 0;
+      for (Index j = off_[body], e = off_[body + 1]; j < e; ++j)
+        if (reg_[adj_[j]] == k) any |= check_row(adj_[j], f, n_checked);
+    }
+    tl.clear();
+  }
+  checked_[k] += n_checked;
+  return any;
+}
+
+/// Row s's check (DriftBook::check_row) unless queued, a violator pushed into f; whether it was.
+bool RegionSolve::check_row(Index s, RowFifo& f, long& n_checked) {
+  if (queued_[s]) return false;
+  return book_.check_row(s, rows_, bs_, du_tol_, n_checked, [&](Index t) {
+    queued_[t] = 1;
+    f.push(t);
+  });
+}
+
+/// Rows queued in the regions' queues.
+std::size_t RegionSolve::region_work() const {
+  std::size_t w = 0;
+  for (int k = 0; k < n_regions_; ++k) w += q_[k].count;
+  return w;
+}
+
+bool RegionSolve::queues_empty() const {
+  for (const RowFifo& f : q_)
+    if (!f.empty()) return false;
+  return true;
+}
+
+/// The packed bodies' velocities back into p.
+void RegionSolve::unpack() {
+  const BodyState* bs = bs_;
+  const ContactProblem& p = p_;
+#pragma omp parallel for schedule(static) num_threads(n_threads_)
+  for (Index i = 0; i < n_bodies_; ++i) {
+    p.v[i] = bs[i].v;
+    p.w[i] = bs[i].w;
+  }
 }
 
 }  // namespace
@@ -555,246 +833,9 @@ SolveResult QueueSolver::solve(const ContactProblem& p) {
 
 SolveResult QueueSolver::solve_regions(const ContactProblem& p,
                                        const std::vector<int>& region_of_row, int n_regions) {
-  const Index n = static_cast<Index>(p.rows.size());
-  if (n_regions <= 1 || n == 0) return solve(p);
-  SolveResult res;
-  const Index n_bodies = static_cast<Index>(p.v.size());
-  const int n_threads = std::min(n_regions, omp_get_max_threads());
-  const int* reg = region_of_row.data();
-  // the rows of each region and the interface rows (group n_regions), in the initial order
-  std::vector<Index>& group_off = work_.group_offsets;
-  std::vector<Index>& group = work_.group_rows;
-  group_off.assign(n_regions + 2, 0);
-  for (Index r = 0; r < n; ++r) ++group_off[(reg[r] < 0 ? n_regions : reg[r]) + 1];
-  for (int k = 0; k <= n_regions; ++k) group_off[k + 1] += group_off[k];
-  group.resize(n);
-  {
-    std::vector<Index> fill(group_off.begin(), group_off.end() - 1);
-    const bool ordered = p.order.size() == static_cast<std::size_t>(n);
-    for (Index k = 0; k < n; ++k) {
-      const Index r = ordered ? p.order[k] : k;
-      group[fill[reg[r] < 0 ? n_regions : reg[r]]++] = r;
-    }
-  }
-  auto group_begin = [&](int k) { return group.data() + group_off[k]; };
-  auto group_size = [&](int k) { return group_off[k + 1] - group_off[k]; };
-
-  work_.bodies.resize(n_bodies);
-  BodyState* bs = work_.bodies.data();
-#pragma omp parallel for schedule(static) num_threads(n_threads)
-  for (Index i = 0; i < n_bodies; ++i)
-    bs[i] = BodyState{p.v[i], p.w[i], p.inv_mass[i], p.inv_inertia[i]};
-  // the warm start: a region's rows move only its own grains (in parallel), then the
-  // interface rows
-  auto warm_group = [&](int k) {
-    if (!p.warm_start) return;
-    const Index* list = group_begin(k);
-    for (Index j = 0, e = group_size(k); j < e; ++j) {
-      const ContactRow& c = p.rows[list[j]];
-      const RollingRow* rr = rolling_row(p, list[j]);
-      const Vec3 nxp = c.n.cross(c.P);
-      const Vec3 M = rr ? rr->M : Vec3::Zero();
-      BodyState& A = bs[c.a];
-      A.v += A.im * c.P;
-      A.w += A.ii * (M - c.ra * nxp);
-      if (c.b >= 0) {
-        BodyState& B = bs[c.b];
-        B.v -= B.im * c.P;
-        B.w -= B.ii * (M + c.rb * nxp);
-      }
-    }
-  };
-#pragma omp parallel for schedule(static, 1) num_threads(n_threads)
-  for (int k = 0; k < n_regions; ++k) warm_group(k);
-  warm_group(n_regions);
-
-  ContactRow* rows = p.rows.data();
-  const Index* off = p.body_offsets.data();
-  const Index* adj = p.body_rows.data();
-  const double du_tol = p.tol / p.h;
-  const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
-  // the check pass of drain_queue, with a touched list per region (a region's rows only move
-  // its own grains, so the parallel phase writes drift and touched flags without races)
-  DriftBook book = start_book(work_, n, n_bodies, 0.0, false, checks_friction(p));
-  std::vector<TouchedList>& touched_lists = work_.region_touched;
-  touched_lists.resize(n_regions + 1);
-  for (TouchedList& tl : touched_lists) tl.reset(n_bodies);
-  work_.queued.assign(n, 1);
-  char* queued = work_.queued.data();
-
-  std::vector<Fifo> q(n_regions + 1);  // q[n_regions]: interface rows
-  for (int k = 0; k <= n_regions; ++k) {
-    q[k].reset(group_size(k) + 1);  // + 1: drain_region's branch-free push
-    for (Index j = 0, e = group_size(k); j < e; ++j) q[k].push(group_begin(k)[j]);
-  }
-  // No over-relaxation here: with friction the relaxed iteration is not guaranteed to converge
-  // for every visiting order, and with omega = 1.5 this interleaving of regions and interface
-  // did not converge within the budget at tol 1e-13 (test_contact_pile); omega = 1 did.
-  const double relax = 1.0;
-  std::vector<std::vector<Index>> pending(n_regions);  // interface rows touched by a region
-  std::vector<long> pops(n_regions + 1, 0);
-  // each queue (regions, interface) may use the whole budget of the problem: the interface
-  // queue holds few rows but is drained many times (a budget per queue's own size exhausted
-  // it on test_contact_pile at tol 1e-13, where the region queue needs ~25x the pops of GS)
-  const long budget = static_cast<long>(p.max_pops_per_contact * n);
-  bool exhausted = false;
-  // the serial phase's requeue: a row into its region's queue or the interface queue
-  auto push_neighbours = [&](Index r, const ContactRow& c) {
-    for (Index body : {c.a, c.b}) {
-      if (body < 0) continue;
-      for (Index k = off[body]; k < off[body + 1]; ++k) {
-        const Index s = adj[k];
-        if (s == r || queued[s]) continue;
-        queued[s] = 1;
-        q[reg[s] < 0 ? n_regions : reg[s]].push(s);
-      }
-    }
-  };
-  // The check of one group's rows (drain_queue's check pass): a region's rows in parallel, the
-  // interface rows after them. The rows evaluated are those whose drift bound exceeds du_tol:
-  // of the region's touched bodies, or, when more than a quarter of the region's share of the
-  // bodies is touched (a settled pile), a sweep over all the region's rows (the same rows, in
-  // row order); the interface group is always swept. Returns whether a row was pushed.
-  // rows evaluated, per group (a group's check runs on one thread; the serial check of the
-  // interface-touched bodies' rows counts as the interface group's)
-  std::vector<long> checked(n_regions + 1, 0);
-  auto check_row = [&](Index s, Fifo& f, long& n_checked) {
-    if (queued[s]) return false;
-    const double ds = book.drift_of(s);
-    if (ds - book.stamp[s] <= du_tol) return false;
-    ++n_checked;
-    const double viol = book.violation(rows[s], bs);
-    if (viol <= du_tol) {
-      book.stamp[s] = ds - viol;
-      return false;
-    }
-    queued[s] = 1;
-    f.push(s);
-    return true;
-  };
-  auto check_group = [&](int k, Fifo& f) {
-    bool any = false;
-    long n_checked = 0;  // a local: the groups' counters side by side would share a line
-    TouchedList& tl = touched_lists[k];
-    if (k == n_regions || 4 * static_cast<Index>(tl.size()) * n_regions > n_bodies) {
-      for (Index body : tl) book.touched[body] = 0;
-      tl.clear();
-      const Index* list = group_begin(k);
-      for (Index j = 0, e = group_size(k); j < e; ++j) any |= check_row(list[j], f, n_checked);
-    } else {
-      for (Index body : tl) {
-        book.touched[body] = 0;
-        for (Index j = off[body], e = off[body + 1]; j < e; ++j)
-          if (reg[adj[j]] == k) any |= check_row(adj[j], f, n_checked);
-      }
-      tl.clear();
-    }
-    checked[k] += n_checked;
-    return any;
-  };
-  std::vector<char> found(n_regions + 1, 0);
-  while (!exhausted) {
-    // rounds of (parallel region phase, serial interface phase)
-    ++res.sweeps;
-    // Parallel phase: each region drains its own queue (drain_region).
-#pragma omp parallel for schedule(static, 1) num_threads(n_threads)
-    for (int k = 0; k < n_regions; ++k) {
-      Fifo f = std::move(q[k]);
-      TouchedList tl = std::move(touched_lists[k]);
-      std::vector<Index> pend = std::move(pending[k]);
-      long pk = pops[k];
-      if (p.rolling)
-        drain_region<true>(p, bs, reg, queued, book, f, tl, pend, pk, budget, du_tol2);
-      else
-        drain_region<false>(p, bs, reg, queued, book, f, tl, pend, pk, budget, du_tol2);
-      q[k] = std::move(f);
-      touched_lists[k] = std::move(tl);
-      pending[k] = std::move(pend);
-      pops[k] = pk;
-    }
-    for (int k = 0; k < n_regions; ++k) {
-      if (!q[k].empty()) exhausted = true;
-      for (Index s : pending[k])
-        if (!queued[s]) {
-          queued[s] = 1;
-          q[n_regions].push(s);
-        }
-      pending[k].clear();
-    }
-    // Serial phase: the interface rows, and also the regions' rows while the regions hold
-    // too little work to pay for a parallel phase (the tail of a solve is many short waves
-    // across the interface: a fork/join per wave cost more than the wave itself).
-    constexpr std::size_t kMinParallelWork = 256;  // queued region rows
-    auto region_work = [&] {
-      std::size_t w = 0;
-      for (int k = 0; k < n_regions; ++k) w += q[k].count;
-      return w;
-    };
-    std::size_t work_left = region_work();
-    int next_region = 0;
-    while (!exhausted) {
-      int src = n_regions;
-      if (q[n_regions].empty()) {
-        if (work_left == 0 || work_left >= kMinParallelWork) break;
-        while (q[next_region].empty()) next_region = (next_region + 1) % n_regions;
-        src = next_region;
-      }
-      Fifo& f = q[src];
-      if (pops[src] >= budget) {
-        exhausted = true;
-        break;
-      }
-      prefetch_ahead(f, rows, bs);
-      Index r = f.pop();
-      if (src < n_regions) --work_left;
-      queued[r] = 0;
-      ++pops[src];
-      ContactRow& c = rows[r];
-      double dpn, dpt2;
-      const PopResult pr = solve_row_exceeds(p, r, bs, du_tol2, relax, dpn, dpt2);
-      if (pr == PopResult::exceeded) {
-        push_neighbours(r, c);
-        work_left = region_work();
-        book.exceeded(r, c, dpn);
-      } else if (pr == PopResult::below) {
-        book.below(r, c, bs, dpn, dpt2, touched_lists[n_regions]);
-      } else {
-        book.unchanged(r, c, dpn, touched_lists[n_regions]);
-      }
-    }
-    if (exhausted) break;
-    bool any = false;
-    for (int k = 0; k <= n_regions; ++k) any = any || !q[k].empty();
-    if (!any) {
-      // Empty queues: the check pass. First the region rows of the bodies the interface pops
-      // moved (serially: those bodies belong to any region), then the regions' rows in
-      // parallel (each pushes only into its own queue), then the interface rows.
-      for (Index body : touched_lists[n_regions]) {
-        book.touched[body] = 0;
-        for (Index j = off[body], e = off[body + 1]; j < e; ++j)
-          if (reg[adj[j]] >= 0) any |= check_row(adj[j], q[reg[adj[j]]], checked[n_regions]);
-      }
-      touched_lists[n_regions].clear();
-#pragma omp parallel for schedule(static, 1) num_threads(n_threads)
-      for (int k = 0; k < n_regions; ++k) {
-        Fifo f = std::move(q[k]);
-        found[k] = check_group(k, f);
-        q[k] = std::move(f);
-      }
-      found[n_regions] = check_group(n_regions, q[n_regions]);
-      for (char f : found) any = any || f != 0;
-      if (!any) break;
-    }
-  }
-#pragma omp parallel for schedule(static) num_threads(n_threads)
-  for (Index i = 0; i < n_bodies; ++i) {
-    p.v[i] = bs[i].v;
-    p.w[i] = bs[i].w;
-  }
-  for (long x : pops) res.pops += x;
-  for (long x : checked) res.checked += x;
-  if (exhausted) res.status = SolveStatus::budget_exhausted;
-  return res;
+  if (n_regions <= 1 || p.rows.empty()) return solve(p);
+  RegionSolve s(p, region_of_row, n_regions, work_);
+  return p.rolling ? s.run<true>() : s.run<false>();
 }
 
 SolveResult GaussSeidelSolver::solve(const ContactProblem& p) {
