@@ -30,42 +30,49 @@ void ContactDetection::build(Grains& g, const Obstacles& obs, double alert, bool
   ++n_builds_;
   t_build_ = obs.time();
   out.clear();
-  const Index n = g.size();
-  const int dim = g.dim();
-  if (n == 0) {
+  if (g.size() == 0) {
     x_build_.clear();
     return;
   }
-  // Grid over the grains' bounding box.
-  Vec3 lo = g.x[0], hi = g.x[0];
-  for (Index i = 1; i < n; ++i) {
-    lo = lo.cwiseMin(g.x[i]);
-    hi = hi.cwiseMax(g.x[i]);
-  }
-  double r_max = g.max_radius();
-  cell_ = 2 * r_max + alert;
-  std::array<long, 3> nc{1, 1, 1};
+  make_grid(g, alert);
+  sort_into_cells(g, sort_by_cell);
+  x_build_ = g.x;
+  find_grain_pairs(g, alert, out);
+  find_plane_contacts(g, obs, alert, out);
+  find_mesh_contacts(g, obs, alert, out);
+}
+
+void ContactDetection::make_grid(const Grains& g, double alert) {
+  const auto [lo, hi] = g.bounding_box();
+  lo_ = lo;
+  cell_ = 2 * g.max_radius() + alert;
+  nc_ = {1, 1, 1};
   for (;;) {
     long total = 1;
-    for (int k = 0; k < dim; ++k) {
-      nc[k] = std::max<long>(1, static_cast<long>((hi[k] - lo[k]) / cell_) + 1);
-      total *= nc[k];
+    for (int k = 0; k < g.dim(); ++k) {
+      nc_[k] = std::max<long>(1, static_cast<long>((hi[k] - lo[k]) / cell_) + 1);
+      total *= nc_[k];
     }
-    if (total <= 2L * n + 64) break;
+    if (total <= 2L * g.size() + 64) break;
     cell_ *= 1.5;
   }
-  const long n_cells = nc[0] * nc[1] * nc[2];
-  auto cell_coord = [&](const Vec3& x, int k) {
-    long c = static_cast<long>((x[k] - lo[k]) / cell_);
-    return std::clamp<long>(c, 0, nc[k] - 1);
-  };
+}
+
+long ContactDetection::cell_coord(const Vec3& x, int k) const {
+  const long c = static_cast<long>((x[k] - lo_[k]) / cell_);
+  return std::clamp<long>(c, 0, nc_[k] - 1);
+}
+
+void ContactDetection::sort_into_cells(Grains& g, bool permute) {
+  const Index n = g.size();
   cell_of_.resize(n);
   for (Index i = 0; i < n; ++i) {
     long cx = cell_coord(g.x[i], 0), cy = cell_coord(g.x[i], 1);
-    long cz = dim == 3 ? cell_coord(g.x[i], 2) : 0;
-    cell_of_[i] = static_cast<Index>(cx + nc[0] * (cy + nc[1] * cz));
+    long cz = g.dim() == 3 ? cell_coord(g.x[i], 2) : 0;
+    cell_of_[i] = static_cast<Index>(cx + nc_[0] * (cy + nc_[1] * cz));
   }
   // Counting sort by cell.
+  const long n_cells = nc_[0] * nc_[1] * nc_[2];
   start_.assign(n_cells + 1, 0);
   for (Index i = 0; i < n; ++i) ++start_[cell_of_[i] + 1];
   for (long c = 0; c < n_cells; ++c) start_[c + 1] += start_[c];
@@ -74,15 +81,20 @@ void ContactDetection::build(Grains& g, const Obstacles& obs, double alert, bool
     std::vector<Index> fill(start_.begin(), start_.end() - 1);
     for (Index i = 0; i < n; ++i) order_[fill[cell_of_[i]]++] = i;
   }
-  if (sort_by_cell) {
+  if (permute) {
     g.permute(order_);
     std::vector<Index> c2(n);
     for (Index k = 0; k < n; ++k) c2[k] = cell_of_[order_[k]];
     cell_of_.swap(c2);
     for (Index k = 0; k < n; ++k) order_[k] = k;
   }
-  x_build_ = g.x;
-  // Half stencil of neighbour cells.
+}
+
+namespace {
+
+/// Half stencil of neighbour cells: the offsets after (0, 0, 0) in x-fastest order, so that
+/// each pair of neighbour cells is visited once.
+std::vector<std::array<int, 3>> half_stencil(int dim) {
   std::vector<std::array<int, 3>> stencil;
   for (int dz = (dim == 3 ? -1 : 0); dz <= (dim == 3 ? 1 : 0); ++dz)
     for (int dy = -1; dy <= 1; ++dy)
@@ -90,7 +102,16 @@ void ContactDetection::build(Grains& g, const Obstacles& obs, double alert, bool
         std::array<int, 3> o{dx, dy, dz};
         if (dz > 0 || (dz == 0 && (dy > 0 || (dy == 0 && dx > 0)))) stencil.push_back(o);
       }
-  // Grain pairs, in parallel over contiguous chunks (deterministic concatenation).
+  return stencil;
+}
+
+}  // namespace
+
+void ContactDetection::find_grain_pairs(const Grains& g, double alert,
+                                        std::vector<Candidate>& out) {
+  const Index n = g.size();
+  const std::vector<std::array<int, 3>> stencil = half_stencil(g.dim());
+  const std::array<long, 3> nc = nc_;
   const int n_threads = omp_get_max_threads();
   std::vector<std::vector<Candidate>>& local = local_;
   if (static_cast<int>(local.size()) < n_threads) local.resize(n_threads);
@@ -124,40 +145,49 @@ void ContactDetection::build(Grains& g, const Obstacles& obs, double alert, bool
     }
   }
   for (auto& l : local) out.insert(out.end(), l.begin(), l.end());
-  // Planes: every grain against every plane.
+}
+
+void ContactDetection::find_plane_contacts(const Grains& g, const Obstacles& obs, double alert,
+                                           std::vector<Candidate>& out) const {
   const auto& planes = obs.planes();
-  for (Index i = 0; i < n; ++i)
+  for (Index i = 0; i < g.size(); ++i)
     for (Index p = 0; p < static_cast<Index>(planes.size()); ++p)
       if ((g.x[i] - planes[p].p).dot(planes[p].n) - g.radius[i] < alert)
         out.push_back({i, -1, p, ContactKind::plane});
-  // Triangles and segments: the cells overlapped by their inflated bounding box.
-  auto scan = [&](const Vec3& blo, const Vec3& bhi, auto&& fn) {
-    long r0[3], r1[3];
-    for (int k = 0; k < 3; ++k) {
-      if (k >= dim) {
-        r0[k] = r1[k] = 0;
-        continue;
-      }
-      r0[k] = static_cast<long>(std::floor((blo[k] - lo[k]) / cell_));
-      r1[k] = static_cast<long>(std::floor((bhi[k] - lo[k]) / cell_));
-      if (r1[k] < 0 || r0[k] >= nc[k]) return;
-      r0[k] = std::max<long>(r0[k], 0);
-      r1[k] = std::min<long>(r1[k], nc[k] - 1);
+}
+
+template <class Fn>
+void ContactDetection::for_grains_in_box(const Vec3& blo, const Vec3& bhi, int dim, Fn&& fn) const {
+  long r0[3], r1[3];
+  for (int k = 0; k < 3; ++k) {
+    if (k >= dim) {
+      r0[k] = r1[k] = 0;
+      continue;
     }
-    for (long z = r0[2]; z <= r1[2]; ++z)
-      for (long y = r0[1]; y <= r1[1]; ++y)
-        for (long x = r0[0]; x <= r1[0]; ++x) {
-          long cc = x + nc[0] * (y + nc[1] * z);
-          for (Index m = start_[cc]; m < start_[cc + 1]; ++m) fn(order_[m]);
-        }
-  };
-  const double pad = r_max + alert;
+    r0[k] = static_cast<long>(std::floor((blo[k] - lo_[k]) / cell_));
+    r1[k] = static_cast<long>(std::floor((bhi[k] - lo_[k]) / cell_));
+    if (r1[k] < 0 || r0[k] >= nc_[k]) return;
+    r0[k] = std::max<long>(r0[k], 0);
+    r1[k] = std::min<long>(r1[k], nc_[k] - 1);
+  }
+  for (long z = r0[2]; z <= r1[2]; ++z)
+    for (long y = r0[1]; y <= r1[1]; ++y)
+      for (long x = r0[0]; x <= r1[0]; ++x) {
+        long cc = x + nc_[0] * (y + nc_[1] * z);
+        for (Index m = start_[cc]; m < start_[cc + 1]; ++m) fn(order_[m]);
+      }
+}
+
+void ContactDetection::find_mesh_contacts(const Grains& g, const Obstacles& obs, double alert,
+                                          std::vector<Candidate>& out) const {
+  const double pad = g.max_radius() + alert;
+  const int dim = g.dim();
   const auto& tris = obs.triangles();
   for (Index t = 0; t < static_cast<Index>(tris.size()); ++t) {
     Vec3 a = obs.vertex(tris[t].v[0]), b = obs.vertex(tris[t].v[1]), c = obs.vertex(tris[t].v[2]);
     Vec3 blo = a.cwiseMin(b).cwiseMin(c).array() - pad,
          bhi = a.cwiseMax(b).cwiseMax(c).array() + pad;
-    scan(blo, bhi, [&](Index i) {
+    for_grains_in_box(blo, bhi, dim, [&](Index i) {
       ClosestPoint cp = obs.closest_on_triangle(t, g.x[i]);
       if ((g.x[i] - cp.q).norm() - g.radius[i] < alert)
         out.push_back({i, -1, t, ContactKind::triangle});
@@ -167,7 +197,7 @@ void ContactDetection::build(Grains& g, const Obstacles& obs, double alert, bool
   for (Index s = 0; s < static_cast<Index>(segs.size()); ++s) {
     Vec3 a = obs.vertex(segs[s].v[0]), b = obs.vertex(segs[s].v[1]);
     Vec3 blo = a.cwiseMin(b).array() - pad, bhi = a.cwiseMax(b).array() + pad;
-    scan(blo, bhi, [&](Index i) {
+    for_grains_in_box(blo, bhi, dim, [&](Index i) {
       ClosestPoint cp = obs.closest_on_segment(s, g.x[i]);
       if ((g.x[i] - cp.q).norm() - g.radius[i] < alert)
         out.push_back({i, -1, s, ContactKind::segment});

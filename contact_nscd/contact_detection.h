@@ -1,4 +1,4 @@
-// Contact detection on a uniform cell grid (MODEL.md §2.3).
+// Contact detection on a uniform cell grid (docs/MODEL.md §2.3).
 //
 // Cells are cubes (squares in 2D) of side >= 2 r_max + alert over the grains' bounding box
 // (enlarged if the grid would exceed ~2 cells per grain). Grains are sorted by cell
@@ -15,6 +15,7 @@
 // Parameters: alert (m, > 0; default 0.25 r_min in GrainSystem), sort_by_cell (default true).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -44,9 +45,32 @@ class ContactDetection {
   double cell_size() const { return cell_; }
 
  private:
+  /// The grid over the grains' bounding box (lo_, cell_, nc_ cells per axis): cells of side
+  /// 2 r_max + alert, enlarged by 1.5 while there would be more than ~2 cells per grain.
+  void make_grid(const Grains& grains, double alert);
+  /// The cell coordinate of x along axis k (clamped to the grid).
+  long cell_coord(const Vec3& x, int k) const;
+  /// Each grain's cell (x fastest) and the grains counting-sorted by cell (start_: CSR offsets
+  /// into order_); with `permute`, the grains permuted into that order.
+  void sort_into_cells(Grains& grains, bool permute);
+  /// The grain pairs closer than alert (half stencil: each pair once), in parallel over
+  /// contiguous chunks of grains (deterministic concatenation).
+  void find_grain_pairs(const Grains& grains, double alert, std::vector<Candidate>& out);
+  /// Every grain against every plane.
+  void find_plane_contacts(const Grains& grains, const Obstacles& obs, double alert,
+                           std::vector<Candidate>& out) const;
+  /// Triangles and segments: the grains of the cells their inflated bounding box overlaps.
+  void find_mesh_contacts(const Grains& grains, const Obstacles& obs, double alert,
+                          std::vector<Candidate>& out) const;
+  /// fn(i) for every grain i of the cells the box [blo, bhi] overlaps.
+  template <class Fn>
+  void for_grains_in_box(const Vec3& blo, const Vec3& bhi, int dim, Fn&& fn) const;
+
   std::vector<Vec3> x_build_;
   double t_build_ = 0.0;
   double cell_ = 0.0;
+  Vec3 lo_ = Vec3::Zero();
+  std::array<long, 3> nc_{1, 1, 1};
   long n_builds_ = 0;
   std::vector<Index> cell_of_, start_, order_;
   std::vector<std::vector<Candidate>> local_;  ///< per-thread candidate lists (kept)

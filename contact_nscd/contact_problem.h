@@ -24,6 +24,7 @@
 #include <cmath>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include "core/types.h"
 
@@ -86,6 +87,25 @@ struct ContactProblem {
   std::span<const Index> order;
 };
 
+/// The body -> rows adjacency of `rows` over n_bodies bodies in CSR form
+/// (ContactProblem::body_offsets, body_rows): body i's rows, in row order, are
+/// body_rows[offsets[i]], ..., body_rows[offsets[i + 1] - 1].
+inline void build_body_rows(std::span<const ContactRow> rows, Index n_bodies,
+                            std::vector<Index>& offsets, std::vector<Index>& body_rows) {
+  offsets.assign(n_bodies + 1, 0);
+  for (const ContactRow& c : rows) {
+    ++offsets[c.a + 1];
+    if (c.b >= 0) ++offsets[c.b + 1];
+  }
+  for (Index i = 0; i < n_bodies; ++i) offsets[i + 1] += offsets[i];
+  body_rows.resize(offsets[n_bodies]);
+  std::vector<Index> fill(offsets.begin(), offsets.end() - 1);
+  for (Index r = 0; r < static_cast<Index>(rows.size()); ++r) {
+    body_rows[fill[rows[r].a]++] = r;
+    if (rows[r].b >= 0) body_rows[fill[rows[r].b]++] = r;
+  }
+}
+
 /// Row r's rolling resistance, or null when the problem has none.
 inline RollingRow* rolling_row(const ContactProblem& p, std::size_t r) {
   return p.rolling ? &p.rolling_rows[r] : nullptr;
@@ -96,8 +116,8 @@ enum class SolveStatus { converged, budget_exhausted };
 struct SolveResult {
   long pops = 0;
   int sweeps = 0;            ///< Gauss–Seidel sweeps (0 for the queue solver)
-  long checked = 0;  ///< queue solver: rows its check passes evaluated (their drift bound
-                     ///< exceeded the tolerance)
+  long checked = 0;          ///< queue solver: rows its check passes evaluated (their drift bound
+                             ///< exceeded the tolerance)
   double last_change = 0.0;  ///< largest |dU| h of the last sweep / the last pop (m)
   SolveStatus status = SolveStatus::converged;
 };
@@ -151,7 +171,7 @@ inline double normal_violation(const ContactRow& c, const Vec3* v, const Vec3* w
 }
 
 /// The local normal projection and Coulomb cone of one contact at the relative velocity u
-/// (MODEL.md 2.2): old and new normal impulse, tangential impulse, and the new impulse.
+/// (docs/MODEL.md §2.2): old and new normal impulse, tangential impulse, and the new impulse.
 struct LocalProjection {
   double pn, pn1;
   Vec3 pt, pt1, p1;

@@ -60,8 +60,10 @@ void GrainSystem::prepare() {
     solver_name_ = settings_.solver;
   }
   if (settings_.overlap_correction != "velocity" && settings_.overlap_correction != "position")
-    throw std::invalid_argument("NscdSettings::overlap_correction must be \"velocity\" or "
-                                "\"position\", got \"" + settings_.overlap_correction + "\"");
+    throw std::invalid_argument(
+        "NscdSettings::overlap_correction must be \"velocity\" or "
+        "\"position\", got \"" +
+        settings_.overlap_correction + "\"");
   if (!obstacles_.finalized()) obstacles_.finalize();
   alert_ = settings_.alert > 0 ? settings_.alert : 0.25 * grains_.min_radius();
 }
@@ -130,6 +132,19 @@ void GrainSystem::substep(double h, double tol, int depth) {
 }
 
 void GrainSystem::rebuild() {
+  const bool same_grains = keep_previous_rows();
+  detection_.build(grains_, obstacles_, alert_, settings_.sort_by_cell, candidates_);
+  make_rows(same_grains);
+  revision_seen_ = grains_.revision();
+  build_body_rows(rows_, grains_.size(), body_offsets_, body_rows_);
+  obstacle_rows_.clear();
+  for (Index r = 0; r < static_cast<Index>(rows_.size()); ++r)
+    if (rows_[r].b < 0) obstacle_rows_.push_back(r);
+  compute_queue_order();
+  compute_regions();
+}
+
+bool GrainSystem::keep_previous_rows() {
   // Keep the previous rows, keys and adjacency (by the grains' old indices) for the warm
   // start: a new row finds its old row among the old rows of its grain a (a handful), by key.
   // The buffers are swapped, not reallocated (no page faults on every rebuild).
@@ -146,8 +161,10 @@ void GrainSystem::rebuild() {
   old_index_of_id_.assign(same_grains ? max_id + 1 : 0, -1);
   if (same_grains)
     for (Index i = 0; i < n_old; ++i) old_index_of_id_[grains_.id[i]] = i;
+  return same_grains;
+}
 
-  detection_.build(grains_, obstacles_, alert_, settings_.sort_by_cell, candidates_);
+void GrainSystem::make_rows(bool same_grains) {
   const Index n_rows = static_cast<Index>(candidates_.size());
   // grow with headroom: the row count creeps up while a pile compacts, and an exact-size
   // reallocation at every rebuild costs page faults on fresh memory
@@ -172,8 +189,6 @@ void GrainSystem::rebuild() {
       sorted_old[r] = {old_refs_[r].key, static_cast<Index>(r)};
     std::sort(sorted_old.begin(), sorted_old.end());
   }
-  const Index* old_off = old_offsets_.data();
-  const Index* old_adj = old_body_rows_.data();
 #pragma omp parallel for schedule(static) if (n_rows > 4096)
   for (Index r = 0; r < n_rows; ++r) {
     const Candidate& c = candidates_[r];
@@ -192,84 +207,64 @@ void GrainSystem::rebuild() {
                   : c.kind == ContactKind::triangle ? obstacles_.triangles()[c.prim].group
                                                     : obstacles_.segments()[c.prim].group;
     }
-    Index found = -1;
-    if (same_grains) {
-      const Index ida = grains_.id[c.a];
-      const Index oa = ida <= max_id ? old_index_of_id_[ida] : -1;
-      if (oa >= 0)
-        for (Index k = old_off[oa], e = old_off[oa + 1]; k < e; ++k)
-          if (old_refs_[old_adj[k]].key == ref.key) {
-            found = old_adj[k];
-            break;
-          }
-    } else {
-      auto it = std::lower_bound(sorted_old.begin(), sorted_old.end(),
-                                 std::make_pair(ref.key, Index(-1)));
-      if (it != sorted_old.end() && it->first == ref.key) found = it->second;
-    }
+    const Index found = old_row_of(ref.key, grains_.id[c.a], same_grains, sorted_old);
     if (found >= 0) {
       row.P = old_rows_[found].P;
       if (rolling && old_rolling) rolling_[r].M = old_rolling_[found].M;
     }
   }
-  revision_seen_ = grains_.revision();
-  // Body -> rows adjacency (CSR).
-  const Index n = grains_.size();
-  body_offsets_.assign(n + 1, 0);
-  for (const auto& row : rows_) {
-    ++body_offsets_[row.a + 1];
-    if (row.b >= 0) ++body_offsets_[row.b + 1];
+}
+
+Index GrainSystem::old_row_of(
+    std::uint64_t key, Index id_a, bool same_grains,
+    const std::vector<std::pair<std::uint64_t, Index>>& sorted_old) const {
+  if (!same_grains) {
+    auto it =
+        std::lower_bound(sorted_old.begin(), sorted_old.end(), std::make_pair(key, Index(-1)));
+    return it != sorted_old.end() && it->first == key ? it->second : -1;
   }
-  for (Index i = 0; i < n; ++i) body_offsets_[i + 1] += body_offsets_[i];
-  body_rows_.resize(body_offsets_[n]);
-  obstacle_rows_.clear();
-  for (Index r = 0; r < n_rows; ++r)
-    if (rows_[r].b < 0) obstacle_rows_.push_back(r);
-  {
-    std::vector<Index> fill(body_offsets_.begin(), body_offsets_.end() - 1);
-    for (Index r = 0; r < n_rows; ++r) {
-      body_rows_[fill[rows_[r].a]++] = r;
-      if (rows_[r].b >= 0) body_rows_[fill[rows_[r].b]++] = r;
-    }
-  }
-  compute_queue_order();
+  const Index oa = id_a < static_cast<Index>(old_index_of_id_.size()) ? old_index_of_id_[id_a] : -1;
+  if (oa < 0) return -1;
+  for (Index k = old_offsets_[oa], e = old_offsets_[oa + 1]; k < e; ++k)
+    if (old_refs_[old_body_rows_[k]].key == key) return old_body_rows_[k];
+  return -1;
+}
+
+void GrainSystem::compute_regions() {
   // Spatial regions for the parallel queue: slabs along the longest extent, as many as asked
   // (n_regions; 0: one per thread), so that the answer does not depend on the thread count.
+  const Index n = grains_.size();
+  const Index n_rows = static_cast<Index>(rows_.size());
   const int nr = region_count(settings_, omp_get_max_threads());
   regions_.n_regions = 1;
   regions_.region_of_row.clear();
-  if (nr >= 2 && n_rows >= settings_.min_rows_parallel && n > 0) {
-    Vec3 lo = grains_.x[0], hi = grains_.x[0];
-    for (Index i = 1; i < n; ++i) {
-      lo = lo.cwiseMin(grains_.x[i]);
-      hi = hi.cwiseMax(grains_.x[i]);
-    }
-    // the longest extent; within 10 % of it, the last axis (the slowest in the detection's
-    // cell order, so each region's grains and rows are contiguous in memory and the threads
-    // do not share cache lines)
-    int axis = dim_ - 1;
-    for (int k = 0; k < dim_; ++k)
-      if (hi[k] - lo[k] > 1.1 * (hi[axis] - lo[axis])) axis = k;
-    std::vector<double> coord(n);
-    for (Index i = 0; i < n; ++i) coord[i] = grains_.x[i][axis];
-    std::vector<double> sorted = coord;
-    std::vector<double> cuts;
-    for (int k = 1; k < nr; ++k) {
-      auto mid = sorted.begin() + static_cast<long>(n) * k / nr;
-      std::nth_element(sorted.begin(), mid, sorted.end());
-      cuts.push_back(*mid);
-    }
-    std::sort(cuts.begin(), cuts.end());
-    std::vector<int> region(n);
-    for (Index i = 0; i < n; ++i)
-      region[i] =
-          static_cast<int>(std::upper_bound(cuts.begin(), cuts.end(), coord[i]) - cuts.begin());
-    regions_.n_regions = nr;
-    regions_.region_of_row.resize(n_rows);
-    for (Index r = 0; r < n_rows; ++r) {
-      int ra = region[rows_[r].a];
-      regions_.region_of_row[r] = rows_[r].b < 0 || region[rows_[r].b] == ra ? ra : -1;
-    }
+  if (!(nr >= 2 && n_rows >= settings_.min_rows_parallel && n > 0)) return;
+  const auto [lo, hi] = grains_.bounding_box();
+  // the longest extent; within 10 % of it, the last axis (the slowest in the detection's
+  // cell order, so each region's grains and rows are contiguous in memory and the threads
+  // do not share cache lines)
+  int axis = dim_ - 1;
+  for (int k = 0; k < dim_; ++k)
+    if (hi[k] - lo[k] > 1.1 * (hi[axis] - lo[axis])) axis = k;
+  std::vector<double> coord(n);
+  for (Index i = 0; i < n; ++i) coord[i] = grains_.x[i][axis];
+  std::vector<double> sorted = coord;
+  std::vector<double> cuts;
+  for (int k = 1; k < nr; ++k) {
+    auto mid = sorted.begin() + static_cast<long>(n) * k / nr;
+    std::nth_element(sorted.begin(), mid, sorted.end());
+    cuts.push_back(*mid);
+  }
+  std::sort(cuts.begin(), cuts.end());
+  std::vector<int> region(n);
+  for (Index i = 0; i < n; ++i)
+    region[i] =
+        static_cast<int>(std::upper_bound(cuts.begin(), cuts.end(), coord[i]) - cuts.begin());
+  regions_.n_regions = nr;
+  regions_.region_of_row.resize(n_rows);
+  for (Index r = 0; r < n_rows; ++r) {
+    int ra = region[rows_[r].a];
+    regions_.region_of_row[r] = rows_[r].b < 0 || region[rows_[r].b] == ra ? ra : -1;
   }
 }
 
@@ -320,13 +315,13 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
     p_save_.resize(n_rows);
     m_save_.resize(rolling ? n_rows : 0);
   }
-  const double scale = h_prev_ > 0 ? h / h_prev_ : 1.0;
-  const Grains& g = grains_;
-  const Vec3* v0 = v0_.data();
-  const Vec3* w0 = w0_.data();
-  const double slop = settings_.slop * tol;
   // overlap_correction = "position": overlaps are held here and corrected in the positions
-  const bool push_out = !corrects_positions();
+  const RowUpdate u{h,
+                    h_prev_ > 0 ? h / h_prev_ : 1.0,
+                    settings_.slop * tol,
+                    !corrects_positions(),
+                    v0_.data(),
+                    w0_.data()};
 #pragma omp parallel for schedule(static) if (n_rows > 2048)
   for (Index r = 0; r < n_rows; ++r) {
     ContactRow& c = rows_[r];
@@ -336,81 +331,93 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
       p_save_[r] = c.P;
       if (rr) m_save_[r] = rr->M;
     }
-    double w_nn, w_tt;  // Delassus entries (1/kg)
-    const Index a = c.a;
-    int mat_b;
-    double gap;
-    Vec3 q;
     ref.valid = true;
-    if (c.b >= 0) {
-      Vec3 d = g.x[a] - g.x[c.b];
-      double dist = d.norm();
-      c.n = dist > 0 ? Vec3(d / dist) : Vec3::UnitY();
-      gap = dist - g.radius[a] - g.radius[c.b];
-      // lever arms to the mid-gap point: both bodies' points coincide, so the pair of
-      // impulses carries no net moment (angular momentum conserved with friction)
-      c.ra = g.radius[a] + 0.5 * gap;
-      c.rb = g.radius[c.b] + 0.5 * gap;
-      mat_b = g.material[c.b];
-      w_nn = g.inv_mass[a] + g.inv_mass[c.b];
-      w_tt = w_nn + c.ra * c.ra * g.inv_inertia[a] + c.rb * c.rb * g.inv_inertia[c.b];
-      c.u_b.setZero();
-    } else {
-      if (ref.kind == ContactKind::plane) {
-        const Plane& p = obstacles_.planes()[ref.prim];
-        c.n = p.n;
-        gap = (g.x[a] - p.p).dot(p.n) - g.radius[a];
-        q = g.x[a] - (gap + g.radius[a]) * p.n;
-      } else {
-        ClosestPoint cp = ref.kind == ContactKind::triangle
-                              ? obstacles_.closest_on_triangle(ref.prim, g.x[a])
-                              : obstacles_.closest_on_segment(ref.prim, g.x[a]);
-        q = cp.q;
-        Vec3 d = g.x[a] - q;
-        double dist = d.norm();
-        ref.valid = cp.valid;
-        const Vec3 n_in = ref.kind == ContactKind::triangle ? obstacles_.triangles()[ref.prim].n_in
-                                                            : obstacles_.segments()[ref.prim].n_in;
-        c.n = dist > 1e-12 * g.radius[a] ? Vec3(d / dist) : n_in;
-        gap = dist - g.radius[a];
-      }
-      c.ra = g.radius[a] + gap;  // to the obstacle point q
-      c.rb = 0.0;
-      mat_b = obstacles_.group(ref.group).material;
-      w_nn = g.inv_mass[a];
-      w_tt = w_nn + c.ra * c.ra * g.inv_inertia[a];
-      c.u_b = obstacles_.point_velocity(ref.group, q, c.n, h);
-    }
-    ref.gap = gap;
-    c.inv_w_nn = 1.0 / w_nn;
-    c.inv_w_tt = 1.0 / w_tt;
-    const PairLaw& law = laws_.law(g.material[a], mat_b);
-    if (!ref.valid) {
+    const RowGeometry geo = c.b >= 0 ? grain_pair_geometry(c) : obstacle_geometry(c, ref, h);
+    ref.gap = geo.gap;
+    c.inv_w_nn = 1.0 / geo.w_nn;
+    c.inv_w_tt = 1.0 / geo.w_tt;
+    if (ref.valid) {
+      set_law_terms(c, rr, laws_.law(grains_.material[c.a], geo.mat_b), geo.gap, u);
+    } else {  // the obstacle's feature was not reported: an inactive row
       c.u_target = -1e300;
       c.mu = 0.0;
       c.P.setZero();
       if (rr) *rr = RollingRow{};
-      continue;
     }
-    c.mu = law.mu;
-    if (rr) {
-      const double ra = g.radius[a], rb = c.b >= 0 ? g.radius[c.b] : 0.0;
-      rr->inv_w_rr = 1.0 / (g.inv_inertia[a] + (c.b >= 0 ? g.inv_inertia[c.b] : 0.0));
-      rr->mu_r_len = law.mu_r > 0 ? law.mu_r * (c.b >= 0 ? ra * rb / (ra + rb) : ra) : 0.0;
-      rr->M *= scale;
-    }
-    // overlaps up to the slop are held (u* = 0), deeper ones pushed back to the slop (or, with
-    // overlap_correction = "position", held too and corrected after the solve)
-    c.u_target = gap >= 0.0 ? -gap / h : push_out ? std::max(0.0, -gap - slop) / h : 0.0;
-    if (law.e > 0.0) {
-      const double un_free = relative_velocity(c, g.v.data(), g.w.data()).dot(c.n);
-      if (gap + h * un_free <= 0.0) {
-        const double un_minus = relative_velocity(c, v0, w0).dot(c.n);
-        c.u_target = std::max(c.u_target, -law.e * std::min(un_minus, 0.0));
-      }
-    }
-    c.P *= scale;
   }
+}
+
+GrainSystem::RowGeometry GrainSystem::grain_pair_geometry(ContactRow& c) const {
+  const Grains& g = grains_;
+  const Index a = c.a, b = c.b;
+  Vec3 d = g.x[a] - g.x[b];
+  double dist = d.norm();
+  c.n = dist > 0 ? Vec3(d / dist) : Vec3::UnitY();
+  const double gap = dist - g.radius[a] - g.radius[b];
+  // lever arms to the mid-gap point: both bodies' points coincide, so the pair of
+  // impulses carries no net moment (angular momentum conserved with friction)
+  c.ra = g.radius[a] + 0.5 * gap;
+  c.rb = g.radius[b] + 0.5 * gap;
+  c.u_b.setZero();
+  const double w_nn = g.inv_mass[a] + g.inv_mass[b];
+  const double w_tt = w_nn + c.ra * c.ra * g.inv_inertia[a] + c.rb * c.rb * g.inv_inertia[b];
+  return RowGeometry{gap, g.material[b], w_nn, w_tt};
+}
+
+GrainSystem::RowGeometry GrainSystem::obstacle_geometry(ContactRow& c, RowRef& ref,
+                                                        double h) const {
+  const Grains& g = grains_;
+  const Index a = c.a;
+  double gap;
+  Vec3 q;  // the obstacle point
+  if (ref.kind == ContactKind::plane) {
+    const Plane& p = obstacles_.planes()[ref.prim];
+    c.n = p.n;
+    gap = (g.x[a] - p.p).dot(p.n) - g.radius[a];
+    q = g.x[a] - (gap + g.radius[a]) * p.n;
+  } else {
+    ClosestPoint cp = ref.kind == ContactKind::triangle
+                          ? obstacles_.closest_on_triangle(ref.prim, g.x[a])
+                          : obstacles_.closest_on_segment(ref.prim, g.x[a]);
+    q = cp.q;
+    Vec3 d = g.x[a] - q;
+    double dist = d.norm();
+    ref.valid = cp.valid;
+    const Vec3 n_in = ref.kind == ContactKind::triangle ? obstacles_.triangles()[ref.prim].n_in
+                                                        : obstacles_.segments()[ref.prim].n_in;
+    c.n = dist > 1e-12 * g.radius[a] ? Vec3(d / dist) : n_in;
+    gap = dist - g.radius[a];
+  }
+  c.ra = g.radius[a] + gap;  // to the obstacle point q
+  c.rb = 0.0;
+  c.u_b = obstacles_.point_velocity(ref.group, q, c.n, h);
+  const double w_nn = g.inv_mass[a];
+  const double w_tt = w_nn + c.ra * c.ra * g.inv_inertia[a];
+  return RowGeometry{gap, obstacles_.group(ref.group).material, w_nn, w_tt};
+}
+
+void GrainSystem::set_law_terms(ContactRow& c, RollingRow* rr, const PairLaw& law, double gap,
+                                const RowUpdate& u) const {
+  const Grains& g = grains_;
+  const Index a = c.a;
+  c.mu = law.mu;
+  if (rr) {
+    const double ra = g.radius[a], rb = c.b >= 0 ? g.radius[c.b] : 0.0;
+    rr->inv_w_rr = 1.0 / (g.inv_inertia[a] + (c.b >= 0 ? g.inv_inertia[c.b] : 0.0));
+    rr->mu_r_len = law.mu_r > 0 ? law.mu_r * (c.b >= 0 ? ra * rb / (ra + rb) : ra) : 0.0;
+    rr->M *= u.scale;
+  }
+  // overlaps up to the slop are held (u* = 0), deeper ones pushed back to the slop (or, with
+  // overlap_correction = "position", held too and corrected after the solve)
+  c.u_target = gap >= 0.0 ? -gap / u.h : u.push_out ? std::max(0.0, -gap - u.slop) / u.h : 0.0;
+  if (law.e > 0.0) {
+    const double un_free = relative_velocity(c, g.v.data(), g.w.data()).dot(c.n);
+    if (gap + u.h * un_free <= 0.0) {
+      const double un_minus = relative_velocity(c, u.v0, u.w0).dot(c.n);
+      c.u_target = std::max(c.u_target, -law.e * std::min(un_minus, 0.0));
+    }
+  }
+  c.P *= u.scale;
 }
 
 bool GrainSystem::has_rolling() const {

@@ -1,5 +1,5 @@
 // GrainSystem: grains, obstacles and contact laws advanced in time by Moreau–Jean
-// non-smooth contact dynamics (MODEL.md §2.1–2.3). This is the API the coupling drives.
+// non-smooth contact dynamics (docs/MODEL.md §2.1–2.3). This is the API the coupling drives.
 //
 // One call step(dt) (dt: the caller's step, e.g. the fluid step, s):
 //   n_sub = max(n_min, ceil(8 v_max dt / r_min)),  h = dt / n_sub
@@ -82,10 +82,10 @@
 //                       the solve, moves the grains so that every overlap beyond
 //                       L = tol - 2 tol_c is brought back to s tol while the others may deepen up
 //                       to L (PositionCorrector, accuracy tol_c = 0.1 (1 - s) tol; the velocities
-//                       are not changed). End-of-step overlaps stay <= tol either way. On the 22,000-grain
-//                       bench pile at tol 1e-5 (slop 0.5, requeue 0.2) "position" kept the settled
-//                       pile near rest for all three lattice seeds (1.12-1.28 pops per row),
-//                       "velocity" rests two of them (1.01-1.02) and not the third (4.2): a
+//                       are not changed). End-of-step overlaps stay <= tol either way. On the
+//                       22,000-grain bench pile at tol 1e-5 (slop 0.5, requeue 0.2) "position" kept
+//                       the settled pile near rest for all three lattice seeds (1.12-1.28 pops per
+//                       row), "velocity" rests two of them (1.01-1.02) and not the third (4.2): a
 //                       settled step costs about the same whatever the trajectory
 //                       (docs/PERFORMANCE.md contact_pile). The grains runner uses "position",
 //                       the coupled and jig runners "velocity" (their validations were run with it)
@@ -147,15 +147,15 @@ struct StepDiagnostics {
   long sweeps = 0;         ///< solver sweeps, all sub-steps (GS sweeps; queue: check passes, or
                            ///< rounds of parallel region phase + serial interface phase)
   long checked = 0;        ///< rows the queue's check passes evaluated, all sub-steps
-  double pops_per_contact = 0.0;                ///< pops / (rows * solves)
-  double max_interpenetration = 0;              ///< max over rows of -(g + h U_n) at step end (m)
-  long position_pops = 0;   ///< local solves of the position correction, all sub-steps
-  long position_rows = 0;   ///< rows queued at the start of the position corrections (overlap
-                            ///< beyond the limit L), all sub-steps
-  int n_substeps = 0;                           ///< accepted sub-steps (after splitting)
-  int n_splits = 0;                             ///< budget failures that split a sub-step
-  int n_warnings = 0;                           ///< sub-steps accepted with the budget exhausted
-  long n_rebuilds = 0;                          ///< detection rebuilds during the step
+  double pops_per_contact = 0.0;    ///< pops / (rows * solves)
+  double max_interpenetration = 0;  ///< max over rows of -(g + h U_n) at step end (m)
+  long position_pops = 0;           ///< local solves of the position correction, all sub-steps
+  long position_rows = 0;  ///< rows queued at the start of the position corrections (overlap
+                           ///< beyond the limit L), all sub-steps
+  int n_substeps = 0;      ///< accepted sub-steps (after splitting)
+  int n_splits = 0;        ///< budget failures that split a sub-step
+  int n_warnings = 0;      ///< sub-steps accepted with the budget exhausted
+  long n_rebuilds = 0;     ///< detection rebuilds during the step
   SolveStatus status = SolveStatus::converged;  ///< budget_exhausted if any warning
   std::vector<Vec3> group_force;                ///< mean contact force on each obstacle group (N)
   // wall time of the phases during the step (s)
@@ -208,12 +208,47 @@ class GrainSystem {
     double gap;  ///< at the start of the sub-step (m)
     bool valid;  ///< false: feature not reported (inactive row)
   };
+  /// A row's geometry at the start of the sub-step (update_rows): gap (m), the material of b,
+  /// the Delassus entries W_nn, W_tt (1/kg).
+  struct RowGeometry {
+    double gap;
+    int mat_b;
+    double w_nn, w_tt;
+  };
+  /// Update_rows' per-row constants: the impulses' rescaling h/h_prev, the held overlap
+  /// (slop tol, m), whether deeper overlaps are pushed out in the velocity solve, the
+  /// velocities at the start of the sub-step.
+  struct RowUpdate {
+    double h, scale, slop;
+    bool push_out;
+    const Vec3 *v0, *w0;
+  };
   void prepare();
   void substep(double h, double tol, int depth);
   void rebuild();
+  /// rebuild: the previous build's rows, rolling rows, refs and adjacency kept (swapped into
+  /// old_*) for the warm start, and old_index_of_id_ (grain id -> old index) when the grains
+  /// are the same as at that build; returns whether they are.
+  bool keep_previous_rows();
+  /// rebuild: a row and its RowRef per candidate, warm-started with the impulses of the old row
+  /// of the same key.
+  void make_rows(bool same_grains);
+  /// make_rows: the old row with key `key` of the grain with id `id_a`, or -1 (same_grains: the
+  /// old rows of its old index; otherwise a binary search in `sorted_old`, the old keys sorted).
+  Index old_row_of(std::uint64_t key, Index id_a, bool same_grains,
+                   const std::vector<std::pair<std::uint64_t, Index>>& sorted_old) const;
   void compute_queue_order();
+  /// rebuild: the spatial regions of the region-parallel solve (regions_), when asked.
+  void compute_regions();
   void free_velocity(double h);
   void update_rows(double h, double tol, bool save);
+  /// update_rows: normal, lever arms and u_b of row c (of grain pair or obstacle), ref.valid.
+  RowGeometry grain_pair_geometry(ContactRow& c) const;
+  RowGeometry obstacle_geometry(ContactRow& c, RowRef& ref, double h) const;
+  /// update_rows: the law's terms of a valid row (mu, rolling resistance, u*) and its rescaled
+  /// warm start.
+  void set_law_terms(ContactRow& c, RollingRow* rr, const PairLaw& law, double gap,
+                     const RowUpdate& u) const;
   /// Whether a law of the table has rolling resistance (the rows then have rolling_ rows).
   bool has_rolling() const;
   SolveResult solve(double h, double tol);

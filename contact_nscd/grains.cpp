@@ -46,32 +46,10 @@ void Grains::remove(Index i) {
   Index last = size() - 1;
   index_of_id_[id[i]] = -1;
   if (i != last) {
-    x[i] = x[last];
-    v[i] = v[last];
-    w[i] = w[last];
-    q[i] = q[last];
-    radius[i] = radius[last];
-    mass[i] = mass[last];
-    inv_mass[i] = inv_mass[last];
-    inv_inertia[i] = inv_inertia[last];
-    material[i] = material[last];
-    id[i] = id[last];
-    force[i] = force[last];
-    torque[i] = torque[last];
+    for_each_array([&](auto& a) { a[i] = a[last]; });
     index_of_id_[id[i]] = i;
   }
-  x.pop_back();
-  v.pop_back();
-  w.pop_back();
-  q.pop_back();
-  radius.pop_back();
-  mass.pop_back();
-  inv_mass.pop_back();
-  inv_inertia.pop_back();
-  material.pop_back();
-  id.pop_back();
-  force.pop_back();
-  torque.pop_back();
+  for_each_array([](auto& a) { a.pop_back(); });
 }
 
 namespace {
@@ -124,6 +102,14 @@ double Grains::min_radius() const {
 }
 double Grains::max_radius() const {
   return radius.empty() ? 0.0 : *std::max_element(radius.begin(), radius.end());
+}
+std::pair<Vec3, Vec3> Grains::bounding_box() const {
+  Vec3 lo = x[0], hi = x[0];
+  for (Index i = 1; i < size(); ++i) {
+    lo = lo.cwiseMin(x[i]);
+    hi = hi.cwiseMax(x[i]);
+  }
+  return {lo, hi};
 }
 double Grains::total_mass() const {
   double s = 0;

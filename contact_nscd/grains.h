@@ -19,6 +19,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/types.h"
@@ -67,6 +68,8 @@ class Grains {
   void clear_forces();
   double min_radius() const;
   double max_radius() const;
+  /// The bounding box of the centres (lo, hi; size() >= 1).
+  std::pair<Vec3, Vec3> bounding_box() const;
   double total_mass() const;
   double kinetic_energy() const;
 
@@ -79,6 +82,13 @@ class Grains {
   std::vector<Vec3> force, torque;
 
  private:
+  /// f(a) for each per-grain array a above (the arrays remove() moves and shrinks).
+  template <class F>
+  void for_each_array(F&& f) {
+    f(x), f(v), f(w), f(q), f(radius), f(mass), f(inv_mass), f(inv_inertia), f(material), f(id);
+    f(force), f(torque);
+  }
+
   int dim_;
   std::uint64_t revision_ = 0;
   std::vector<Index> index_of_id_;

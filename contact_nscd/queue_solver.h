@@ -1,4 +1,4 @@
-// The queue-based Gauss–Seidel contact solver (MODEL.md §2.2), and the plain Gauss–Seidel
+// The queue-based Gauss–Seidel contact solver (docs/MODEL.md §2.2), and the plain Gauss–Seidel
 // sweep it is compared against.
 //
 // QueueSolver: all rows start in a FIFO queue (warm-started from the previous step's
@@ -14,8 +14,8 @@
 // (see drain_queue), less the normal margin U_n - u* of an open row without impulse (it stays
 // exact until its bodies have moved by that much); when most bodies moved it is one
 // sequential sweep over the rows. A pop of a row that carries no impulse and stays open
-// changes nothing and costs its relative velocity only. ContactProblem::requeue < 1 requeues on changes
-// above requeue * tol/h while accepting at tol/h (deep piles come to rest). The work budget
+// changes nothing and costs its relative velocity only. ContactProblem::requeue < 1 requeues on
+// changes above requeue * tol/h while accepting at tol/h (deep piles come to rest). The work budget
 // is max_pops_per_contact * n_rows pops; when it runs out the status is budget_exhausted (the
 // caller splits the step). Rows whose bodies did not move are never revisited, so the work
 // goes where the pile moves.
@@ -106,18 +106,18 @@ struct TouchedList {
 
 /// Work arrays of the queue solver, kept between solves (no allocation per sub-step).
 struct QueueWork {
-  std::vector<Index> queue;         ///< ring buffer of row indices
-  std::vector<char> queued;         ///< row is in the queue
-  std::vector<char> touched;        ///< body changed by a pop below the tolerance
-  TouchedList touched_list;         ///< those bodies
-  std::vector<TouchedList> region_touched;  ///< per region and the interface (region queue)
+  std::vector<Index> queue;                      ///< ring buffer of row indices
+  std::vector<char> queued;                      ///< row is in the queue
+  std::vector<char> touched;                     ///< body changed by a pop below the tolerance
+  TouchedList touched_list;                      ///< those bodies
+  std::vector<TouchedList> region_touched;       ///< per region and the interface (region queue)
   std::vector<Index> group_offsets, group_rows;  ///< region queue: rows of each region and the
                                                  ///< interface rows (last group), CSR
-  std::vector<BodyDrift> drift;     ///< per body: summed |dv|, |dw| of the pops below tol
-  std::vector<double> stamp;        ///< per row: drift of its bodies when it was last exact
-  std::vector<BodyPair> pairs;      ///< per row: its bodies (a compact copy for the check pass,
-                                    ///< written at the row's pops)
-  std::vector<BodyState> bodies;    ///< packed v, w, 1/m, 1/I (copied in and out per solve)
+  std::vector<BodyDrift> drift;   ///< per body: summed |dv|, |dw| of the pops below tol
+  std::vector<double> stamp;      ///< per row: drift of its bodies when it was last exact
+  std::vector<BodyPair> pairs;    ///< per row: its bodies (a compact copy for the check pass,
+                                  ///< written at the row's pops)
+  std::vector<BodyState> bodies;  ///< packed v, w, 1/m, 1/I (copied in and out per solve)
 };
 
 class QueueSolver : public ContactSolver {
