@@ -19,12 +19,12 @@
 // --order rows|bottom_up|top_down (rows) --regions (the region-parallel queue solve; by
 // default the solve is serial and detection, rows, free velocity and integration run on the
 // n threads) --n-regions k (with --regions: k regions whatever the threads, the same answer
-// on 1 and 2 threads; 0, the default: one per thread) --no-check-friction (the check pass on the normal law
-// only, as before 2026-12-17) --seed n (1: the lattice jitter) --overlap velocity|position
-// (NscdSettings::overlap_correction; velocity, the figures of docs/PERFORMANCE.md before
-// 2026-12-16's sixth session; the grains runner uses position). cpu/sim and cpu_ns/pop: process CPU
-// time per simulated second and the solving thread's CPU time per pop (less sensitive than wall
-// time to other jobs on a shared machine).
+// on 1 and 2 threads; 0, the default: one per thread) --no-check-friction (the check pass on the
+// normal law only, as before 2026-12-17) --seed n (1: the lattice jitter) --overlap
+// velocity|position (NscdSettings::overlap_correction; velocity, the figures of docs/PERFORMANCE.md
+// before 2026-12-16's sixth session; the grains runner uses position). cpu/sim and cpu_ns/pop:
+// process CPU time per simulated second and the solving thread's CPU time per pop (less sensitive
+// than wall time to other jobs on a shared machine).
 #include <omp.h>
 
 #include <algorithm>
@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/contact_bench.h"
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
 
@@ -45,13 +46,9 @@ using namespace sortflow::nscd;
 
 namespace {
 
-struct Phase {
-  long steps = 0, sweeps = 0, substeps = 0, pops = 0, row_solves = 0, contacts = 0, rows = 0,
-       warnings = 0, rebuilds = 0;
-  long checked = 0;  ///< rows the check passes evaluated
-  long position_pops = 0, position_rows = 0;  ///< position correction (--overlap position)
-  double wall = 0, cpu = 0, sim = 0, max_pen = 0;
-  double t_detect = 0, t_rows = 0, t_solve = 0, t_integrate = 0, cpu_solve = 0;
+/// A phase's step totals, wall and CPU time (s) and simulated time (s).
+struct Phase : bench::StepTotals {
+  double wall = 0, cpu = 0, sim = 0;
 };
 
 /// CPU time of the process, all threads (s): less sensitive than wall time to other jobs on a
@@ -115,23 +112,7 @@ Phase run(GrainSystem& sys, double dt, double duration, bool verbose, long basel
     for (Index i = 0; i < gr.size(); ++i) gr.force[i] = gr.mass[i] * g;
     sys.step(dt);
     const auto& d = sys.diagnostics();
-    ph.pops += d.pops;
-    ph.sweeps += d.sweeps;
-    ph.checked += d.checked;
-    ph.position_pops += d.position_pops;
-    ph.position_rows += d.position_rows;
-    ph.substeps += d.n_substeps;
-    ph.row_solves += static_cast<long>(d.n_candidates) * d.n_substeps;
-    ph.contacts = d.n_contacts;
-    ph.rows = d.n_candidates;
-    ph.warnings += d.n_warnings;
-    ph.rebuilds += d.n_rebuilds;
-    ph.max_pen = std::max(ph.max_pen, d.max_interpenetration);
-    ph.t_detect += d.time_detection;
-    ph.t_rows += d.time_rows;
-    ph.t_solve += d.time_solve;
-    ph.cpu_solve += d.cpu_time_solve;
-    ph.t_integrate += d.time_integrate;
+    ph.add(d);
     if (verbose && (k + 1) % 100 == 0)
       std::printf(
           "  t %6.3f  contacts %7d  rows %7d  sub %d  pops/contact %7.2f  pen %.2e  KE %.3e\n",
@@ -145,10 +126,9 @@ Phase run(GrainSystem& sys, double dt, double duration, bool verbose, long basel
       excluded_cpu += cpu_seconds() - bc0;
     }
   }
-  ph.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() -
-            excluded_wall;
+  ph.wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() - excluded_wall;
   ph.cpu = cpu_seconds() - c0 - excluded_cpu;
-  ph.steps = n_steps;
   ph.sim = duration;
   return ph;
 }
@@ -156,8 +136,7 @@ Phase run(GrainSystem& sys, double dt, double duration, bool verbose, long basel
 void print(const char* name, const Phase& p) {
   std::printf(
       "%-10s %7ld %9.3f %10.3f %9.3f %9ld %9ld %10.2f %10.1f %10.1f %10.1f %6ld %8ld %10.2e\n",
-      name, p.steps, p.wall, p.wall / p.sim, p.cpu / p.sim, p.contacts, p.rows,
-      static_cast<double>(p.pops) / std::max(1L, p.row_solves),
+      name, p.steps, p.wall, p.wall / p.sim, p.cpu / p.sim, p.contacts, p.rows, p.pops_per_row(),
       1e9 * p.t_solve / std::max(1L, p.pops), 1e9 * p.cpu_solve / std::max(1L, p.pops),
       1e9 * p.wall / std::max(1L, p.pops), p.warnings, p.rebuilds, p.max_pen);
 }
@@ -166,7 +145,8 @@ void print_phases(const char* name, const Phase& p) {
   std::printf(
       "%-10s detection %6.1f %%  rows+free velocity %6.1f %%  solve %6.1f %%  "
       "integrate+diagnostics %6.1f %%  (of %.3f s)  sub-steps %ld  sweeps/sub-step %.1f  "
-      "rows checked/sub-step %.0f  position correction: %.2f rows queued and %.2f pops per sub-step\n",
+      "rows checked/sub-step %.0f  position correction: %.2f rows queued and %.2f pops per "
+      "sub-step\n",
       name, 100 * p.t_detect / p.wall, 100 * p.t_rows / p.wall, 100 * p.t_solve / p.wall,
       100 * p.t_integrate / p.wall, p.wall, p.substeps,
       static_cast<double>(p.sweeps) / std::max(1L, p.substeps),
@@ -175,115 +155,88 @@ void print_phases(const char* name, const Phase& p) {
       static_cast<double>(p.position_pops) / std::max(1L, p.substeps));
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  long n_grains = 22000;
-  // tol 1e-5 m = 1e-3 d; slop 0.5 and requeue 0.2 bring the pile to rest (docs/PERFORMANCE.md)
-  double settle = 1.0, timed = 0.5, tol = 1e-5;
-  int threads = 0;
-  std::string solver = "queue", order = "rows", overlap = "velocity";
-  double relax = 1.0, requeue = 0.2, slop = 0.5;
-  bool verbose = false, regions = false, check_friction = true;
-  int n_regions = 0;
-  double L = 0.33;
-  int seed = 1;
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    auto next = [&] { return i + 1 < argc ? argv[++i] : (std::exit(2), argv[0]); };
-    if (a == "--grains")
-      n_grains = std::atol(next());
-    else if (a == "--settle")
-      settle = std::atof(next());
-    else if (a == "--time")
-      timed = std::atof(next());
-    else if (a == "--tol")
-      tol = std::atof(next());
-    else if (a == "--threads")
-      threads = std::atoi(next());
-    else if (a == "--solver")
-      solver = next();
-    else if (a == "--relax")
-      relax = std::atof(next());
-    else if (a == "--order")
-      order = next();
-    else if (a == "--requeue")
-      requeue = std::atof(next());
-    else if (a == "--slop")
-      slop = std::atof(next());
-    else if (a == "--overlap")
-      overlap = next();
-    else if (a == "--base")
-      L = std::atof(next());
-    else if (a == "--regions")
-      regions = true;
-    else if (a == "--n-regions")
-      n_regions = std::atoi(next());
-    else if (a == "--seed")
-      seed = std::atoi(next());
-    else if (a == "--no-check-friction")
-      check_friction = false;
-    else if (a == "--verbose")
-      verbose = true;
-    else {
-      std::fprintf(
-          stderr,
-          "usage: bench_contact_pile [--grains N] [--settle s] [--time s] "
-          "[--base m] [--tol m] [--threads n] [--solver queue|gauss_seidel] [--relax omega] "
-          "[--order rows|bottom_up|top_down] [--slop s] [--requeue r] [--regions] [--n-regions k] "
-          "[--no-check-friction] [--seed n] [--overlap velocity|position] "
-          "[--verbose]\n");
-      return 2;
-    }
-  }
+/// The bench's options: the solver's settings (NscdSettings; the bench's defaults tol 1e-5 m
+/// = 1e-3 d, slop 0.5 and requeue 0.2 bring the pile to rest: docs/PERFORMANCE.md) and the
+/// pile's.
+struct PileOptions {
   NscdSettings s;
-  s.tol = tol;
-  s.solver = solver;
-  s.n_threads = threads;
-  s.relax = relax;
-  s.requeue = requeue;
-  s.slop = slop;
-  s.queue_order = order;
-  s.overlap_correction = overlap;
-  if (regions) s.min_rows_parallel = 1;
-  s.n_regions = n_regions;
-  s.check_friction = check_friction;
-  if (threads > 0) omp_set_num_threads(threads);
-  GrainSystem sys(3, s);
+  long n_grains = 22000;
+  double settle = 1.0, timed = 0.5;
+  double L = 0.33;  ///< box side (m)
+  int seed = 1;
+  bool verbose = false, regions = false;
+  PileOptions() {
+    s.tol = 1e-5;
+    s.requeue = 0.2;
+    s.slop = 0.5;
+  }
+};
+
+bool parse_options(int argc, char** argv, PileOptions& o) {
+  bench::Options opt("bench_contact_pile");
+  opt.add("--grains", "N", o.n_grains)
+      .add("--settle", "s", o.settle)
+      .add("--time", "s", o.timed)
+      .add("--base", "m", o.L)
+      .add("--tol", "m", o.s.tol)
+      .add("--threads", "n", o.s.n_threads)
+      .add("--solver", "queue|gauss_seidel", o.s.solver)
+      .add("--relax", "omega", o.s.relax)
+      .add("--order", "rows|bottom_up|top_down", o.s.queue_order)
+      .add("--slop", "s", o.s.slop)
+      .add("--requeue", "r", o.s.requeue)
+      .flag("--regions", o.regions)
+      .add("--n-regions", "k", o.s.n_regions)
+      .flag("--no-check-friction", o.s.check_friction, false)
+      .add("--seed", "n", o.seed)
+      .add("--overlap", "velocity|position", o.s.overlap_correction)
+      .flag("--verbose", o.verbose);
+  if (!opt.parse(argc, argv)) return false;
+  if (o.regions) o.s.min_rows_parallel = 1;
+  return true;
+}
+
+/// The closed-bottom box L x L and the loose lattice of spheres d = 10 mm, 2500 kg/m^3 (μ = 0.5
+/// everywhere, inelastic).
+void fill_pile(GrainSystem& sys, const PileOptions& o) {
   int glass = sys.laws().add_material({"glass", 2500});
   int wall = sys.laws().add_material({"wall", 0});
   sys.laws().set_default(PairLaw{0.0, 0.5, 0.0});
-  (void)glass;
   const double d = 0.01;
-  Vec3 lo(0, 0, 0), hi(L, 10.0, L);
-  sys.obstacles().add_box_container(lo, hi, {"-x", "+x", "-y", "-z", "+z"},
-                                    sys.obstacles().add_group("box", wall));
+  Vec3 lo(0, 0, 0), hi(o.L, 10.0, o.L);
+  bench::add_open_box(sys, lo, hi, "box", wall);
   FillSpec f;
   f.lo = lo;
   f.hi = hi;
   f.r_min = f.r_max = 0.5 * d;
   f.spacing = 1.05 * d;
   f.jitter = 0.2 * (f.spacing - d);
-  f.n_max = n_grains;
-  f.seed = seed;
+  f.n_max = o.n_grains;
+  f.seed = o.seed;
   FilledGrains fg = lattice_fill(f);
   for (std::size_t i = 0; i < fg.x.size(); ++i)
     sys.grains().add(fg.x[i], fg.radius[i], 2500, glass);
-  const double dt = 1e-3;
+}
+
+void print_banner(const GrainSystem& sys, const PileOptions& o, double dt) {
+  const NscdSettings& s = o.s;
   std::printf(
       "bench_contact_pile: %d grains, box %.2f x %.2f m, dt %.0e s, tol %.1e m, solver %s, "
-      "relax %.2f, requeue %.2f, slop %.2f, order %s, overlaps corrected in the %s, %d threads%s%s\n",
-      sys.grains().size(), L, L, dt, tol, solver.c_str(), relax, requeue, slop, order.c_str(),
-      overlap == "position" ? "positions" : "velocities",
+      "relax %.2f, requeue %.2f, slop %.2f, order %s, overlaps corrected in the %s, %d "
+      "threads%s%s\n",
+      sys.grains().size(), o.L, o.L, dt, s.tol, s.solver.c_str(), s.relax, s.requeue, s.slop,
+      s.queue_order.c_str(), s.overlap_correction == "position" ? "positions" : "velocities",
       omp_get_max_threads(),
-      !regions         ? ""
-      : n_regions > 0 ? (", region-parallel queue, " + std::to_string(n_regions) + " regions").c_str()
-                      : ", region-parallel queue, one region per thread",
-      check_friction ? "" : ", friction not checked");
-  Phase a = run(sys, dt, settle, verbose);
-  std::vector<double> local_ns;  // the in-run baseline, 20 sweeps spread over the timed phase
-  const long n_timed = std::lround(timed / dt);
-  Phase b = run(sys, dt, timed, verbose, std::max(1L, n_timed / 20), &local_ns);
+      !o.regions ? ""
+      : s.n_regions > 0
+          ? (", region-parallel queue, " + std::to_string(s.n_regions) + " regions").c_str()
+          : ", region-parallel queue, one region per thread",
+      s.check_friction ? "" : ", friction not checked");
+}
+
+/// The tables of the two phases, the in-run baseline and the RESULT line.
+void print_results(const GrainSystem& sys, const Phase& a, const Phase& b,
+                   const std::vector<double>& local_ns) {
   std::printf("\n%-10s %7s %9s %10s %9s %9s %9s %10s %10s %10s %10s %6s %8s %10s\n", "phase",
               "steps", "wall_s", "wall/sim", "cpu/sim", "contacts", "rows", "pops/row", "ns/pop",
               "cpu_ns/pop", "ns/pop_all", "warn", "rebuild", "max_pen");
@@ -304,8 +257,24 @@ int main(int argc, char** argv) {
       "\nRESULT contact_pile grains=%d contacts=%ld steps=%ld ns_per_contact_update=%.1f "
       "cpu_ns_per_contact_update=%.1f wall_s_per_sim_s=%.3f cpu_s_per_sim_s=%.3f "
       "pops_per_contact=%.2f local_solve_ns=%.1f update_over_local_solve=%.2f\n",
-      sys.grains().size(), b.contacts, b.steps, ns_update,
-      1e9 * b.cpu_solve / std::max(1L, b.pops), b.wall / b.sim, b.cpu / b.sim,
-      static_cast<double>(b.pops) / std::max(1L, b.row_solves), ns_local, ratio);
+      sys.grains().size(), b.contacts, b.steps, ns_update, 1e9 * b.cpu_solve / std::max(1L, b.pops),
+      b.wall / b.sim, b.cpu / b.sim, b.pops_per_row(), ns_local, ratio);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  PileOptions o;
+  if (!parse_options(argc, argv, o)) return 2;
+  if (o.s.n_threads > 0) omp_set_num_threads(o.s.n_threads);
+  GrainSystem sys(3, o.s);
+  fill_pile(sys, o);
+  const double dt = 1e-3;
+  print_banner(sys, o, dt);
+  Phase a = run(sys, dt, o.settle, o.verbose);
+  std::vector<double> local_ns;  // the in-run baseline, 20 sweeps spread over the timed phase
+  const long n_timed = std::lround(o.timed / dt);
+  Phase b = run(sys, dt, o.timed, o.verbose, std::max(1L, n_timed / 20), &local_ns);
+  print_results(sys, a, b, local_ns);
   return 0;
 }

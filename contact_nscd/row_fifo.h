@@ -1,8 +1,9 @@
 // A FIFO of row indices in a ring buffer of fixed capacity (each row is in it at most once, so
 // capacity n_rows never overflows): the queue of the region-parallel queue solver and of the
-// position correction. RowRing is the same FIFO over a buffer it does not own, its head and
-// count held by value: a drain works on one in locals (registers, not stores at every pop), the
-// serial queue solver's over its own buffer, a region's over its RowFifo (written back after).
+// position correction (RowFifo), and of the serial queue solver (a RowRing over its own work
+// array). RowRing does not own its buffer and holds its head and count by value: a drain works
+// on one in locals (registers, not stores at every pop), a region's drain on a copy of its
+// RowFifo's (written back after).
 #pragma once
 
 #include <algorithm>
@@ -46,38 +47,27 @@ struct RowRing {
   bool empty() const { return count == 0; }
 };
 
-struct RowFifo {
-  std::vector<Index> buf;
-  std::size_t head = 0, count = 0;
+/// A RowRing over a buffer of its own (moved, not copied: the ring points into the buffer).
+struct RowFifo : RowRing {
+  RowFifo() : RowRing{nullptr, 0} {}
+  RowFifo(RowFifo&&) = default;
+  RowFifo& operator=(RowFifo&&) = default;
   void reset(std::size_t n) {
-    buf.resize(std::max<std::size_t>(n, 1));
+    storage_.resize(std::max<std::size_t>(n, 1));
+    buf = storage_.data();
+    cap = storage_.size();
     head = count = 0;
   }
-  void push(Index r) {
-    std::size_t tail = head + count;
-    if (tail >= buf.size()) tail -= buf.size();
-    buf[tail] = r;
-    ++count;
-  }
-  Index pop() {
-    Index r = buf[head];
-    if (++head == buf.size()) head = 0;
-    --count;
-    return r;
-  }
-  /// The row k places behind the head (k < count).
-  Index peek(std::size_t k) const {
-    std::size_t i = head + k;
-    if (i >= buf.size()) i -= buf.size();
-    return buf[i];
-  }
-  bool empty() const { return count == 0; }
-  /// This FIFO as a RowRing (for a drain), and the ring's head and count taken back after.
-  RowRing ring() { return RowRing{buf.data(), buf.size(), head, count}; }
+  /// This FIFO's ring (for a drain, which keeps it in locals), and its head and count taken
+  /// back after.
+  RowRing ring() const { return *this; }
   void take(const RowRing& r) {
     head = r.head;
     count = r.count;
   }
+
+ private:
+  std::vector<Index> storage_;
 };
 
 }  // namespace sortflow::nscd

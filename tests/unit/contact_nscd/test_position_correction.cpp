@@ -3,8 +3,8 @@
 // displacements split by the inverse masses (the centre of mass stays), a grain on a floor, a
 // column whose other contacts absorb the correction within their allowance (so it does not
 // propagate), and a problem without overlap beyond the limit (nothing moves).
-#include <catch2/catch.hpp>
 #include <omp.h>
+#include <catch2/catch.hpp>
 
 #include <vector>
 
@@ -31,19 +31,7 @@ struct Chain {
       c.inv_w_nn = 1.0 / (inv_mass[a] + (b >= 0 ? inv_mass[b] : 0.0));
       rows.push_back(c);
     }
-    const Index n_bodies = static_cast<Index>(inv_mass.size());
-    off.assign(n_bodies + 1, 0);
-    for (const auto& c : rows) {
-      ++off[c.a + 1];
-      if (c.b >= 0) ++off[c.b + 1];
-    }
-    for (Index i = 0; i < n_bodies; ++i) off[i + 1] += off[i];
-    adj.resize(off[n_bodies]);
-    std::vector<Index> fill(off.begin(), off.end() - 1);
-    for (Index r = 0; r < static_cast<Index>(rows.size()); ++r) {
-      adj[fill[rows[r].a]++] = r;
-      if (rows[r].b >= 0) adj[fill[rows[r].b]++] = r;
-    }
+    build_body_rows(rows, static_cast<Index>(inv_mass.size()), off, adj);
   }
   /// The problem on `g` (in: predicted gaps; out: corrected).
   PositionProblem problem(std::vector<double>& g, double slop, double limit, double tol) const {
@@ -84,8 +72,7 @@ TEST_CASE("position correction: a pair beyond the limit is pushed back to the sl
   CHECK(pc.moved().size() == 2);
 }
 
-TEST_CASE("position correction: a grain in the floor moves up by overlap - slop",
-          "[unit][nscd]") {
+TEST_CASE("position correction: a grain in the floor moves up by overlap - slop", "[unit][nscd]") {
   Chain ch({1.0}, {{0, -1}}, {-3e-5});
   std::vector<double> gap = ch.gap;
   PositionCorrector pc;
@@ -106,9 +93,9 @@ TEST_CASE("position correction: neighbours absorb the correction within the limi
   const PositionResult res = pc.solve(ch.problem(gap, kSlop, kLimit, kTol));
   CHECK(res.status == SolveStatus::converged);
   CHECK(gap[1] == Approx(-kSlop).margin(kTol));  // the seed, at the slop
-  CHECK(gap[0] == Approx(-5e-6).margin(kTol));                  // sunk within the limit
-  CHECK(gap[2] == Approx(-8e-6).margin(kTol));                  // deepened within the limit
-  CHECK(pc.displacement(2).norm() == 0.0);                      // not propagated
+  CHECK(gap[0] == Approx(-5e-6).margin(kTol));   // sunk within the limit
+  CHECK(gap[2] == Approx(-8e-6).margin(kTol));   // deepened within the limit
+  CHECK(pc.displacement(2).norm() == 0.0);       // not propagated
   CHECK(pc.displacement(0).y() == Approx(-5e-6).margin(kTol));
   CHECK(pc.displacement(1).y() == Approx(5e-6).margin(kTol));
 }
