@@ -19,6 +19,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -85,8 +86,9 @@ class Grains {
   /// f(a) for each per-grain array a above (the arrays remove() moves and shrinks).
   template <class F>
   void for_each_array(F&& f) {
-    f(x), f(v), f(w), f(q), f(radius), f(mass), f(inv_mass), f(inv_inertia), f(material), f(id);
-    f(force), f(torque);
+    std::apply(
+        [&](auto&... a) { (f(a), ...); },
+        std::tie(x, v, w, q, radius, mass, inv_mass, inv_inertia, material, id, force, torque));
   }
 
   int dim_;
