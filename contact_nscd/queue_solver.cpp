@@ -119,17 +119,19 @@ void warm_start(const ContactProblem& p, QueueWork& work) {
 /// of a row (whose line was prefetched kRowAhead - kBodyAhead pops before).
 constexpr std::size_t kRowAhead = 4, kBodyAhead = 2;
 
-/// Prefetch, after a pop from queue q (a RowRing or a RowFifo), the row kRowAhead pops ahead and
-/// the bodies of the row kBodyAhead pops ahead, so the inner loop waits on memory less.
-template <class Queue>
-[[gnu::always_inline]] inline void prefetch_ahead(const Queue& q, const ContactRow* rows,
+/// Prefetch, after a pop from a queue (ring, head, count), the row kRowAhead pops ahead and the
+/// bodies of the row kBodyAhead pops ahead, so the inner loop waits on memory less. ([[likely]]:
+/// without it GCC moved the prefetches out of the serial drain's loop, +2 jumps per pop.)
+[[gnu::always_inline]] inline void prefetch_ahead(const RowRing& ring, std::size_t head,
+                                                  std::size_t count, const ContactRow* rows,
                                                   const BodyState* bs) {
-  if (q.count > kRowAhead) {
-    const ContactRow* r2 = rows + q.peek(kRowAhead);
+  if (count > kRowAhead) [[likely]] {
+    const ContactRow* r2 = rows + ring.peek(head, kRowAhead);
     __builtin_prefetch(r2, 1);
     __builtin_prefetch(reinterpret_cast<const char*>(r2) + 64, 1);
   }
-  if (q.count > kBodyAhead) prefetch_bodies(rows[q.peek(kBodyAhead)], bs);
+  if (count > kBodyAhead) [[likely]]
+    prefetch_bodies(rows[ring.peek(head, kBodyAhead)], bs);
 }
 
 /// The drift bookkeeping of the check pass (see drain_queue): per body the summed |dv| of the
@@ -409,13 +411,14 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
                               !Rolling && checks_friction(p));
   // the ring buffer of the rows requeued (all rows start queued: the first sweep visits them in
   // the initial order, and the rows its pops requeue line up behind them, as in one FIFO)
-  RowRing ring{work.queue.data(), static_cast<std::size_t>(n) + 1};
+  const RowRing ring{work.queue.data(), static_cast<std::size_t>(n) + 1};
+  std::size_t head = 0, count = 0;
   const long budget = static_cast<long>(p.max_pops_per_contact * n);
   const double du_tol = p.tol / p.h;
   const double du_tol2 = du_tol * du_tol * p.requeue * p.requeue;
   const RowPop kernel{rows, p.rolling_rows.data(), bs, in_q, du_tol2, relax};
   auto requeue = [&](const ContactRow& c) __attribute__((always_inline)) {
-    for_rows_of_bodies(c, off, adj, [&](Index s) { ring.push_unqueued(s, in_q); });
+    for_rows_of_bodies(c, off, adj, [&](Index s) { ring.push_unqueued(head, count, s, in_q); });
   };
   auto pop = [&](Index r) __attribute__((always_inline)) {
     ++res.pops;
@@ -430,22 +433,22 @@ SolveResult drain_queue(const ContactProblem& p, QueueWork& work) {
   auto is_queued = [&](Index s) { return in_q[s] != 0; };
   auto push = [&](Index s) {
     in_q[s] = 1;
-    ring.push(s);
+    ring.push(head, count, s);
   };
   for (;;) {
-    if (ring.empty()) {
+    if (count == 0) {
       // Empty queue: small changes of several neighbours may add up to an overlap beyond tol;
       // requeue the violators among the rows of the touched bodies.
       ++res.sweeps;
       book.check(touched_list, rows, bs, off, adj, du_tol, is_queued, push, n, n_bodies);
-      if (ring.empty()) break;
+      if (count == 0) break;
     }
     if (res.pops >= budget) {
       res.status = SolveStatus::budget_exhausted;
       break;
     }
-    const Index r = ring.pop();
-    prefetch_ahead(ring, rows, bs);
+    const Index r = ring.pop(head, count);
+    prefetch_ahead(ring, head, count, rows, bs);
     pop(r);
   }
   res.checked = book.checked;
@@ -467,7 +470,8 @@ void drain_region(const ContactProblem& p, BodyState* bs, const int* reg, char* 
   ContactRow* rows = p.rows.data();
   const Index* off = p.body_offsets.data();
   const Index* adj = p.body_rows.data();
-  RowRing ring = f.ring();
+  const RowRing ring = f.ring();
+  std::size_t head = f.head, count = f.count;
   long pk = pops;
   // no over-relaxation in the region solve (RegionSolve::kRelax)
   const RowPop kernel{rows, p.rolling_rows.data(), bs, queued, du_tol2, 1.0};
@@ -476,18 +480,19 @@ void drain_region(const ContactProblem& p, BodyState* bs, const int* reg, char* 
   auto requeue = [&](const ContactRow& c) {
     for_rows_of_bodies(c, off, adj, [&](Index s) {
       if (reg[s] >= 0)
-        ring.push_unqueued(s, queued);
+        ring.push_unqueued(head, count, s, queued);
       else if (!queued[s])
         pend.push_back(s);
     });
   };
-  while (!ring.empty() && pk < budget) {
-    const Index r = ring.pop();
-    prefetch_ahead(ring, rows, bs);
+  while (count > 0 && pk < budget) {
+    const Index r = ring.pop(head, count);
+    prefetch_ahead(ring, head, count, rows, bs);
     ++pk;
     kernel.pop<Rolling>(r, book, tl, requeue);
   }
-  f.take(ring);
+  f.head = head;
+  f.count = count;
   pops = pk;
 }
 
@@ -727,7 +732,7 @@ void RegionSolve::serial_phase() {
       break;
     }
     const Index r = f.pop();
-    prefetch_ahead(f, rows_, bs_);
+    prefetch_ahead(f.ring(), f.head, f.count, rows_, bs_);
     if (src < n_regions_) --work_left;
     ++pops_[src];
     kernel.pop<Rolling>(r, book_, touched_[n_regions_], requeue);
