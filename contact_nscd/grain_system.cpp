@@ -1,5 +1,7 @@
 #include "contact_nscd/grain_system.h"
 
+#include "contact_nscd/rigid_rotation.h"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -508,24 +510,7 @@ void GrainSystem::integrate(double h) {
 #pragma omp parallel for schedule(static) if (n > 2048)
   for (Index i = 0; i < n; ++i) {
     grains_.x[i] += h * grains_.v[i];
-    const Vec3& w = grains_.w[i];
-    const double wn = w.norm();
-    if (wn > 0.0) {
-      // the rotation by the angle wn h about w / wn: cos(x), sin(x) w / wn with x = wn h / 2,
-      // by their series below x = 1e-2 (truncation x^6 / 720 < 2e-15: round-off), sincos above
-      const double x = 0.5 * wn * h;
-      double c, s_over_wn;
-      if (x < 1e-2) {
-        const double x2 = x * x;
-        c = 1.0 - x2 * (0.5 - x2 * (1.0 / 24.0));
-        s_over_wn = 0.5 * h * (1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0)));
-      } else {
-        c = std::cos(x);
-        s_over_wn = std::sin(x) / wn;
-      }
-      const Eigen::Quaterniond dq(c, s_over_wn * w.x(), s_over_wn * w.y(), s_over_wn * w.z());
-      grains_.q[i] = (dq * grains_.q[i]).normalized();
-    }
+    grains_.q[i] = advance_orientation(grains_.q[i], grains_.w[i], h);
   }
   if (corrects_positions())
     for (Index i : corrector_.moved()) grains_.x[i] += corrector_.displacement(i);
