@@ -3,7 +3,7 @@ sortflow_module(contact_nscd
   SOURCES
     contact_law.cpp grains.cpp kinematic_driver.cpp obstacles.cpp contact_detection.cpp
     queue_solver.cpp position_correction.cpp grain_system.cpp grain_fill.cpp nscd_keys.cpp
-    grains_case.cpp
+    grains_case.cpp cluster_shape.cpp
   DEPS
     sortflow_core OpenMP::OpenMP_CXX
 )

@@ -4,3 +4,5 @@ sortflow_test(test_contact_nscd_units LABEL unit SOURCES test_contact_nscd_units
 sortflow_test(test_position_correction LABEL unit SOURCES test_position_correction.cpp
   DEPS sortflow_contact_nscd)
 sortflow_test(test_nscd_keys LABEL unit SOURCES test_nscd_keys.cpp DEPS sortflow_contact_nscd)
+sortflow_test(test_cluster_shape LABEL unit SOURCES test_cluster_shape.cpp
+  DEPS sortflow_contact_nscd)

@@ -3,3 +3,5 @@ foreach(t incline rolling impacts friction_cone pile drivers)
   sortflow_test(test_contact_${t} LABEL verification SOURCES test_contact_${t}.cpp
     DEPS sortflow_contact_nscd)
 endforeach()
+sortflow_test(test_cluster_mass_properties LABEL verification
+  SOURCES test_cluster_mass_properties.cpp DEPS sortflow_contact_nscd)
