@@ -268,7 +268,8 @@ TEST_CASE("a 20-sphere cylinder: exact chain, converged quadrature, the solid cy
   // (half-spacing h = s/2). Per unit density, with x along the axis from the centre:
   //   rim:    V = π r³/3, ∫ρ² dV = 7 π r⁵/30, ∫x² dV = π (x_n² r³/3 + x_n r⁴/2 + r⁵/5),
   //           x_n = L/2 - r the last centre;
-  //   groove: V = 2 π h³/3, ∫ρ² dV = 2 π (2 r² h³/3 - h⁵/5)/2·2 ... (below),
+  //   groove: V = 2 π h³/3, ∫ρ² dV = π (2 r² h³/3 - h⁵/5) (the missing annulus between
+  //           ρ² = r² - x̃² and r², x̃ the distance to the nearer centre, area π x̃²),
   //           ∫x² dV = π (2 m² h³/3 + h⁵/15), m the groove's mid-point;
   // J_axis = ∫ρ² dV, J_transverse = ∫x² dV + ½ ∫ρ² dV.
   const double s = (length - diameter) / (n - 1), h = 0.5 * s, xn = 0.5 * length - r;
