@@ -1,7 +1,8 @@
 # verification tests of contact_nscd (closed forms, brute force, physics of piles and belts)
 foreach(t incline rolling impacts friction_cone pile drivers)
+  # TIMEOUT: the settled-pile test takes ~2 min alone, ~4 on a machine loaded twice over
   sortflow_test(test_contact_${t} LABEL verification SOURCES test_contact_${t}.cpp
-    DEPS sortflow_contact_nscd)
+    DEPS sortflow_contact_nscd TIMEOUT 900)
 endforeach()
 sortflow_test(test_rigid_rotation_free LABEL verification SOURCES test_rigid_rotation_free.cpp
   DEPS sortflow_contact_nscd)
