@@ -1,8 +1,12 @@
 #include "contact_nscd/grain_scene.h"
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
 
 #include "contact_nscd/grain_fill.h"
+#include "contact_nscd/shape_keys.h"
 #include "core/input_error.h"
 
 namespace sortflow::nscd {
@@ -111,6 +115,7 @@ DriverKind translation_driver() {
 // ---- scene pieces -----------------------------------------------------------------------
 
 void declare_materials_and_laws(CaseSchema& s) {
+  declare_shape_keys(s);
   s.add("materials.*.density").real().positive().required().unit("kg/m^3").doc(
       "material density (unused for obstacle materials)");
   s.add("contact.*.law").string().choices(contact_laws().names()).required().doc("contact law by name");
@@ -139,7 +144,8 @@ void declare_obstacles(CaseSchema& s) {
 
 void declare_fills(CaseSchema& s) {
   s.add("fill.*.material").string().required().doc("material of the grains");
-  s.add("fill.*.diameter").reals().lengths({2}).positive().required().unit("m").doc("diameters, uniform in [min, max]");
+  s.add("fill.*.diameter").reals().lengths({2}).positive().unit("m").doc(
+      "diameters, uniform in [min, max] (required for spheres; clusters take their shapes' size)");
   s.add("fill.*.kind").string().choices({"lattice", "random"}).def_str("lattice").doc("jittered lattice or random addition");
   s.add("fill.*.lo").reals().lengths({2, 3}).required().unit("m").doc("lower corner of the fill box");
   s.add("fill.*.hi").reals().lengths({2, 3}).required().unit("m").doc("upper corner of the fill box");
@@ -149,13 +155,16 @@ void declare_fills(CaseSchema& s) {
   s.add("fill.*.velocity").reals().lengths({2, 3}).def("[0.0, 0.0, 0.0]").unit("m/s").doc("initial velocity");
 }
 
-FillSpec fill_spec(const Case& c, const std::string& name, int dim, int k) {
+/// The fill's spec; `cluster_radius` > 0: clusters whose bounding spheres have this largest
+/// radius (the diameters then come from the shapes).
+FillSpec fill_spec(const Case& c, const std::string& name, int dim, int k, double cluster_radius = 0.0) {
   const std::string p = "fill." + name + ".";
   FillSpec f;
   f.dim = dim;
   f.lo = vec3(c.reals(p + "lo"));
   f.hi = vec3(c.reals(p + "hi"));
-  const auto d = c.reals(p + "diameter");
+  const auto d = cluster_radius > 0 ? std::vector<double>{2 * cluster_radius, 2 * cluster_radius}
+                                    : c.reals(p + "diameter");
   f.r_min = d[0] / 2;
   f.r_max = d[1] / 2;
   f.jitter = c.real(p + "jitter");
@@ -237,19 +246,39 @@ void check_obstacles(const Case& c, const Mesh* mesh, int dim, const std::vector
   }
 }
 
-void check_fills(const Case& c, int dim, const std::vector<std::string>& known) {
+/// The largest bounding radius of a material's shapes (0: a material of spheres).
+double cluster_radius(const Case& c, const std::string& material, const std::vector<ClusterShape>& shapes) {
+  double r = 0.0;
+  for (int k : material_shapes(c, material).shape) r = std::max(r, shapes[k].bounding_radius);
+  return r;
+}
+
+void check_fills(const Case& c, int dim, const std::vector<std::string>& known,
+                 const std::vector<ClusterShape>& shapes) {
   int k = 0;
   for (const auto& name : c.children("fill")) {
     const std::string p = "fill." + name + ".";
     check_material(c, p + "material", known);
-    const auto d = c.reals(p + "diameter");
-    if (d[0] > d[1]) c.fail(p + "diameter", "must be [min, max] with min <= max");
-    const FillSpec f = fill_spec(c, name, dim, k++);
+    const double rc = cluster_radius(c, c.string(p + "material"), shapes);
+    if (rc > 0 && dim != 3) c.fail(p + "material", "has a shape: clusters exist in 3D only");
+    if (rc == 0) {
+      if (!c.has(p + "diameter")) c.fail(p + "diameter", "is required for a material of spheres");
+      const auto d = c.reals(p + "diameter");
+      if (d[0] > d[1]) c.fail(p + "diameter", "must be [min, max] with min <= max");
+    }
+    const FillSpec f = fill_spec(c, name, dim, k++, rc);
     for (int j = 0; j < dim; ++j)
       if (f.hi[j] - f.lo[j] < 2 * f.r_max) c.fail(p + "hi", "must exceed lo by a diameter in every direction");
     if (c.string(p + "kind") == "lattice" && f.spacing - 2 * f.jitter < 2 * f.r_max * (1 - 1e-12))
       c.fail(p + "spacing", "minus twice the jitter must be at least the largest diameter");
   }
+}
+
+/// A rotation drawn uniformly (Shoemake 1992) from three uniform numbers in [0, 1).
+Eigen::Quaterniond uniform_rotation(double u1, double u2, double u3) {
+  const double a = std::sqrt(1 - u1), b = std::sqrt(u1), t1 = 2 * std::numbers::pi * u2,
+               t2 = 2 * std::numbers::pi * u3;
+  return Eigen::Quaterniond(b * std::cos(t2), a * std::sin(t1), a * std::cos(t1), b * std::sin(t2));
 }
 
 LawParameters law_parameters(const Case& c, const std::string& p) {
@@ -288,7 +317,14 @@ void check_grain_scene(const Case& c, const Mesh* mesh, int dim, const SceneOpti
                        c.file().string() + ")");
   check_contact_tables(c, known);
   if (opt.obstacles) check_obstacles(c, mesh, dim, known);
-  if (opt.fills) check_fills(c, dim, known);
+  check_shape_keys(c);
+  const std::vector<ClusterShape> shapes = read_shapes(c);
+  if (!opt.clusters)
+    for (const auto& m : known)
+      if (c.has("materials." + m + ".density") && !material_shapes(c, m).empty())
+        c.fail(c.has("materials." + m + ".shape") ? "materials." + m + ".shape" : "materials." + m + ".shapes",
+               "gives material '" + m + "' a shape: rigid clusters are not available in this case kind yet (spheres only)");
+  if (opt.fills) check_fills(c, dim, known, shapes);
 }
 
 bool has_contact_tables(const Case& c) { return !c.children("contact").empty(); }
@@ -340,17 +376,33 @@ void add_fills(const Case& c, GrainSystem& sys) {
   int k = 0;
   for (const auto& name : c.children("fill")) {
     const std::string p = "fill." + name + ".";
-    const FillSpec spec = fill_spec(c, name, sys.dim(), k++);
-    const FilledGrains f = c.string(p + "kind") == "lattice" ? lattice_fill(spec) : random_fill(spec);
     const std::string mat = c.string(p + "material");
+    const MaterialShapes ms = material_shapes(c, mat);
+    const double rc = cluster_radius(c, mat, sys.shapes());
+    const FillSpec spec = fill_spec(c, name, sys.dim(), k++, rc);
+    const FilledGrains f = c.string(p + "kind") == "lattice" ? lattice_fill(spec) : random_fill(spec);
     const int m = sys.laws().index(mat);
     const double rho = c.real("materials." + mat + ".density");
     const Vec3 v0 = vec3(c.reals(p + "velocity"));
-    for (std::size_t i = 0; i < f.x.size(); ++i) sys.grains().add(f.x[i], f.radius[i], rho, m, v0);
+    if (ms.empty()) {
+      for (std::size_t i = 0; i < f.x.size(); ++i) sys.grains().add(f.x[i], f.radius[i], rho, m, v0);
+      continue;
+    }
+    // Clusters at the fill's centres (their bounding spheres do not overlap), each of a shape
+    // drawn by the material's fractions, at a uniformly random orientation (seeded).
+    std::mt19937_64 rng(spec.seed * 0x9E3779B97F4A7C15ULL + 1);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (std::size_t i = 0; i < f.x.size(); ++i) {
+      const int shape = ms.pick(u(rng));
+      const double u1 = u(rng), u2 = u(rng), u3 = u(rng);
+      sys.add_cluster(f.x[i], uniform_rotation(u1, u2, u3), shape, rho, m, v0);
+    }
   }
 }
 
 void build_grain_scene(const Case& c, const Mesh* mesh, const SceneOptions& opt, GrainSystem& sys) {
+  if (opt.clusters)
+    for (auto& shape : read_shapes(c)) sys.add_shape(std::move(shape));
   add_scene_materials(c, opt, sys.laws());
   add_contact_laws(c, sys.laws());
   if (opt.obstacles) add_obstacles(c, mesh, sys);

@@ -11,7 +11,10 @@
 //                      mesh: groups (mesh boundary groups); plane: point, normal;
 //                      box: lo, hi, faces (the inner walls, default all);
 //                      driver (a name of kinematic_drivers(), "none") and the driver's keys
-//   [fill.<name>]      material, diameter = [min, max] (m), kind = lattice | random
+//   [shapes.<name>], materials' shape / shapes / shape_fractions: rigid clusters
+//                      (shape_keys.h; runners with SceneOptions::clusters)
+//   [fill.<name>]      material, diameter = [min, max] (m; spheres only: clusters take their
+//                      shapes' size, at seeded uniformly random orientations), kind = lattice | random
 //                      (lattice), lo, hi (the fill box, m), spacing (m, 0: 1.05 d_max + 2
 //                      jitter), jitter (m, 0), count (0: fill the box), velocity (m/s, 0);
 //                      seed case.seed + the fill's index
@@ -65,6 +68,8 @@ Registry<DriverKind>& kinematic_drivers();
 struct SceneOptions {
   bool obstacles = true;  ///< [obstacles.*]
   bool fills = true;      ///< [fill.*]
+  /// Materials may have shapes ([shapes.*]: rigid clusters); false: a shape is refused.
+  bool clusters = false;
   /// The materials the runner adds, in this order (empty: every [materials.*], file order).
   std::vector<std::string> materials;
   /// Materials the runner adds without a [materials.*] table (e.g. "wall"), after the others.

@@ -26,18 +26,39 @@ const char* kForceSuffix[] = {"_Fx", "_Fy", "_Fz"};
 }  // namespace
 
 GrainFieldWriter::GrainFieldWriter(const std::filesystem::path& dir, const std::string& basename)
-    : out_(dir, basename) {}
+    : dir_(dir), out_(dir, basename) {}
 
 void GrainFieldWriter::write(const nscd::GrainSystem& sys, double t) {
   const nscd::Grains& g = sys.grains();
   const std::vector<double> v = flatten(g.v), w = flatten(g.w), r = as_doubles(g.radius),
-                            mat = as_doubles(g.material), id = as_doubles(g.id);
+                            mat = as_doubles(g.material), id = as_doubles(g.id), shape = as_doubles(g.shape);
+  std::vector<double> q(4 * g.size());
+  for (Index i = 0; i < g.size(); ++i) {
+    q[4 * i] = g.q[i].w();
+    q[4 * i + 1] = g.q[i].x();
+    q[4 * i + 2] = g.q[i].y();
+    q[4 * i + 3] = g.q[i].z();
+  }
   out_.write(t, g.x,
              {{"velocity", 3, v.data()},
               {"angular_velocity", 3, w.data()},
               {"radius", 1, r.data()},
               {"material", 1, mat.data()},
-              {"id", 1, id.data()}});
+              {"id", 1, id.data()},
+              {"orientation", 4, q.data()},
+              {"shape", 1, shape.data()}});
+  if (!sys.has_clusters()) return;
+  if (!members_) members_ = std::make_unique<XdmfPointWriter>(dir_, "members");
+  std::vector<Vec3> mx;
+  std::vector<double> mr;
+  std::vector<Index> body;
+  sys.member_spheres(mx, mr, body);
+  std::vector<double> bid(body.size()), bmat(body.size());
+  for (std::size_t k = 0; k < body.size(); ++k) {
+    bid[k] = static_cast<double>(g.id[body[k]]);
+    bmat[k] = g.material[body[k]];
+  }
+  members_->write(t, mx, {{"radius", 1, mr.data()}, {"id", 1, bid.data()}, {"material", 1, bmat.data()}});
 }
 
 FluidFieldWriter::FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh) : out_(dir, "fluid", mesh) {}

@@ -1,8 +1,11 @@
 // What every runner writes, written in one place (the runners live in cases/<kind>/):
 //
 //   GrainFieldWriter  <dir>/grains.h5 + grains.xdmf: the grains as a ParaView point cloud
-//                     (position; velocity and angular_velocity m/s and rad/s; radius m;
-//                     material index; id), one output per call;
+//                     (position; velocity and angular_velocity m/s and rad/s; radius m, a
+//                     cluster's bounding radius; material index; id; orientation, the unit
+//                     quaternion (w, x, y, z) body -> world; shape, -1 for a sphere), one
+//                     output per call; with clusters also <dir>/members.h5 + members.xdmf, every
+//                     member sphere (radius, body id, material) so ParaView shows the shapes;
 //   FluidFieldWriter  <dir>/fluid.h5 + fluid.xdmf: nodal velocity (superficial, m/s),
 //                     pressure (Pa) and porosity on the mesh;
 //   ProbeWriter       <dir>/probes.csv: u, p, φ at the case's [[probes]] every step;
@@ -33,7 +36,9 @@ class GrainFieldWriter {
   void write(const nscd::GrainSystem& grains, double t);
 
  private:
+  std::filesystem::path dir_;
   XdmfPointWriter out_;
+  std::unique_ptr<XdmfPointWriter> members_;
 };
 
 class FluidFieldWriter {

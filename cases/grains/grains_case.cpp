@@ -27,11 +27,18 @@ using namespace nscd;
 
 namespace {
 
+/// The whole grain scene, clusters included.
+SceneOptions scene_options() {
+  SceneOptions o;
+  o.clusters = true;
+  return o;
+}
+
 void declare_grains(CaseSchema& s) {
   s.add("grains.dim").integer().range(2, 3).def_int(3).doc("dimension (2: disks, 3: spheres)");
   s.add("grains.gravity").reals().lengths({2, 3}).def("[0.0, -9.81, 0.0]").unit("m/s^2").doc("gravity");
   declare_mesh_keys(s, false);
-  declare_grain_scene(s, SceneOptions{});
+  declare_grain_scene(s, scene_options());
   s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step (grain sub-steps inside)");
   s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
   declare_nscd_keys(s, "nscd.", NscdKeyDefaults::dry());
@@ -46,7 +53,7 @@ void check_grains(const Case& c) {
     c.fail("grains.dim", "is " + std::to_string(dim) + " but the mesh is " + std::to_string(mesh->dim()) + "D");
   if (c.children("obstacles").empty() && c.children("fill").empty())
     c.fail("fill", "a grains case needs [fill.<name>] tables (and usually [obstacles.<name>])");
-  check_grain_scene(c, mesh ? &*mesh : nullptr, dim, SceneOptions{});
+  check_grain_scene(c, mesh ? &*mesh : nullptr, dim, scene_options());
 }
 
 NscdSettings nscd_settings(const Case& c) { return read_nscd_keys(c, "nscd.", true); }
@@ -133,6 +140,9 @@ void announce(GrainSystem& sys, double dt, long n_steps) {
               "%d thread(s)\n",
               sys.dim(), sys.grains().size(), sys.laws().n_materials(), sys.obstacles().n_groups(), dt, n_steps,
               ns.solver.c_str(), solve.c_str(), threads);
+  for (const auto& shape : sys.shapes()) std::printf("  shape %s\n", describe(shape).c_str());
+  if (sys.has_clusters() && ns.overlap_correction == "position")
+    std::printf("  clusters: the overlap correction acts at the velocity level (position mode is for spheres)\n");
 }
 
 /// Gravity as the only external force of the step.
@@ -153,7 +163,7 @@ int run_grains(const Case& c, const RunContext& ctx) {
   GrainSystem sys(static_cast<int>(c.integer("grains.dim")), nscd_settings(c));
   {
     auto _ = timers.scope("initial grains");
-    build_grain_scene(c, mesh ? &*mesh : nullptr, SceneOptions{}, sys);
+    build_grain_scene(c, mesh ? &*mesh : nullptr, scene_options(), sys);
   }
   const Vec3 gravity = vec3(c.reals("grains.gravity"));
   const double dt = c.real("time.dt");
