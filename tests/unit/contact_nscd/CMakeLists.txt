@@ -8,3 +8,5 @@ sortflow_test(test_grain_scene LABEL unit SOURCES test_grain_scene.cpp DEPS sort
 sortflow_test(test_general_local_solve LABEL unit SOURCES test_general_local_solve.cpp DEPS sortflow_contact_nscd)
 sortflow_test(test_rigid_rotation LABEL unit SOURCES test_rigid_rotation.cpp
   DEPS sortflow_contact_nscd)
+sortflow_test(test_cluster_shape LABEL unit SOURCES test_cluster_shape.cpp
+  DEPS sortflow_contact_nscd)
