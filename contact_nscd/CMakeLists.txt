@@ -5,6 +5,8 @@ sortflow_module(contact_nscd
     queue_solver.cpp position_correction.cpp grain_system.cpp grain_fill.cpp nscd_keys.cpp
     grain_scene.cpp general_local_solve.cpp
     rigid_rotation.cpp
+    cluster_shape.cpp
+    cluster_contacts.cpp cluster_stepper.cpp
   DEPS
     sortflow_core OpenMP::OpenMP_CXX
 )

@@ -1,5 +1,7 @@
 #include "contact_nscd/grain_system.h"
 
+#include "contact_nscd/cluster_stepper.h"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -35,6 +37,54 @@ std::uint64_t obstacle_key(Index id_a, ContactKind kind, Index prim) {
 
 GrainSystem::GrainSystem(int dim, NscdSettings settings)
     : dim_(dim), settings_(std::move(settings)), grains_(dim), obstacles_(dim) {}
+GrainSystem::~GrainSystem() = default;
+GrainSystem::GrainSystem(GrainSystem&&) noexcept = default;
+GrainSystem& GrainSystem::operator=(GrainSystem&&) noexcept = default;
+
+int GrainSystem::add_shape(ClusterShape shape) {
+  if (dim_ != 3) throw std::invalid_argument("GrainSystem::add_shape: clusters are 3D only");
+  shapes_.push_back(std::move(shape));
+  return static_cast<int>(shapes_.size()) - 1;
+}
+
+Index GrainSystem::add_cluster(const Vec3& x, const Eigen::Quaterniond& q, int shape,
+                               double density, int material, const Vec3& v, const Vec3& w) {
+  if (dim_ != 3) throw std::invalid_argument("GrainSystem::add_cluster: clusters are 3D only");
+  if (shape < 0 || shape >= static_cast<int>(shapes_.size()))
+    throw std::invalid_argument("GrainSystem::add_cluster: unknown shape index " +
+                                std::to_string(shape));
+  if (!(density > 0))
+    throw std::invalid_argument("GrainSystem::add_cluster: density must be > 0, got " +
+                                std::to_string(density));
+  const ClusterShape& s = shapes_[shape];
+  const Vec3 moments = density * s.inertia;
+  const Index id = grains_.add_with_mass(x, s.bounding_radius, density * s.volume,
+                                         moments.minCoeff(), material, v, w);
+  grains_.make_last_cluster(shape, moments.cwiseInverse(), q);
+  return id;
+}
+
+void GrainSystem::member_spheres(std::vector<Vec3>& x, std::vector<double>& r,
+                                 std::vector<Index>& body_index) const {
+  x.clear();
+  r.clear();
+  body_index.clear();
+  for (Index i = 0; i < grains_.size(); ++i) {
+    const int k = grains_.shape[i];
+    if (k < 0) {
+      x.push_back(grains_.x[i]);
+      r.push_back(grains_.radius[i]);
+      body_index.push_back(i);
+      continue;
+    }
+    const Mat3 R = grains_.q[i].toRotationMatrix();
+    for (Index m = 0; m < shapes_[k].size(); ++m) {
+      x.push_back(grains_.x[i] + R * shapes_[k].offsets[m]);
+      r.push_back(shapes_[k].radii[m]);
+      body_index.push_back(i);
+    }
+  }
+}
 
 double GrainSystem::v_max(double dt) const {
   const Index n = grains_.size();
@@ -46,6 +96,7 @@ double GrainSystem::v_max(double dt) const {
 }
 
 int GrainSystem::n_substeps_for(double dt) const {
+  if (has_clusters()) return ClusterStepper::n_substeps_for(dt, grains_, shapes_, settings_);
   double r_min = grains_.min_radius();
   int n = std::max(settings_.n_min, 1);
   if (r_min <= 0) return n;
@@ -70,6 +121,12 @@ void GrainSystem::prepare() {
 
 void GrainSystem::step(double dt) {
   prepare();
+  if (has_clusters()) {  // the general path (cluster_stepper.h)
+    if (!cluster_) cluster_ = std::make_unique<ClusterStepper>();
+    ClusterWorld world{grains_, obstacles_, laws_, settings_, shapes_, t_, h_prev_, diag_};
+    cluster_->step(dt, world);
+    return;
+  }
   diag_ = StepDiagnostics{};
   diag_.group_force.assign(obstacles_.n_groups(), Vec3::Zero());
   long builds0 = detection_.n_builds();
@@ -532,6 +589,7 @@ void GrainSystem::integrate(double h) {
 }
 
 std::vector<ContactRecord> GrainSystem::contact_network() const {
+  if (has_clusters() && cluster_) return cluster_->contact_network(grains_, h_prev_);
   std::vector<ContactRecord> out;
   const double inv_h = h_prev_ > 0 ? 1.0 / h_prev_ : 0.0;
   for (std::size_t r = 0; r < rows_.size(); ++r) {

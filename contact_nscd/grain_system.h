@@ -17,6 +17,14 @@
 //      times), then accept with a warning;
 //   5. x^{n+1} = x^n + h v^{n+1} (+ dx of the position correction, overlap_correction =
 //      "position"); q^{n+1} = exp(h w^{n+1}) q^n.
+// Rigid clusters (docs/MODEL.md §2.4, 3D only): add_shape registers a ClusterShape,
+// add_cluster inserts a grain of that shape. A system with at least one cluster steps on the
+// general path (cluster_stepper.h: member-sphere detection, rows with full 3×3 Delassus
+// blocks, the general queue solve, the rigid-body rotation of rigid_rotation.h); a system of
+// spheres only takes the sphere path described here, unchanged. The general path has the
+// velocity overlap mode only: overlap_mode_used() says which mode a step uses ("position"
+// asked for a cluster system acts as "velocity"); rows() is the sphere path's (empty for a
+// cluster system: contact_network() covers both).
 // Grain indices may change during step() (sort by cell; see Grains::index_of); forces are
 // permuted with the grains. Insertion/removal between steps is detected (Grains::revision)
 // and contacts are re-matched by grain id, so warm starts survive.
@@ -102,6 +110,7 @@
 #include <string>
 #include <vector>
 
+#include "contact_nscd/cluster_shape.h"
 #include "contact_nscd/contact_detection.h"
 #include "contact_nscd/contact_law.h"
 #include "contact_nscd/contact_problem.h"
@@ -139,6 +148,8 @@ inline int region_count(const NscdSettings& s, int threads) {
 }
 
 /// Per-step diagnostics (accumulated over the sub-steps of the last step()).
+class ClusterStepper;
+
 struct StepDiagnostics {
   Index n_grains = 0;
   Index n_candidates = 0;  ///< rows of the last sub-step
@@ -177,6 +188,9 @@ struct ContactRecord {
 class GrainSystem {
  public:
   explicit GrainSystem(int dim, NscdSettings settings = {});
+  ~GrainSystem();
+  GrainSystem(GrainSystem&&) noexcept;
+  GrainSystem& operator=(GrainSystem&&) noexcept;
   int dim() const { return dim_; }
   Grains& grains() { return grains_; }
   const Grains& grains() const { return grains_; }
@@ -198,6 +212,26 @@ class GrainSystem {
   const std::vector<ContactRow>& rows() const { return rows_; }
   double last_h() const { return h_prev_; }
   std::vector<ContactRecord> contact_network() const;
+
+  /// Register a shape; returns its index (for add_cluster and Grains::shape).
+  int add_shape(ClusterShape shape);
+  const std::vector<ClusterShape>& shapes() const { return shapes_; }
+  /// Insert a cluster of shape `shape` (index from add_shape) at centre of mass x (m) with
+  /// orientation q (body -> world), density (kg/m^3, > 0), material, velocity v (m/s) and
+  /// angular velocity w (rad/s, world); returns its id. std::invalid_argument in 2D, for an
+  /// unknown shape or a density <= 0.
+  Index add_cluster(const Vec3& x, const Eigen::Quaterniond& q, int shape, double density,
+                    int material, const Vec3& v = Vec3::Zero(), const Vec3& w = Vec3::Zero());
+  bool has_clusters() const { return grains_.n_clusters() > 0; }
+  /// Every member sphere in the world: centre x (m), radius r (m), body_index (the grain's
+  /// current index); a sphere grain is one member. For output and porosity.
+  void member_spheres(std::vector<Vec3>& x, std::vector<double>& r,
+                      std::vector<Index>& body_index) const;
+  /// The overlap correction a step uses now: settings().overlap_correction for spheres only,
+  /// "velocity" for a system with clusters (the position corrector is for spheres).
+  std::string overlap_mode_used() const {
+    return has_clusters() ? std::string("velocity") : settings_.overlap_correction;
+  }
 
  private:
   struct RowRef {
@@ -291,6 +325,8 @@ class GrainSystem {
   PositionCorrector corrector_;
   StepDiagnostics diag_;
   double step_dt_ = 0.0;
+  std::vector<ClusterShape> shapes_;
+  std::unique_ptr<ClusterStepper> cluster_;  ///< the general path (created on first use)
 };
 
 }  // namespace sortflow::nscd

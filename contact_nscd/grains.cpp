@@ -38,12 +38,15 @@ Index Grains::add_with_mass(const Vec3& pos, double r, double m, double inertia,
   id.push_back(new_id);
   force.push_back(Vec3::Zero());
   torque.push_back(Vec3::Zero());
+  shape.push_back(-1);
+  inv_inertia_body.push_back(Vec3::Constant(1.0 / inertia));
   return new_id;
 }
 
 void Grains::remove(Index i) {
   ++revision_;
   Index last = size() - 1;
+  if (shape[i] >= 0) --n_clusters_;
   index_of_id_[id[i]] = -1;
   if (i != last) {
     for_each_array([&](auto& a) { a[i] = a[last]; });
@@ -69,6 +72,7 @@ void Grains::permute(const std::vector<Index>& perm) {
     apply(w, perm, t);
     apply(force, perm, t);
     apply(torque, perm, t);
+    apply(inv_inertia_body, perm, t);
   }
   {
     std::vector<Eigen::Quaterniond> t;
@@ -84,12 +88,21 @@ void Grains::permute(const std::vector<Index>& perm) {
   {
     std::vector<int> t;
     apply(material, perm, t);
+    apply(shape, perm, t);
   }
   {
     std::vector<Index> t;
     apply(id, perm, t);
   }
   for (Index i = 0; i < size(); ++i) index_of_id_[id[i]] = i;
+}
+
+void Grains::make_last_cluster(int k, const Vec3& inv_moments,
+                               const Eigen::Quaterniond& orientation) {
+  shape.back() = k;
+  inv_inertia_body.back() = inv_moments;
+  q.back() = orientation.normalized();
+  ++n_clusters_;
 }
 
 void Grains::clear_forces() {
@@ -118,8 +131,15 @@ double Grains::total_mass() const {
 }
 double Grains::kinetic_energy() const {
   double e = 0;
-  for (Index i = 0; i < size(); ++i)
-    e += 0.5 * mass[i] * v[i].squaredNorm() + 0.5 * w[i].squaredNorm() / inv_inertia[i];
+  for (Index i = 0; i < size(); ++i) {
+    if (shape[i] < 0) {
+      e += 0.5 * mass[i] * v[i].squaredNorm() + 0.5 * w[i].squaredNorm() / inv_inertia[i];
+    } else {
+      const Vec3 wb = q[i].conjugate() * w[i];  // body-frame angular velocity
+      e += 0.5 * mass[i] * v[i].squaredNorm() +
+           0.5 * wb.cwiseProduct(wb).cwiseQuotient(inv_inertia_body[i]).sum();
+    }
+  }
   return e;
 }
 

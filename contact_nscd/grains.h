@@ -12,6 +12,13 @@
 //   2D disk  : m = rho pi r^2 (per unit thickness) or, with `mass_3d`, the sphere's m; I = m r^2/2
 // (with mass_3d the disk keeps I = m r^2 / 2 of a disk: rolling gives 2/3 v0.)
 //
+// Rigid clusters (docs/MODEL.md §2.4; built by GrainSystem::add_cluster, 3D only): shape[i] is
+// -1 for a sphere or the index k >= 0 of the grain's ClusterShape in GrainSystem::shapes();
+// inv_inertia_body[i] the principal inverse moments (1/(kg m^2); (ii, ii, ii) for a sphere). For
+// a cluster, radius is the shape's bounding radius, mass = rho V, inv_inertia = 1/(smallest
+// moment) (not used by the cluster path) and q its orientation (body -> world: x_world = x +
+// R(q) x_body). Both arrays are moved, permuted and removed with the others.
+//
 // Grains may be reordered (sort by cell, removal swaps with the last); `index_of(id)` maps
 // an id to the current index. Insertion and removal never invalidate persistent contacts:
 // contacts are matched by id pair (see ContactDetection).
@@ -72,7 +79,11 @@ class Grains {
   /// The bounding box of the centres (lo, hi; size() >= 1).
   std::pair<Vec3, Vec3> bounding_box() const;
   double total_mass() const;
+  /// Translational + rotational kinetic energy (J); a cluster's rotation with its principal
+  /// moments.
   double kinetic_energy() const;
+  /// Grains with shape >= 0.
+  Index n_clusters() const { return n_clusters_; }
 
   // Arrays (public: the solver and the coupling read and write them directly).
   std::vector<Vec3> x, v, w;
@@ -81,18 +92,25 @@ class Grains {
   std::vector<int> material;
   std::vector<Index> id;
   std::vector<Vec3> force, torque;
+  std::vector<int> shape;              ///< -1: sphere; k >= 0: GrainSystem::shapes()[k]
+  std::vector<Vec3> inv_inertia_body;  ///< principal inverse moments (1/(kg m^2))
+
+  /// Make the last added grain a cluster of shape k with inverse principal moments
+  /// inv_moments and orientation q (GrainSystem::add_cluster).
+  void make_last_cluster(int k, const Vec3& inv_moments, const Eigen::Quaterniond& orientation);
 
  private:
   /// f(a) for each per-grain array a above (the arrays remove() moves and shrinks).
   template <class F>
   void for_each_array(F&& f) {
-    std::apply(
-        [&](auto&... a) { (f(a), ...); },
-        std::tie(x, v, w, q, radius, mass, inv_mass, inv_inertia, material, id, force, torque));
+    std::apply([&](auto&... a) { (f(a), ...); },
+               std::tie(x, v, w, q, radius, mass, inv_mass, inv_inertia, material, id, force,
+                        torque, shape, inv_inertia_body));
   }
 
   int dim_;
   std::uint64_t revision_ = 0;
+  Index n_clusters_ = 0;
   std::vector<Index> index_of_id_;
 };
 

@@ -5,3 +5,5 @@ foreach(t incline rolling impacts friction_cone pile drivers)
 endforeach()
 sortflow_test(test_rigid_rotation_free LABEL verification SOURCES test_rigid_rotation_free.cpp
   DEPS sortflow_contact_nscd)
+sortflow_test(test_cluster_contacts LABEL verification SOURCES test_cluster_contacts.cpp
+  DEPS sortflow_contact_nscd)
