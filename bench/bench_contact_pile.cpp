@@ -25,6 +25,11 @@
 // before 2026-12-16's sixth session; the grains runner uses position). cpu/sim and cpu_ns/pop:
 // process CPU time per simulated second and the solving thread's CPU time per pop (less sensitive
 // than wall time to other jobs on a shared machine).
+// --shape cylinder (issue 17): the pile of rigid clusters instead, cylinders of d = 10 mm spheres
+// (lengths 2, 2.5, 3 d of 3, 4, 5 spheres, cycled; random orientations, seeded) on a lattice of
+// spacing 1.05 x 3 d, through GrainSystem's general path; then the sphere pile of the same grain
+// count in the same run, and a line COMPARE with both figures (ns per contact update, settled
+// wall time per simulated second) side by side.
 #include <omp.h>
 
 #include <algorithm>
@@ -34,10 +39,12 @@
 #include <cstring>
 #include <ctime>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "bench/contact_bench.h"
+#include "contact_nscd/cluster_shape.h"
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
 
@@ -165,6 +172,7 @@ struct PileOptions {
   double L = 0.33;  ///< box side (m)
   int seed = 1;
   bool verbose = false, regions = false;
+  std::string shape = "sphere";
   PileOptions() {
     s.tol = 1e-5;
     s.requeue = 0.2;
@@ -190,6 +198,7 @@ bool parse_options(int argc, char** argv, PileOptions& o) {
       .flag("--no-check-friction", o.s.check_friction, false)
       .add("--seed", "n", o.seed)
       .add("--overlap", "velocity|position", o.s.overlap_correction)
+      .add("--shape", "sphere|cylinder", o.shape)
       .flag("--verbose", o.verbose);
   if (!opt.parse(argc, argv)) return false;
   if (o.regions) o.s.min_rows_parallel = 1;
@@ -216,6 +225,35 @@ void fill_pile(GrainSystem& sys, const PileOptions& o) {
   FilledGrains fg = lattice_fill(f);
   for (std::size_t i = 0; i < fg.x.size(); ++i)
     sys.grains().add(fg.x[i], fg.radius[i], 2500, glass);
+}
+
+/// The same box with cylinders (see --shape): returns the lattice spacing used.
+void fill_cylinders(GrainSystem& sys, const PileOptions& o) {
+  int wood = sys.laws().add_material({"cylinder", 2500});
+  int wall = sys.laws().add_material({"wall", 0});
+  sys.laws().set_default(PairLaw{0.0, 0.5, 0.0});
+  const double d = 0.01;
+  Vec3 lo(0, 0, 0), hi(o.L, 100.0, o.L);
+  bench::add_open_box(sys, lo, hi, "box", wall);
+  const int k3 = sys.add_shape(make_cluster_shape("cyl3", cylinder_members(2 * d, d, 3)));
+  const int k4 = sys.add_shape(make_cluster_shape("cyl4", cylinder_members(2.5 * d, d, 4)));
+  const int k5 = sys.add_shape(make_cluster_shape("cyl5", cylinder_members(3 * d, d, 5)));
+  const int kinds[3] = {k3, k4, k5};
+  FillSpec f;
+  f.lo = lo;
+  f.hi = hi;
+  f.r_min = f.r_max = 1.5 * d;
+  f.spacing = 1.05 * 3 * d;
+  f.jitter = 0.2 * (f.spacing - 3 * d);
+  f.n_max = o.n_grains;
+  f.seed = o.seed;
+  FilledGrains fg = lattice_fill(f);
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> normal;
+  for (std::size_t i = 0; i < fg.x.size(); ++i) {
+    Eigen::Quaterniond q(normal(rng), normal(rng), normal(rng), normal(rng));
+    sys.add_cluster(fg.x[i], q.normalized(), kinds[i % 3], 2500, wood);
+  }
 }
 
 void print_banner(const GrainSystem& sys, const PileOptions& o, double dt) {
@@ -261,20 +299,52 @@ void print_results(const GrainSystem& sys, const Phase& a, const Phase& b,
       b.wall / b.sim, b.cpu / b.sim, b.pops_per_row(), ns_local, ratio);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  PileOptions o;
-  if (!parse_options(argc, argv, o)) return 2;
-  if (o.s.n_threads > 0) omp_set_num_threads(o.s.n_threads);
-  GrainSystem sys(3, o.s);
-  fill_pile(sys, o);
-  const double dt = 1e-3;
+/// Settle and time one pile; prints its tables and RESULT line and returns the timed phase.
+Phase run_pile(GrainSystem& sys, const PileOptions& o, double dt) {
   print_banner(sys, o, dt);
   Phase a = run(sys, dt, o.settle, o.verbose);
   std::vector<double> local_ns;  // the in-run baseline, 20 sweeps spread over the timed phase
   const long n_timed = std::lround(o.timed / dt);
   Phase b = run(sys, dt, o.timed, o.verbose, std::max(1L, n_timed / 20), &local_ns);
   print_results(sys, a, b, local_ns);
+  return b;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  PileOptions o;
+  if (!parse_options(argc, argv, o)) return 2;
+  if (o.s.n_threads > 0) omp_set_num_threads(o.s.n_threads);
+  const double dt = 1e-3;
+  if (o.shape == "cylinder") {
+    Phase c, s;
+    {
+      GrainSystem sys(3, o.s);
+      fill_cylinders(sys, o);
+      std::printf("cylinders (general path, overlap mode %s):\n", sys.overlap_mode_used().c_str());
+      c = run_pile(sys, o, dt);
+    }
+    {
+      GrainSystem sys(3, o.s);
+      fill_pile(sys, o);
+      std::printf("\nspheres, the same grain count:\n");
+      s = run_pile(sys, o, dt);
+    }
+    const double ns_c = 1e9 * c.t_solve / std::max(1L, c.pops);
+    const double ns_s = 1e9 * s.t_solve / std::max(1L, s.pops);
+    std::printf(
+        "\nCOMPARE ns_per_contact_update cylinders=%.1f spheres=%.1f ratio=%.2f  "
+        "settled wall_s_per_sim_s cylinders=%.3f spheres=%.3f\n",
+        ns_c, ns_s, ns_s > 0 ? ns_c / ns_s : 0.0, c.wall / c.sim, s.wall / s.sim);
+    return 0;
+  }
+  if (o.shape != "sphere") {
+    std::fprintf(stderr, "bench_contact_pile: --shape must be sphere or cylinder\n");
+    return 2;
+  }
+  GrainSystem sys(3, o.s);
+  fill_pile(sys, o);
+  run_pile(sys, o, dt);
   return 0;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 
 #include "contact_nscd/grain_system.h"
 
@@ -12,6 +13,12 @@ namespace {
 
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double thread_cpu_now() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 Vec3 moments_of(const Grains& g, Index i) {
@@ -174,7 +181,9 @@ void ClusterStepper::substep(ClusterWorld& w, double h, double tol, int depth) {
   p.max_pops_per_contact = w.settings.max_pops_per_contact;
   p.requeue = w.settings.requeue;
   p.check_friction = w.settings.check_friction;
+  const double c2 = thread_cpu_now();
   const SolveResult res = solve_general_queue(p);
+  d.cpu_time_solve += thread_cpu_now() - c2;
   const double t3 = now();
   d.time_solve += t3 - t2;
   d.pops += res.pops;
