@@ -246,13 +246,6 @@ void check_obstacles(const Case& c, const Mesh* mesh, int dim, const std::vector
   }
 }
 
-/// The largest bounding radius of a material's shapes (0: a material of spheres).
-double cluster_radius(const Case& c, const std::string& material, const std::vector<ClusterShape>& shapes) {
-  double r = 0.0;
-  for (int k : material_shapes(c, material).shape) r = std::max(r, shapes[k].bounding_radius);
-  return r;
-}
-
 void check_fills(const Case& c, int dim, const std::vector<std::string>& known,
                  const std::vector<ClusterShape>& shapes) {
   int k = 0;
@@ -274,13 +267,6 @@ void check_fills(const Case& c, int dim, const std::vector<std::string>& known,
   }
 }
 
-/// A rotation drawn uniformly (Shoemake 1992) from three uniform numbers in [0, 1).
-Eigen::Quaterniond uniform_rotation(double u1, double u2, double u3) {
-  const double a = std::sqrt(1 - u1), b = std::sqrt(u1), t1 = 2 * std::numbers::pi * u2,
-               t2 = 2 * std::numbers::pi * u3;
-  return Eigen::Quaterniond(b * std::cos(t2), a * std::sin(t1), a * std::cos(t1), b * std::sin(t2));
-}
-
 LawParameters law_parameters(const Case& c, const std::string& p) {
   LawParameters lp;
   for (const char* k : {"e", "mu", "mu_r"})
@@ -289,6 +275,40 @@ LawParameters law_parameters(const Case& c, const std::string& p) {
 }
 
 }  // namespace
+
+/// The largest bounding radius of a material's shapes (0: a material of spheres).
+double cluster_radius(const Case& c, const std::string& material, const std::vector<ClusterShape>& shapes) {
+  double r = 0.0;
+  for (int k : material_shapes(c, material).shape) r = std::max(r, shapes[k].bounding_radius);
+  return r;
+}
+
+/// A rotation drawn uniformly (Shoemake 1992) from three uniform numbers in [0, 1).
+Eigen::Quaterniond uniform_rotation(double u1, double u2, double u3) {
+  const double a = std::sqrt(1 - u1), b = std::sqrt(u1), t1 = 2 * std::numbers::pi * u2,
+               t2 = 2 * std::numbers::pi * u3;
+  return Eigen::Quaterniond(b * std::cos(t2), a * std::sin(t1), a * std::cos(t1), b * std::sin(t2));
+}
+
+void add_fill_grains(const Case& c, GrainSystem& sys, const FilledGrains& f, std::uint64_t seed,
+                     const std::string& material, const Vec3& v0) {
+  const MaterialShapes ms = material_shapes(c, material);
+  const int m = sys.laws().index(material);
+  const double rho = c.real("materials." + material + ".density");
+  if (ms.empty()) {
+    for (std::size_t i = 0; i < f.x.size(); ++i) sys.grains().add(f.x[i], f.radius[i], rho, m, v0);
+    return;
+  }
+  // Clusters at the fill's centres (their bounding spheres do not overlap), each of a shape
+  // drawn by the material's fractions, at a uniformly random orientation (seeded).
+  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ULL + 1);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (std::size_t i = 0; i < f.x.size(); ++i) {
+    const int shape = ms.pick(u(rng));
+    const double u1 = u(rng), u2 = u(rng), u3 = u(rng);
+    sys.add_cluster(f.x[i], uniform_rotation(u1, u2, u3), shape, rho, m, v0);
+  }
+}
 
 Registry<DriverKind>& kinematic_drivers() {
   static Registry<DriverKind> r = [] {
@@ -377,26 +397,9 @@ void add_fills(const Case& c, GrainSystem& sys) {
   for (const auto& name : c.children("fill")) {
     const std::string p = "fill." + name + ".";
     const std::string mat = c.string(p + "material");
-    const MaterialShapes ms = material_shapes(c, mat);
-    const double rc = cluster_radius(c, mat, sys.shapes());
-    const FillSpec spec = fill_spec(c, name, sys.dim(), k++, rc);
+    const FillSpec spec = fill_spec(c, name, sys.dim(), k++, cluster_radius(c, mat, sys.shapes()));
     const FilledGrains f = c.string(p + "kind") == "lattice" ? lattice_fill(spec) : random_fill(spec);
-    const int m = sys.laws().index(mat);
-    const double rho = c.real("materials." + mat + ".density");
-    const Vec3 v0 = vec3(c.reals(p + "velocity"));
-    if (ms.empty()) {
-      for (std::size_t i = 0; i < f.x.size(); ++i) sys.grains().add(f.x[i], f.radius[i], rho, m, v0);
-      continue;
-    }
-    // Clusters at the fill's centres (their bounding spheres do not overlap), each of a shape
-    // drawn by the material's fractions, at a uniformly random orientation (seeded).
-    std::mt19937_64 rng(spec.seed * 0x9E3779B97F4A7C15ULL + 1);
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    for (std::size_t i = 0; i < f.x.size(); ++i) {
-      const int shape = ms.pick(u(rng));
-      const double u1 = u(rng), u2 = u(rng), u3 = u(rng);
-      sys.add_cluster(f.x[i], uniform_rotation(u1, u2, u3), shape, rho, m, v0);
-    }
+    add_fill_grains(c, sys, f, spec.seed, mat, vec3(c.reals(p + "velocity")));
   }
 }
 

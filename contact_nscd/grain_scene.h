@@ -41,6 +41,7 @@
 #include <string>
 #include <vector>
 
+#include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
 #include "contact_nscd/kinematic_driver.h"
 #include "core/case_file.h"
@@ -94,6 +95,15 @@ void add_contact_laws(const Case& c, ContactLawTable& laws);
 void add_obstacles(const Case& c, const Mesh* mesh, GrainSystem& sys);
 /// The [fill.*] grains into the system.
 void add_fills(const Case& c, GrainSystem& sys);
+/// The largest bounding radius of a material's shapes (0: a material of spheres).
+double cluster_radius(const Case& c, const std::string& material, const std::vector<ClusterShape>& shapes);
+/// A rotation drawn uniformly (Shoemake 1992) from three uniform numbers in [0, 1).
+Eigen::Quaterniond uniform_rotation(double u1, double u2, double u3);
+/// Grains of `material` at the centres of a fill: spheres of the fill's radii, or, for a
+/// material with shapes, clusters of shapes drawn by its fractions at uniformly random
+/// orientations (seeded by `seed`); the shapes must be in `sys` (read_shapes order).
+void add_fill_grains(const Case& c, GrainSystem& sys, const FilledGrains& f, std::uint64_t seed,
+                     const std::string& material, const Vec3& v0);
 /// Everything above in that order (the grains runner).
 void build_grain_scene(const Case& c, const Mesh* mesh, const SceneOptions& opt, GrainSystem& sys);
 

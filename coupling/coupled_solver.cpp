@@ -36,10 +36,7 @@ CoupledSolver::CoupledSolver(const Mesh& mesh, fluid::FluidSolver& fluid, nscd::
       projection_(mesh, locator_, settings_.porosity_floor, settings_.sphere_equivalent),
       drag_(drag_settings(settings_, fluid, mesh.dim(), std::move(shapes))) {}
 
-double CoupledSolver::grain_volume(Index i) const {
-  const double r = grains_.grains().radius[i];
-  return mesh_.dim() == 2 ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
-}
+double CoupledSolver::grain_volume(Index i) const { return coupling::grain_volume(grains_, i); }
 
 void CoupledSolver::initialize() {
   compute_porosity();
@@ -52,14 +49,39 @@ void CoupledSolver::compute_porosity() {
   auto scope = timers_->scope("coupling: porosity");
   const auto& g = grains_.grains();
   projection_.locate(g.x, g.id);
+  if (grains_.has_clusters()) {
+    compute_cluster_porosity();
+    return;
+  }
   std::vector<double> vol(g.size());
   for (Index i = 0; i < g.size(); ++i) vol[i] = grain_volume(i);
   phi_ = projection_.porosity(vol);
 }
 
-DragGrain CoupledSolver::drag_grain(Index p, double inv_mass) const {
+void CoupledSolver::compute_cluster_porosity() {
+  // Each member carries its share of the union's volume, V_k = V (r_k³ / Σ_j r_j³), at its own
+  // centre: the body's volume counted once, spread where its members are.
   const auto& g = grains_.grains();
-  return {g.radius[p], g.material[p], inv_mass};
+  std::vector<Vec3> mx;
+  std::vector<double> mr;
+  std::vector<Index> body;
+  grains_.member_spheres(mx, mr, body);
+  std::vector<double> sum_r3(g.size(), 0.0), vol(mx.size());
+  for (std::size_t k = 0; k < mx.size(); ++k) sum_r3[body[k]] += mr[k] * mr[k] * mr[k];
+  std::vector<Index> ids(mx.size());
+  for (std::size_t k = 0; k < mx.size(); ++k) {
+    vol[k] = grain_volume(body[k]) * mr[k] * mr[k] * mr[k] / sum_r3[body[k]];
+    ids[k] = static_cast<Index>(k);
+  }
+  if (!members_)
+    members_ = std::make_unique<PorosityProjection>(mesh_, locator_, settings_.porosity_floor,
+                                                    settings_.sphere_equivalent);
+  members_->locate(mx, ids);
+  phi_ = members_->porosity(vol);
+}
+
+DragGrain CoupledSolver::drag_grain(Index p, double inv_mass, const Vec3& slip) const {
+  return coupling::drag_grain(grains_, p, inv_mass, slip);
 }
 
 void CoupledSolver::compute_drag_field(double dt) {
@@ -79,8 +101,8 @@ void CoupledSolver::compute_drag_field(double dt) {
     v_pred_[p] += dt * (-V * s.grad_p) * inv_mass;
     const double phi = std::max(s.phi, settings_.porosity_floor);
     // γ̃ = γ/(1 + γΔt/m), γ at the end-of-step slip w̃/(1 + γΔt/m) (ImplicitDrag).
-    const double slip_free = (s.u / phi - v_pred_[p]).norm();
-    gamma_eff_[p] = drag_.coefficient(drag_grain(p, inv_mass), slip_free, phi, dt);
+    const Vec3 w_free = s.u / phi - v_pred_[p];
+    gamma_eff_[p] = drag_.coefficient(drag_grain(p, inv_mass, w_free), w_free.norm(), phi, dt);
   }
   if (!settings_.two_way) return;
   std::vector<Vec3> gv(n);
@@ -181,7 +203,7 @@ CoupledReport CoupledSolver::step(double dt) {
   if (!settings_.fixed_grains) advance_grains(dt, report);
   time_ += dt;
   ++n_steps_;
-  report.n_clamped = projection_.n_clamped();
+  report.n_clamped = members_ ? members_->n_clamped() : projection_.n_clamped();
   report.n_outside = projection_.n_outside();
   report.min_porosity = 1.0;
   for (double f : phi_) report.min_porosity = std::min(report.min_porosity, f);

@@ -90,18 +90,21 @@ class CoupledSolver {
   /// spread with the same weights as the porosity (Σ_i V_i f_i = −Σₚ F_drag,ₚ).
   const std::vector<Vec3>& reaction_density() const { return reaction_; }
   /// Volume of grain i (3D sphere, 2D disk area).
-  double grain_volume(Index i) const;
+  double grain_volume(Index i) const;  ///< a cluster: its shape's union volume
   /// The implicit drag (law, ρ, μ, dimension, porosity floor, shapes) of this coupling.
   const ImplicitDrag& drag() const { return drag_; }
 
  private:
   void compute_porosity();
+  /// φ from the clusters' member spheres (each with its share of the body's volume).
+  void compute_cluster_porosity();
   void compute_drag_field(double dt);
   void solve_fluid(double dt, CoupledReport& report);
   void compute_grain_forces(double dt, CoupledReport& report);
   void advance_grains(double dt, CoupledReport& report);
   void check_finite(const char* where) const;
-  DragGrain drag_grain(Index p, double inv_mass) const;
+  /// Grain p as the drag sees it; a cluster's crosswise sphericity along the slip `slip`.
+  DragGrain drag_grain(Index p, double inv_mass, const Vec3& slip) const;
 
   const Mesh& mesh_;
   fluid::FluidSolver& fluid_;
@@ -110,7 +113,8 @@ class CoupledSolver {
   PhaseTimers* timers_;
   PhaseTimers own_timers_;
   PointLocator locator_;
-  PorosityProjection projection_;
+  PorosityProjection projection_;  ///< the grains' centres (drag, forces, φ of spheres)
+  std::unique_ptr<PorosityProjection> members_;  ///< clusters' members (φ of a cluster system)
   ImplicitDrag drag_;
   std::vector<double> phi_, phi_old_;
   std::vector<double> gamma_eff_;  ///< γ̃ per grain

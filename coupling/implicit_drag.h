@@ -42,6 +42,7 @@
 #include <string>
 #include <vector>
 
+#include "contact_nscd/grain_system.h"
 #include "core/types.h"
 #include "coupling/drag_law.h"
 
@@ -68,6 +69,9 @@ struct DragGrain {
   double radius = 0.0;    ///< r, m (volume-equivalent)
   int material = -1;      ///< index into the shapes (out of range: a sphere)
   double inv_mass = 0.0;  ///< 1/m, 1/kg; 0 for a grain held in place (m → ∞)
+  /// A rigid cluster's own shape (sphericity > 0): its Wadell sphericity and the crosswise
+  /// sphericity of its projection normal to the slip; replaces the material's. Zero: none.
+  GrainShape shape{0.0, 0.0};
 };
 
 class ImplicitDrag {
@@ -99,5 +103,13 @@ class ImplicitDrag {
   ImplicitDragSettings settings_;
   std::unique_ptr<DragLaw> law_;
 };
+
+/// The volume of grain p (m³): a sphere's 4/3 π r³ (a disk's π r² in 2D), a cluster's union.
+double grain_volume(const nscd::GrainSystem& grains, Index p);
+/// Grain p as the drag sees it, with inverse mass `inv_mass`: a sphere by its radius and
+/// material; a rigid cluster by its volume-equivalent radius d_eq/2, its sphericity and the
+/// crosswise sphericity of its projection normal to the slip `slip` (world frame; the body
+/// frame direction q⁻¹ slip; a zero slip: seen from below).
+DragGrain drag_grain(const nscd::GrainSystem& grains, Index p, double inv_mass, const Vec3& slip);
 
 }  // namespace sortflow::coupling

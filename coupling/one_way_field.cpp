@@ -301,14 +301,13 @@ nscd::StepDiagnostics OneWayCoupling::step(double dt) {
     drag_.assign(n, Vec3::Zero());
     const double t_end = time_ + dt;
     for (Index p = 0; p < n; ++p) {
-      const double r = g.radius[p];
-      const double V = grains_.dim() == 2 ? M_PI * r * r : 4.0 / 3.0 * M_PI * r * r * r;
+      const double V = grain_volume(grains_, p);
       const Vec3 f_b =
           settings_.buoyancy ? Vec3(-settings_.density * V * settings_.gravity) : Vec3::Zero();
       const double im = g.inv_mass[p];
       const Vec3 v_tilde = g.v[p] + dt * (settings_.gravity + f_b * im);
       const Vec3 w = field_.sample(g.x[p], t_end) - v_tilde;
-      drag_[p] = implicit_drag_.force({r, g.material[p], im}, w, 1.0, dt);
+      drag_[p] = implicit_drag_.force(drag_grain(grains_, p, im, w), w, 1.0, dt);
       g.force[p] = g.mass[p] * settings_.gravity + f_b + drag_[p];
       g.torque[p] = Vec3::Zero();
     }

@@ -30,11 +30,13 @@ namespace {
 
 const std::vector<std::string> kLawShorthand{"grains.friction", "grains.restitution"};
 
-/// The grain scene: the grains' material and the walls' ("wall"); obstacles beyond the mesh
-/// groups may be given as [obstacles.*]; the grains come from the grains.* fill keys.
+/// The grain scene: the grains' material (spheres, or rigid clusters when it has shapes) and
+/// the walls' ("wall"); obstacles beyond the mesh groups may be given as [obstacles.*]; the
+/// grains come from the grains.* fill keys.
 nscd::SceneOptions scene_options(const Case* c = nullptr) {
   nscd::SceneOptions o;
   o.fills = false;
+  o.clusters = true;
   if (c) o.materials = {c->string("grains.material")};
   o.implicit_materials = {"wall"};
   return o;
@@ -48,7 +50,7 @@ void declare_coupled(CaseSchema& s) {
   nscd::declare_grain_scene(s, scene_options());
   fluid::declare_probe_keys(s);
   s.add("grains.material").string().required().doc("material of the grains ([materials.<name>])");
-  s.add("grains.diameter").reals().lengths({2}).positive().required().unit("m").doc(
+  s.add("grains.diameter").reals().lengths({2}).positive().unit("m").doc(
       "grain diameters, uniform in [min, max]");
   s.add("grains.fill").string().choices({"lattice", "random"}).def_str("lattice").doc(
       "initial placement: jittered lattice, or random sequential addition");
@@ -71,12 +73,13 @@ void declare_coupled(CaseSchema& s) {
   s.add("output.grains").boolean().def_bool(true).doc("write grains.xdmf");
 }
 
-nscd::FillSpec fill_spec(const Case& c, int dim) {
+/// The fill; `cluster_r` > 0: clusters of that largest bounding radius (no diameters).
+nscd::FillSpec fill_spec(const Case& c, int dim, double cluster_r) {
   nscd::FillSpec f;
   f.dim = dim;
   f.lo = nscd::vec3(c.reals("grains.region_lo"));
   f.hi = nscd::vec3(c.reals("grains.region_hi"));
-  const auto d = c.reals("grains.diameter");
+  const auto d = cluster_r > 0 ? std::vector<double>{2 * cluster_r, 2 * cluster_r} : c.reals("grains.diameter");
   f.r_min = d[0] / 2;
   f.r_max = d[1] / 2;
   f.jitter = c.real("grains.jitter");
@@ -98,9 +101,14 @@ void check_coupled(const Case& c) {
     c.fail("grains.material", "names no [materials.<name>] table");
   nscd::check_grain_scene(c, &mesh, mesh.dim(), scene_options(&c));
   nscd::check_law_shorthand(c, kLawShorthand);
-  const auto d = c.reals("grains.diameter");
-  if (d[0] > d[1]) c.fail("grains.diameter", "must be [min, max] with min <= max");
-  const nscd::FillSpec f = fill_spec(c, mesh.dim());
+  const double rc = nscd::cluster_radius(c, c.string("grains.material"), nscd::read_shapes(c));
+  if (rc > 0 && mesh.dim() != 3) c.fail("grains.material", "has a shape: clusters exist in 3D only");
+  if (rc == 0) {
+    if (!c.has("grains.diameter")) c.fail("grains.diameter", "is required for grains of spheres");
+    const auto d = c.reals("grains.diameter");
+    if (d[0] > d[1]) c.fail("grains.diameter", "must be [min, max] with min <= max");
+  }
+  const nscd::FillSpec f = fill_spec(c, mesh.dim(), rc);
   for (int k = 0; k < mesh.dim(); ++k) {
     if (f.hi[k] - f.lo[k] < 2 * f.r_max) c.fail("grains.region_hi", "must exceed region_lo by a diameter in every direction");
     if (f.lo[k] < mesh.lower()[k] - 1e-12 || f.hi[k] > mesh.upper()[k] + 1e-12)
@@ -114,6 +122,7 @@ void check_coupled(const Case& c) {
 
 /// The grains of the case, obstacles from the mesh boundary groups.
 void build_grains(const Case& c, const Mesh& mesh, nscd::GrainSystem& sys) {
+  for (auto& shape : nscd::read_shapes(c)) sys.add_shape(std::move(shape));
   auto& laws = sys.laws();
   nscd::add_scene_materials(c, scene_options(&c), laws);
   const int mat = laws.index(c.string("grains.material")), wall = laws.index("wall");
@@ -129,10 +138,10 @@ void build_grains(const Case& c, const Mesh& mesh, nscd::GrainSystem& sys) {
     sys.obstacles().add_boundary(mesh, *mesh.boundary(g), k);
   }
   nscd::add_obstacles(c, &mesh, sys);
-  const double rho = c.real("materials." + c.string("grains.material") + ".density");
-  const nscd::FillSpec spec = fill_spec(c, mesh.dim());
+  const std::string material = c.string("grains.material");
+  const nscd::FillSpec spec = fill_spec(c, mesh.dim(), nscd::cluster_radius(c, material, sys.shapes()));
   const nscd::FilledGrains f = c.string("grains.fill") == "lattice" ? nscd::lattice_fill(spec) : nscd::random_fill(spec);
-  for (std::size_t i = 0; i < f.x.size(); ++i) sys.grains().add(f.x[i], f.radius[i], rho, mat);
+  nscd::add_fill_grains(c, sys, f, spec.seed, material, Vec3::Zero());
 }
 
 /// Per-step scalars of the grains.
@@ -285,6 +294,7 @@ class CoupledRun {
                 static_cast<std::size_t>(grains_.grains().size()), c_.string("grains.material").c_str(), mesh_.dim(),
                 mesh_.n_nodes(), mesh_.n_cells(), fluid_.n_dofs(), fluid_.solver_description().c_str(), dt, n_steps,
                 c_.boolean("grains.fixed") ? ", grains fixed" : "");
+    for (const auto& shape : grains_.shapes()) std::printf("  shape %s\n", nscd::describe(shape).c_str());
   }
   void summary(double wall, double t) const {
     if (!root_) return;

@@ -1,5 +1,6 @@
 # verification tests of coupling (closed forms and conservation)
 sortflow_test(test_coupling_settling LABEL verification SOURCES test_settling.cpp DEPS sortflow_coupling TIMEOUT 600)
+sortflow_test(test_coupling_cluster_settling LABEL verification SOURCES test_cluster_settling.cpp DEPS sortflow_coupling TIMEOUT 600)
 sortflow_test(test_coupling_conservation LABEL verification SOURCES test_conservation.cpp DEPS sortflow_coupling TIMEOUT 600)
 sortflow_test(test_coupling_hindered_settling LABEL verification SOURCES test_hindered_settling.cpp DEPS sortflow_coupling TIMEOUT 600)
 sortflow_test(test_coupling_packed_bed LABEL verification SOURCES test_packed_bed.cpp DEPS sortflow_coupling TIMEOUT 600)
