@@ -152,7 +152,10 @@ SolveResult solve_general_queue(const GeneralProblem& p, long* inexact) {
       if (c.mu_r_len > 0.0) {
         const Vec3 dM = rolling_step(c, bodies, std::max(0.0, sol.P.x()));
         apply(c, Vec3::Zero(), dM, bodies);
-        change = std::max(change, dM.norm() * c.mu_r_len);  // a length scale of the torque
+        // the rolling spin change (I_a^-1 + I_b^-1) dM times R*: a velocity
+        Mat3 wrr = bodies[c.a].inv_inertia;
+        if (c.b >= 0) wrr += bodies[c.b].inv_inertia;
+        change = std::max(change, (wrr * dM).norm() * c.r_star);
       }
       res.last_change = change * p.h;
       if (change > du_requeue) push_neighbours(r);

@@ -68,8 +68,9 @@ struct GeneralRow {
   double gap = 0.0;   ///< at the start of the sub-step (m)
   bool valid = true;  ///< false: the obstacle feature is not reported (inactive row)
   // rolling resistance (mu_r_len = 0: none)
-  Vec3 M = Vec3::Zero();                               ///< rolling torque impulse on a (N m s)
-  double mu_r_len = 0.0;                               ///< mu_r R* (m)
+  Vec3 M = Vec3::Zero();  ///< rolling torque impulse on a (N m s)
+  double mu_r_len = 0.0;  ///< mu_r R* (m)
+  double r_star = 0.0;    ///< R* (m): a pop's rolling spin change times R* is its velocity change
   Eigen::Matrix2d inv_w_rr = Eigen::Matrix2d::Zero();  ///< (tangential block of I_a⁻¹+I_b⁻¹)⁻¹
 
   Vec3 normal() const { return frame.row(0).transpose(); }

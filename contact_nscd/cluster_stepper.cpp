@@ -299,7 +299,8 @@ void ClusterStepper::update_rows(ClusterWorld& w, double h, double tol) {
     }
     c.P *= scale;
     c.M *= scale;
-    c.mu_r_len = law.mu_r > 0 ? law.mu_r * (c.b >= 0 ? rad_a * rad_b / (rad_a + rad_b) : rad_a) : 0;
+    c.r_star = c.b >= 0 ? rad_a * rad_b / (rad_a + rad_b) : rad_a;
+    c.mu_r_len = law.mu_r > 0 ? law.mu_r * c.r_star : 0.0;
     if (c.mu_r_len > 0) {
       Mat3 wrr = bodies_[c.a].inv_inertia;
       if (B) wrr += B->inv_inertia;

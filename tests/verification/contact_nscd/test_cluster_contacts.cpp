@@ -8,6 +8,9 @@
 //      exact for constant accelerations; the solve's tol 1e-12 m); with μ = 0.05 at θ = 30°
 //      (below the rolling limit tan θ k / (1 + k)) it slides with a = g (sin θ - μ cos θ), v_x to
 //      1e-6 relative.
+//  (a') the same chain rolling on a horizontal plane (v0 = 0.1 m/s, w = v0 / r, μ = 1) with
+//      rolling resistance μ_r = 0.05 (torque μ_r r P_n per member row): a = -μ_r g r² m / (I_axis
+//      + m r²), v_x at 0.1 s to 1e-6 relative, still rolling (w_y r = v_x to 1e-6).
 //  (b) a block of 2 × 2 × 4 spheres (radius r = 1 mm, centres 1.8 r apart) standing on its
 //      2 × 2 face: half-base b = 0.9 r, centre of mass at height h_c = r + 1.5 · 1.8 r, tipping
 //      when tan θ > b / h_c = 0.2432 (13.7°). θ = 8°, μ = 0.5: at rest (displacement < 1e-9 m,
@@ -117,6 +120,24 @@ TEST_CASE("cluster: a chain of spheres across a slope rolls or slides", "[cluste
     CHECK(gs.v[0].x() == Approx(a * t_end).epsilon(1e-6));
     CHECK(gs.w[0].y() * r < 0.99 * gs.v[0].x());  // slipping
   }
+}
+
+TEST_CASE("cluster: a chain rolling with rolling resistance decelerates", "[cluster][rolling]") {
+  const double L = 9e-3, D = 3e-3, r = 0.5 * D, mu_r = 0.05, v0 = 0.1;
+  const ClusterShape shape = make_cluster_shape("chain", cylinder_members(L, D, 3));
+  const double m = rho * shape.volume, i_axis = rho * shape.inertia.x();
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.5 * std::numbers::pi, Vec3::UnitZ()));
+  Bench b(0.0, 1.0);
+  const int wall = 1;
+  b.sys.laws().set(b.grain, wall, PairLaw{0.0, 1.0, mu_r});
+  b.sys.add_cluster(Vec3(0, 0, r), q, b.sys.add_shape(shape), rho, b.grain, Vec3(v0, 0, 0),
+                    Vec3(0, v0 / r, 0));
+  b.run(0.1);
+  const double a = -mu_r * g * r * r * m / (i_axis + m * r * r);
+  const Grains& gs = b.sys.grains();
+  INFO("v_x " << gs.v[0].x() << " closed form " << v0 + a * 0.1 << " w_y r " << gs.w[0].y() * r);
+  CHECK(gs.v[0].x() == Approx(v0 + a * 0.1).epsilon(1e-6));
+  CHECK(gs.w[0].y() * r == Approx(gs.v[0].x()).epsilon(1e-6));
 }
 
 namespace {
