@@ -288,6 +288,17 @@ TEST_CASE("cluster: torque-free rotation keeps the angular momentum", "[cluster]
   INFO("|L - L0| / |L0| " << worst);
   CHECK(worst < 1e-10);
   CHECK(gs.x[0].x() == Approx(10 * 1e-3).epsilon(1e-12));
+  // removal moves the cluster arrays with the others; the last cluster gone, the sphere path
+  sys.grains().remove(1);
+  REQUIRE(gs.shape.size() == 1);
+  REQUIRE(gs.inv_inertia_body.size() == 1);
+  REQUIRE(sys.has_clusters());
+  sys.step(1e-3);
+  sys.grains().add(Vec3(1.0, 0, 0), 1e-3, 700, mat);
+  sys.grains().remove(0);
+  CHECK(!sys.has_clusters());
+  CHECK(gs.shape[0] == -1);
+  sys.step(1e-3);
   GrainSystem flat(2);
   CHECK_THROWS_AS(flat.add_shape(shape), std::invalid_argument);
   CHECK_THROWS_AS(flat.add_cluster(Vec3::Zero(), Eigen::Quaterniond::Identity(), 0, 700, 0),
