@@ -8,6 +8,7 @@
 #include "cases/common/run_output.h"
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_scene.h"
+#include "contact_nscd/shape_keys.h"
 #include "contact_nscd/grain_system.h"
 #include "contact_nscd/nscd_keys.h"
 #include "core/case_mesh.h"
@@ -294,7 +295,7 @@ class CoupledRun {
                 static_cast<std::size_t>(grains_.grains().size()), c_.string("grains.material").c_str(), mesh_.dim(),
                 mesh_.n_nodes(), mesh_.n_cells(), fluid_.n_dofs(), fluid_.solver_description().c_str(), dt, n_steps,
                 c_.boolean("grains.fixed") ? ", grains fixed" : "");
-    for (const auto& shape : grains_.shapes()) std::printf("  shape %s\n", nscd::describe(shape).c_str());
+    for (const auto& shape : grains_.shapes()) std::printf("  %s\n", nscd::describe(shape).c_str());
   }
   void summary(double wall, double t) const {
     if (!root_) return;

@@ -64,7 +64,23 @@ struct GrainStats {
   double v_max = 0, kinetic = 0, low = 0, high = 0;
 };
 
-GrainStats grain_stats(const Grains& g, const Vec3& gravity) {
+/// The lowest and highest points along `up` of the member spheres (clusters' real extent,
+/// not their bounding spheres).
+void member_extent(const GrainSystem& sys, const Vec3& up, GrainStats& s) {
+  std::vector<Vec3> x;
+  std::vector<double> r;
+  std::vector<Index> body;
+  sys.member_spheres(x, r, body);
+  s.low = 1e300;
+  s.high = -1e300;
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    s.low = std::min(s.low, x[k].dot(up) - r[k]);
+    s.high = std::max(s.high, x[k].dot(up) + r[k]);
+  }
+}
+
+GrainStats grain_stats(const GrainSystem& sys, const Vec3& gravity) {
+  const Grains& g = sys.grains();
   GrainStats s;
   const Vec3 up = gravity.norm() > 0 ? Vec3(-gravity.normalized()) : Vec3(0, 1, 0);
   const Index n = g.size();
@@ -77,6 +93,7 @@ GrainStats grain_stats(const Grains& g, const Vec3& gravity) {
     s.low = std::min(s.low, g.x[i].dot(up) - g.radius[i]);
     s.high = std::max(s.high, g.x[i].dot(up) + g.radius[i]);
   }
+  if (sys.has_clusters()) member_extent(sys, up, s);
   s.kinetic = g.kinetic_energy();
   return s;
 }
@@ -140,7 +157,7 @@ void announce(GrainSystem& sys, double dt, long n_steps) {
               "%d thread(s)\n",
               sys.dim(), sys.grains().size(), sys.laws().n_materials(), sys.obstacles().n_groups(), dt, n_steps,
               ns.solver.c_str(), solve.c_str(), threads);
-  for (const auto& shape : sys.shapes()) std::printf("  shape %s\n", describe(shape).c_str());
+  for (const auto& shape : sys.shapes()) std::printf("  %s\n", describe(shape).c_str());
   if (sys.has_clusters() && ns.overlap_correction == "position")
     std::printf("  clusters: the overlap correction acts at the velocity level (position mode is for spheres)\n");
 }
@@ -191,7 +208,7 @@ int run_grains(const Case& c, const RunContext& ctx) {
     warnings += report_contact_warnings(d, step, t);
     {
       auto _ = timers.scope("diagnostics");
-      stats = grain_stats(sys.grains(), gravity);
+      stats = grain_stats(sys, gravity);
       out.step(step, t, d, stats);
     }
     if (clock.due(t)) {

@@ -2,6 +2,11 @@
 add_test(NAME system_cli COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR})
 set_tests_properties(system_cli PROPERTIES LABELS system TIMEOUT 600)
+# rigid clusters on a belt (grains runner, the real example case file, 250 steps)
+add_test(NAME system_smoke_shapes_belt
+         COMMAND $<TARGET_FILE:sortflow> run ${PROJECT_SOURCE_DIR}/cases/examples/shapes_belt.toml --smoke --quiet
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/smoke_shapes_belt)
+set_tests_properties(system_smoke_shapes_belt PROPERTIES LABELS system TIMEOUT 600)
 # coupled runner smoke runs (the real example case files, coarse mesh, 5 steps)
 foreach(example sedimentation fluidised_bed)
   add_test(NAME system_smoke_${example}
