@@ -3,8 +3,8 @@ sortflow_module(contact_nscd
   SOURCES
     contact_law.cpp grains.cpp kinematic_driver.cpp obstacles.cpp contact_detection.cpp
     queue_solver.cpp position_correction.cpp grain_system.cpp grain_fill.cpp nscd_keys.cpp
-    grain_scene.cpp general_local_solve.cpp cluster_shape.cpp
-    rigid_rotation.cpp
+    grain_scene.cpp general_local_solve.cpp shape_keys.cpp cluster_shape.cpp
+    rigid_rotation.cpp cluster_contacts.cpp cluster_stepper.cpp
   DEPS
     sortflow_core OpenMP::OpenMP_CXX
 )

@@ -11,7 +11,10 @@
 //                      mesh: groups (mesh boundary groups); plane: point, normal;
 //                      box: lo, hi, faces (the inner walls, default all);
 //                      driver (a name of kinematic_drivers(), "none") and the driver's keys
-//   [fill.<name>]      material, diameter = [min, max] (m), kind = lattice | random
+//   [shapes.<name>], materials' shape / shapes / shape_fractions: rigid clusters
+//                      (shape_keys.h; runners with SceneOptions::clusters)
+//   [fill.<name>]      material, diameter = [min, max] (m; spheres only: clusters take their
+//                      shapes' size, at seeded uniformly random orientations), kind = lattice | random
 //                      (lattice), lo, hi (the fill box, m), spacing (m, 0: 1.05 d_max + 2
 //                      jitter), jitter (m, 0), count (0: fill the box), velocity (m/s, 0);
 //                      seed case.seed + the fill's index
@@ -38,6 +41,7 @@
 #include <string>
 #include <vector>
 
+#include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
 #include "contact_nscd/kinematic_driver.h"
 #include "core/case_file.h"
@@ -65,6 +69,8 @@ Registry<DriverKind>& kinematic_drivers();
 struct SceneOptions {
   bool obstacles = true;  ///< [obstacles.*]
   bool fills = true;      ///< [fill.*]
+  /// Materials may have shapes ([shapes.*]: rigid clusters); false: a shape is refused.
+  bool clusters = false;
   /// The materials the runner adds, in this order (empty: every [materials.*], file order).
   std::vector<std::string> materials;
   /// Materials the runner adds without a [materials.*] table (e.g. "wall"), after the others.
@@ -89,6 +95,15 @@ void add_contact_laws(const Case& c, ContactLawTable& laws);
 void add_obstacles(const Case& c, const Mesh* mesh, GrainSystem& sys);
 /// The [fill.*] grains into the system.
 void add_fills(const Case& c, GrainSystem& sys);
+/// The largest bounding radius of a material's shapes (0: a material of spheres).
+double cluster_radius(const Case& c, const std::string& material, const std::vector<ClusterShape>& shapes);
+/// A rotation drawn uniformly (Shoemake 1992) from three uniform numbers in [0, 1).
+Eigen::Quaterniond uniform_rotation(double u1, double u2, double u3);
+/// Grains of `material` at the centres of a fill: spheres of the fill's radii, or, for a
+/// material with shapes, clusters of shapes drawn by its fractions at uniformly random
+/// orientations (seeded by `seed`); the shapes must be in `sys` (read_shapes order).
+void add_fill_grains(const Case& c, GrainSystem& sys, const FilledGrains& f, std::uint64_t seed,
+                     const std::string& material, const Vec3& v0);
 /// Everything above in that order (the grains runner).
 void build_grain_scene(const Case& c, const Mesh* mesh, const SceneOptions& opt, GrainSystem& sys);
 
