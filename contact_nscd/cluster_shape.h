@@ -1,5 +1,5 @@
 // Shapes of non-spherical grains: rigid clusters of (possibly overlapping) member spheres, their
-// mass properties, and the shape library's generators (MODEL.md §2.4, issue 17).
+// mass properties, and the shape library's generators (docs/MODEL.md §2.4, issue 17).
 //
 // A ClusterShape is the body-frame description of one shape, computed once per shape and
 // shared by every grain of that shape: member centres and radii in the PRINCIPAL frame of the

@@ -1,4 +1,4 @@
-// The problem the contact solvers see (STYLE.md habit 2): contact rows with their local
+// The problem the contact solvers see (a small problem struct, not the whole world): contact rows with their local
 // Delassus blocks, the bodies' velocities, and the topology needed to requeue neighbours.
 // Nothing here knows about grids, obstacles' geometry or materials.
 //

@@ -1,4 +1,4 @@
-// Rotation of a rigid body with a full inertia tensor (the rigid clusters of MODEL.md §2.4):
+// Rotation of a rigid body with a full inertia tensor (the rigid clusters of docs/MODEL.md §2.4):
 // the world-frame inverse inertia for the Delassus blocks, and the Moreau–Jean step of the
 // orientation with the gyroscopic term, split so that the contact solve stays linear.
 //
@@ -10,7 +10,7 @@
 // One step of length h, torque T (N m, world, held constant over the step):
 //   1. free_rotation(q^n, w^n, T, I, h) -> {w_free, L~}. The torque impulse is added to the
 //      momentum, L~ = I_w(q^n) w^n + h T (first order in T, as the translational v_free =
-//      v^n + h F / m of MODEL.md §2.1), then the torque-free motion with momentum L~ over h is
+//      v^n + h F / m of docs/MODEL.md §2.1), then the torque-free motion with momentum L~ over h is
 //      integrated (scheme below); its rotation F (body frame, R(q^n) F = the body's end
 //      orientation) gives the free step angular velocity w_free = R(q^n) log(F) / h: the
 //      constant world angular velocity that carries q^n to the free end orientation.
@@ -42,7 +42,7 @@
 // 5e-13 (round-off, ~3e-17 per step), |E - E0| / E0 = 4.9e-8 on the Dzhanibekov run (8e-12 and
 // 1.4e-10 near the smallest and largest axes), the flip at 13.165 s as predicted; the errors
 // at a fixed time fall at rate 2.0. Valid for h |w| < pi (log F is the shorter rotation),
-// accurate for h |w| << 1 (here |dE| / E ~ 1.2e-2 (h |w|)^2). The sub-stepping of MODEL.md
+// accurate for h |w| << 1 (here |dE| / E ~ 1.2e-2 (h |w|)^2). The sub-stepping of docs/MODEL.md
 // §2.3 bounds the translation per sub-step, not the spin: a bound on h |w| is the caller's.
 //
 // The free-motion scheme: splitting of the kinetic energy into exactly integrable pieces
