@@ -235,20 +235,24 @@ class GrainSystem {
   void make_rows(bool same_grains);
   /// make_rows: the old row with key `key` of the grain with id `id_a`, or -1 (same_grains: the
   /// old rows of its old index; otherwise a binary search in `sorted_old`, the old keys sorted).
-  Index old_row_of(std::uint64_t key, Index id_a, bool same_grains,
-                   const std::vector<std::pair<std::uint64_t, Index>>& sorted_old) const;
+  [[gnu::always_inline]] inline Index old_row_of(
+      std::uint64_t key, Index id_a, bool same_grains,
+      const std::vector<std::pair<std::uint64_t, Index>>& sorted_old) const;
   void compute_queue_order();
   /// rebuild: the spatial regions of the region-parallel solve (regions_), when asked.
   void compute_regions();
   void free_velocity(double h);
   void update_rows(double h, double tol, bool save);
   /// update_rows: normal, lever arms and u_b of row c (of grain pair or obstacle), ref.valid.
-  RowGeometry grain_pair_geometry(ContactRow& c) const;
-  RowGeometry obstacle_geometry(ContactRow& c, RowRef& ref, double h) const;
+  /// (The per-row helpers are inlined: called, they made update_rows ~12 % slower.)
+  [[gnu::always_inline]] inline RowGeometry grain_pair_geometry(ContactRow& c) const;
+  [[gnu::always_inline]] inline RowGeometry obstacle_geometry(ContactRow& c, RowRef& ref,
+                                                              double h) const;
   /// update_rows: the law's terms of a valid row (mu, rolling resistance, u*) and its rescaled
   /// warm start.
-  void set_law_terms(ContactRow& c, RollingRow* rr, const PairLaw& law, double gap,
-                     const RowUpdate& u) const;
+  [[gnu::always_inline]] inline void set_law_terms(ContactRow& c, RollingRow* rr,
+                                                   const PairLaw& law, double gap,
+                                                   const RowUpdate& u) const;
   /// Whether a law of the table has rolling resistance (the rows then have rolling_ rows).
   bool has_rolling() const;
   SolveResult solve(double h, double tol);

@@ -99,7 +99,7 @@ class PositionCorrector {
   template <class Requeue>
   void check(const PositionProblem& p, RowQueue& w, Requeue&& requeue);
   /// Body i moved by d in w's pop (the lists of w updated).
-  void move(Index i, const Vec3& d, RowQueue& w);
+  [[gnu::always_inline]] inline void move(Index i, const Vec3& d, RowQueue& w);
   /// solve_regions: s into its group's queue (a region's, or the interface queue).
   void queue_row(const PositionProblem& p, Index s);
   /// solve_regions: s requeued by the pop or the check of region w: an interface row into
