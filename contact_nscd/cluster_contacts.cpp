@@ -85,105 +85,124 @@ Mat3 contact_frame(const Vec3& n) {
   return f;
 }
 
-SolveResult solve_general_queue(const GeneralProblem& p, long* inexact) {
-  SolveResult res;
-  const Index n_rows = static_cast<Index>(p.rows.size());
-  GeneralBody* bodies = p.bodies.data();
-  const Index n_bodies = static_cast<Index>(p.bodies.size());
-  // body -> rows (CSR)
-  std::vector<Index> offsets(n_bodies + 1, 0), body_rows;
-  for (const GeneralRow& c : p.rows) {
-    ++offsets[c.a + 1];
-    if (c.b >= 0) ++offsets[c.b + 1];
-  }
-  for (Index i = 0; i < n_bodies; ++i) offsets[i + 1] += offsets[i];
-  body_rows.resize(offsets[n_bodies]);
-  {
+namespace {
+
+/// The FIFO queue of the general rows with the body -> rows adjacency (CSR) for requeueing.
+struct GeneralQueue {
+  std::vector<Index> offsets, body_rows;
+  std::deque<Index> queue;
+  std::vector<char> queued;
+
+  explicit GeneralQueue(const GeneralProblem& p) {
+    const Index n_rows = static_cast<Index>(p.rows.size());
+    const Index n_bodies = static_cast<Index>(p.bodies.size());
+    offsets.assign(n_bodies + 1, 0);
+    for (const GeneralRow& c : p.rows) {
+      ++offsets[c.a + 1];
+      if (c.b >= 0) ++offsets[c.b + 1];
+    }
+    for (Index i = 0; i < n_bodies; ++i) offsets[i + 1] += offsets[i];
+    body_rows.resize(offsets[n_bodies]);
     std::vector<Index> fill(offsets.begin(), offsets.end() - 1);
     for (Index r = 0; r < n_rows; ++r) {
       body_rows[fill[p.rows[r].a]++] = r;
       if (p.rows[r].b >= 0) body_rows[fill[p.rows[r].b]++] = r;
     }
+    queued.assign(p.rows.size(), 1);
+    for (Index r = 0; r < n_rows; ++r) queue.push_back(r);
   }
-  // warm start
-  for (const GeneralRow& c : p.rows) apply(c, c.P, c.M, bodies);
-  const double du_requeue = p.requeue * p.tol / p.h;
-  const double du_tol = p.tol / p.h;
-  const long budget = static_cast<long>(p.max_pops_per_contact * std::max<Index>(n_rows, 1));
-  std::deque<Index> queue;
-  std::vector<char> queued(n_rows, 1);
-  for (Index r = 0; r < n_rows; ++r) queue.push_back(r);
-  auto push_neighbours = [&](Index r) {
+  void push(Index r) {
+    queued[r] = 1;
+    queue.push_back(r);
+  }
+  /// Every other row sharing a body with row r, unless already queued.
+  void push_neighbours(const GeneralProblem& p, Index r) {
     const GeneralRow& c = p.rows[r];
     for (Index body : {c.a, c.b}) {
       if (body < 0) continue;
       for (Index k = offsets[body]; k < offsets[body + 1]; ++k) {
         const Index s = body_rows[k];
-        if (s != r && !queued[s]) {
-          queued[s] = 1;
-          queue.push_back(s);
-        }
+        if (s != r && !queued[s]) push(s);
       }
     }
-  };
+  }
+};
+
+/// One pop: the exact local solve of row c, then its rolling torque with the updated spins;
+/// returns the velocity change it made (m/s), -1 when nothing changed (an open row).
+double pop_general_row(GeneralRow& c, GeneralBody* bodies, long* inexact) {
+  const Vec3 u = general_relative_velocity(c, bodies);
+  if (c.P.isZero(0.0) && c.M.isZero(0.0) && u.dot(c.normal()) >= c.u_target) return -1.0;
+  Vec3 p_old;
+  const LocalSolution3 sol = local_solve(c, bodies, p_old);
+  if (!sol.exact && inexact) ++*inexact;
+  const Vec3 dp_local = sol.P - p_old;
+  const Vec3 dP = c.frame.transpose() * dp_local;
+  c.P += dP;
+  apply(c, dP, Vec3::Zero(), bodies);
+  double change = change_of(c, dp_local);
+  if (c.mu_r_len > 0.0) {
+    const Vec3 dM = rolling_step(c, bodies, std::max(0.0, sol.P.x()));
+    apply(c, Vec3::Zero(), dM, bodies);
+    // the rolling spin change (I_a^-1 + I_b^-1) dM times R*: a velocity
+    Mat3 wrr = bodies[c.a].inv_inertia;
+    if (c.b >= 0) wrr += bodies[c.b].inv_inertia;
+    change = std::max(change, (wrr * dM).norm() * c.r_star);
+  }
+  return change;
+}
+
+/// The check pass's violation of row c (m/s): the change its local solve would make (with
+/// check_friction, no rolling), else the normal law's.
+double general_violation(const GeneralProblem& p, const GeneralRow& c, GeneralBody* bodies) {
+  const Vec3 u = general_relative_velocity(c, bodies);
+  const double un = u.dot(c.normal());
+  if (c.P.isZero(0.0) && un >= c.u_target) return 0.0;
+  if (p.check_friction && c.mu_r_len == 0.0) {
+    Vec3 p_old;
+    const LocalSolution3 sol = local_solve(c, bodies, p_old);
+    return change_of(c, sol.P - p_old);
+  }
+  const double d = c.u_target - un;
+  return d > 0 ? d : (c.P.dot(c.normal()) > 0 ? -d : 0.0);
+}
+
+}  // namespace
+
+SolveResult solve_general_queue(const GeneralProblem& p, long* inexact) {
+  SolveResult res;
+  const Index n_rows = static_cast<Index>(p.rows.size());
+  GeneralBody* bodies = p.bodies.data();
+  GeneralQueue q(p);
+  for (const GeneralRow& c : p.rows) apply(c, c.P, c.M, bodies);  // warm start
+  const double du_requeue = p.requeue * p.tol / p.h;
+  const double du_tol = p.tol / p.h;
+  const long budget = static_cast<long>(p.max_pops_per_contact * std::max<Index>(n_rows, 1));
   for (;;) {
-    while (!queue.empty()) {
+    while (!q.queue.empty()) {
       if (res.pops >= budget) {
         res.status = SolveStatus::budget_exhausted;
         return res;
       }
-      const Index r = queue.front();
-      queue.pop_front();
-      queued[r] = 0;
+      const Index r = q.queue.front();
+      q.queue.pop_front();
+      q.queued[r] = 0;
       GeneralRow& c = p.rows[r];
       ++res.pops;
       if (!c.valid) continue;
-      const Vec3 u = general_relative_velocity(c, bodies);
-      if (c.P.isZero(0.0) && c.M.isZero(0.0) && u.dot(c.normal()) >= c.u_target) continue;
-      Vec3 p_old;
-      const LocalSolution3 sol = local_solve(c, bodies, p_old);
-      if (!sol.exact && inexact) ++*inexact;
-      const Vec3 dp_local = sol.P - p_old;
-      const Vec3 dP = c.frame.transpose() * dp_local;
-      c.P += dP;
-      // the contact impulse first, then the rolling torque with the updated spins
-      apply(c, dP, Vec3::Zero(), bodies);
-      double change = change_of(c, dp_local);
-      if (c.mu_r_len > 0.0) {
-        const Vec3 dM = rolling_step(c, bodies, std::max(0.0, sol.P.x()));
-        apply(c, Vec3::Zero(), dM, bodies);
-        // the rolling spin change (I_a^-1 + I_b^-1) dM times R*: a velocity
-        Mat3 wrr = bodies[c.a].inv_inertia;
-        if (c.b >= 0) wrr += bodies[c.b].inv_inertia;
-        change = std::max(change, (wrr * dM).norm() * c.r_star);
-      }
+      const double change = pop_general_row(c, bodies, inexact);
+      if (change < 0.0) continue;
       res.last_change = change * p.h;
-      if (change > du_requeue) push_neighbours(r);
+      if (change > du_requeue) q.push_neighbours(p, r);
     }
     // check pass: queue the rows whose local solve would still change U by more than tol/h
     ++res.sweeps;
     for (Index r = 0; r < n_rows; ++r) {
-      const GeneralRow& c = p.rows[r];
-      if (!c.valid) continue;
+      if (!p.rows[r].valid) continue;
       ++res.checked;
-      const Vec3 u = general_relative_velocity(c, bodies);
-      const double un = u.dot(c.normal());
-      if (c.P.isZero(0.0) && un >= c.u_target) continue;
-      double viol;
-      if (p.check_friction && c.mu_r_len == 0.0) {
-        Vec3 p_old;
-        const LocalSolution3 sol = local_solve(c, bodies, p_old);
-        viol = change_of(c, sol.P - p_old);
-      } else {
-        const double d = c.u_target - un;
-        viol = d > 0 ? d : (c.P.dot(c.normal()) > 0 ? -d : 0.0);
-      }
-      if (viol > du_tol) {
-        queued[r] = 1;
-        queue.push_back(r);
-      }
+      if (general_violation(p, p.rows[r], bodies) > du_tol) q.push(r);
     }
-    if (queue.empty()) break;
+    if (q.queue.empty()) break;
   }
   return res;
 }
