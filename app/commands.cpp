@@ -22,6 +22,30 @@ int report_input_error(const InputError& e) {
   return 2;
 }
 
+/// Creates the output folder and writes case.resolved.toml into it (through a temporary file,
+/// so a resolved case already there is never left half-written); "" on success, else why not,
+/// with the path. Run before anything is computed: an unwritable folder (a path under a file,
+/// no permission, a full disk) is an input error, not a crash at the first output step.
+std::string prepare_output_folder(const std::filesystem::path& out, const std::string& resolved) {
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) return "output folder " + out.string() + ": cannot create it: " + ec.message();
+  const auto file = out / "case.resolved.toml", tmp = out / "case.resolved.toml.tmp";
+  {
+    std::ofstream os(tmp);
+    os << resolved;
+    os.flush();
+    if (!os) {
+      std::filesystem::remove(tmp, ec);
+      return "output folder " + out.string() + ": cannot write " + tmp.filename().string() +
+             " (not writable, or the disk is full)";
+    }
+  }
+  std::filesystem::rename(tmp, file, ec);
+  if (ec) return "output folder " + out.string() + ": cannot write " + file.filename().string() + ": " + ec.message();
+  return "";
+}
+
 std::vector<Override> overrides(const RunOptions& o) {
   std::vector<Override> out;
   for (const auto& s : o.sets) out.push_back(parse_override(s));
@@ -105,9 +129,9 @@ int command_run(const RunOptions& o) {
     out = !o.out_dir.empty()                     ? std::filesystem::path(o.out_dir)
           : !c.string("output.dir").empty() ? std::filesystem::path(c.string("output.dir"))
                                                  : std::filesystem::path("runs") / c.string("case.name");
+    const std::string why = mpi_rank() == 0 ? prepare_output_folder(out, c.resolved_toml()) : "";
+    if (mpi_any(!why.empty())) throw InputError(why.empty() ? "the output folder is not writable on rank 0" : why);
     if (mpi_rank() == 0) {
-      std::filesystem::create_directories(out);
-      std::ofstream(out / "case.resolved.toml") << c.resolved_toml();
       std::printf("sortflow %s: running %s (kind \"%s\") into %s\n", SORTFLOW_VERSION, o.case_file.c_str(),
                   c.string("case.kind").c_str(), out.c_str());
     }

@@ -49,6 +49,21 @@ class GmshSession {
   int omp_threads_;
 };
 
+/// " (with the mesh parameters a = 1, b = 2)", or "" without parameters: a meshing error is
+/// most often a bad size or dimension given in [mesh.parameters].
+std::string parameter_note(const MeshSource& src) {
+  if (src.parameters.empty()) return "";
+  std::ostringstream os;
+  os << " (with the mesh parameters";
+  const char* sep = " ";
+  for (const auto& [name, value] : src.parameters) {
+    os << sep << name << " = " << value;
+    sep = ", ";
+  }
+  os << ")";
+  return os.str();
+}
+
 int simplex_type(int dim) {
   return dim == 1 ? 1 : dim == 2 ? 2 : 4;
 }
@@ -69,13 +84,28 @@ int open_model(const MeshSource& src, const std::string& ext) {
   if (dim != 2 && dim != 3) throw InputError("mesh " + src.file + " is neither 2D nor 3D");
   if (ext == ".geo") {
     gmsh::option::setNumber("Mesh.MeshSizeFactor", src.size_factor);
+    // gmsh throws its errors as exceptions by default, but it meshes curves inside an
+    // OpenMP region, out of which an exception cannot propagate (std::terminate): let it log
+    // the error instead and stop on the first one here. (getLastError outlives the session:
+    // a previous mesh's error would be reported again, so the session's own log is read.)
+    gmsh::option::setNumber("General.AbortOnError", 0);
+    gmsh::logger::start();
+    std::string err;
     try {
       gmsh::model::mesh::generate(dim);
+    } catch (const std::exception& e) {
+      err = e.what();
+    } catch (const std::string& e) {
+      err = e;
     } catch (...) {
-      std::string err;
-      gmsh::logger::getLastError(err);
-      throw InputError("gmsh could not mesh " + src.file + ": " + err);
+      err = "unknown error";
     }
+    std::vector<std::string> log;
+    gmsh::logger::get(log);
+    gmsh::logger::stop();
+    for (const auto& line : log)
+      if (err.empty() && line.rfind("Error", 0) == 0) err = line.substr(line.find(':') + 2);
+    if (!err.empty()) throw InputError("gmsh could not mesh " + src.file + ": " + err + parameter_note(src));
   }
   return dim;
 }

@@ -36,6 +36,21 @@ void write_dataset(hid_t loc, const std::string& name, hid_t type, std::size_t r
   H5Sclose(space);
 }
 
+/// Refuses (with the folder's path) to start an output step of about `bytes` when its file
+/// system has less than twice that free plus 1 MiB: HDF5 1.10 does not survive a write that
+/// fails for lack of space (it crashes when the file is closed), whereas a step not begun
+/// leaves the file readable up to its last flushed step and lets the writers close cleanly.
+void ensure_space(const std::filesystem::path& file, std::uintmax_t bytes) {
+  std::error_code ec;
+  const auto dir = file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path();
+  const auto info = std::filesystem::space(dir, ec);
+  if (ec) return;  // no figure to judge by: let the write report its own error
+  if (info.available < 2 * bytes + (std::uintmax_t(1) << 20))
+    throw std::runtime_error("output folder " + dir.string() + " is full: " + std::to_string(info.available) +
+                             " bytes free, the next step of " + file.filename().string() + " needs about " +
+                             std::to_string(bytes) + " (the file is readable up to its last step)");
+}
+
 std::string group_name(std::size_t i) {
   std::ostringstream os;
   os << "step_" << std::setw(6) << std::setfill('0') << i;
@@ -92,6 +107,9 @@ XdmfFieldWriter::~XdmfFieldWriter() {
 }
 
 void XdmfFieldWriter::write(double time, const std::vector<FieldView>& fields) {
+  std::uintmax_t bytes = 4096;
+  for (const auto& f : fields) bytes += 8 * n_nodes_ * f.n_components;
+  ensure_space(h5_, bytes);
   Step s{time, group_name(steps_.size()), {}};
   hid_t g = H5Gcreate2(as_hid(h5file_), s.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   for (const auto& f : fields) {
@@ -141,6 +159,9 @@ XdmfPointWriter::~XdmfPointWriter() {
 
 void XdmfPointWriter::write(double time, const std::vector<Vec3>& positions,
                             const std::vector<FieldView>& fields) {
+  std::uintmax_t bytes = 4096 + 28 * positions.size();
+  for (const auto& f : fields) bytes += 8 * positions.size() * f.n_components;
+  ensure_space(h5_, bytes);
   Step s{time, group_name(steps_.size()), positions.size(), {}};
   hid_t g = H5Gcreate2(as_hid(h5file_), s.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   std::vector<double> xyz(3 * positions.size());
@@ -202,9 +223,12 @@ void CsvWriter::row(const std::vector<double>& values) {
   if (values.size() != n_columns_)
     throw std::logic_error("CsvWriter " + path_.string() + ": row of " + std::to_string(values.size()) +
                            " values for " + std::to_string(n_columns_) + " columns");
+  // The row is formatted into the stream's buffer and handed to the system by one flush: a
+  // run killed between rows never leaves a torn line.
   for (std::size_t i = 0; i < values.size(); ++i) out_ << (i ? "," : "") << values[i];
   out_ << "\n";
   out_.flush();
+  if (!out_) throw std::runtime_error("cannot write " + path_.string() + " (the disk may be full)");
 }
 
 bool OutputClock::due(double t, double tol) {

@@ -56,6 +56,13 @@ void mpi_barrier() {
   if (mpi_initialized()) MPI_Barrier(MPI_COMM_WORLD);
 }
 
+bool mpi_any(bool flag) {
+  if (!mpi_initialized()) return flag;
+  int mine = flag ? 1 : 0, any = 0;
+  MPI_Allreduce(&mine, &any, 1, MPI_INT, MPI_LOR, MPI_COMM_WORLD);
+  return any != 0;
+}
+
 void at_finalize(std::function<void()> f) { finalizers().push_back(std::move(f)); }
 
 void run_finalizers() {

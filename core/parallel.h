@@ -23,6 +23,8 @@ int mpi_size();
 bool mpi_initialized();
 /// MPI_Barrier on MPI_COMM_WORLD (no-op without MPI).
 void mpi_barrier();
+/// True on every rank when `flag` is true on any rank (a logical-or reduction; `flag` without MPI).
+bool mpi_any(bool flag);
 /// Run `f` at shut-down, before MPI_Finalize (last registered first).
 void at_finalize(std::function<void()> f);
 /// Run and clear the registered shut-down functions (called by ~MpiSession; idempotent).

@@ -2,6 +2,13 @@
 add_test(NAME system_cli COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR})
 set_tests_properties(system_cli PROPERTIES LABELS system TIMEOUT 600)
+# mutated case files and meshes: exit 0 or 2 naming a key or file:line, never a crash or a hang
+add_test(NAME system_fuzz_inputs COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} 40 1)
+set_tests_properties(system_fuzz_inputs PROPERTIES LABELS system TIMEOUT 900)
+add_test(NAME long_fuzz_inputs COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} 500 2)
+set_tests_properties(long_fuzz_inputs PROPERTIES LABELS long TIMEOUT 7200)
 # rigid clusters on a belt (grains runner, the real example case file, 250 steps)
 add_test(NAME system_smoke_shapes_belt
          COMMAND $<TARGET_FILE:sortflow> run ${PROJECT_SOURCE_DIR}/cases/examples/shapes_belt.toml --smoke --quiet

@@ -127,5 +127,36 @@ with tempfile.TemporaryDirectory() as tmp:
     rc, out, _ = run("post", "--help")
     check(rc == 0 and "--measured" in out and "--cycles" in out, "post --help lists the case kinds' options")
 
+# --- output folder: unwritable or full, an error with the path, never a crash -------------
+with tempfile.TemporaryDirectory() as tmp:
+    case = case_with(tmp, "channel.toml", (SRC / "cases/examples/channel2d.toml").read_text())
+    blocker = pathlib.Path(tmp) / "a_file"
+    blocker.write_text("not a folder")
+    rc, _, err = run("run", str(case), "--smoke", "--quiet", "--out", str(blocker / "out"))
+    check(rc == 2 and str(blocker / "out") in err and "cannot create" in err,
+          f"an output folder under a file: exit 2 naming the path ({rc}, {err.strip()[:200]})")
+    # A full disk: a 200 kB tmpfs (needs root and mount rights; reported, not failed, without).
+    full = pathlib.Path(tmp) / "full"
+    full.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(full)],
+                             capture_output=True).returncode == 0
+    if not mounted:
+        print("skip full-disk check: cannot mount a small tmpfs here")
+    else:
+        try:
+            rc, _, err = run("run", str(case), "--quiet", "--set", "time.end=0.5", "--out", str(full / "out"))
+            check(rc == 1 and "is full" in err and str(full / "out") in err,
+                  f"a full output folder: a run failure naming the folder, no crash ({rc}, {err.strip()[-200:]})")
+            lines = (full / "out" / "solver.csv").read_text().splitlines()
+            n = len(lines[0].split(","))
+            check(all(len(l.split(",")) == n for l in lines), "no torn line in solver.csv on a full disk")
+        finally:
+            subprocess.run(["umount", str(full)])
+
+# --- a meshing error raised inside gmsh: exit 2 naming the mesh and the parameter ---------
+rc, _, err = run("check", str(SRC / "cases/jig/demo.toml"), "--set", "mesh.parameters.lc=-1e308")
+check(rc == 2 and "jig_tank.geo" in err and "lc = -1e+308" in err,
+      f"a negative mesh size: exit 2 naming the mesh and its parameter ({rc}, {err.strip()[:200]})")
+
 print(f"{len(failures)} failed")
 sys.exit(1 if failures else 0)

@@ -86,3 +86,19 @@ TEST_CASE("missing or wrong mesh files are input errors", "[mesh]") {
   CHECK_THROWS_AS(load_mesh({"/nonexistent/x.msh", {}, 1.0}), InputError);
   CHECK_THROWS_AS(load_mesh({src("CMakeLists.txt"), {}, 1.0}), InputError);
 }
+
+TEST_CASE("an error raised while gmsh meshes is an input error naming the parameters", "[mesh][gmsh]") {
+  // gmsh meshes curves in an OpenMP region, where its exceptions would terminate the process:
+  // load_mesh has it log the error and reports it. A negative size is refused by gmsh.
+  try {
+    load_mesh({src("meshes/test_square.geo"), {{"lc", -1e308}}, 1.0});
+    FAIL("a negative mesh size was accepted");
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    CHECK(what.find("test_square.geo") != std::string::npos);
+    CHECK(what.find("lc = -1e+308") != std::string::npos);
+  }
+  // gmsh keeps its last error across sessions: the next good mesh must not be refused with it.
+  Mesh m = load_mesh({src("meshes/test_square.geo"), {{"lc", 0.2}}, 1.0});
+  CHECK(m.n_cells() > 0);
+}
