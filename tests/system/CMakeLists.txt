@@ -2,6 +2,11 @@
 add_test(NAME system_cli COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR})
 set_tests_properties(system_cli PROPERTIES LABELS system TIMEOUT 600)
+# the same case and seed: identical results when repeated, on 1 or 2 threads, with --jobs 1 or 2
+add_test(NAME system_determinism COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_determinism.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR})
+set_tests_properties(system_determinism PROPERTIES LABELS system TIMEOUT 900
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 # mutated case files and meshes: exit 0 or 2 naming a key or file:line, never a crash or a hang
 add_test(NAME system_fuzz_inputs COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} 40 1)
