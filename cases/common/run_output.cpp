@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "contact_nscd/start_check.h"
 #include "core/case_mesh.h"
 
 namespace sortflow::cases {
@@ -114,6 +115,12 @@ long report_contact_warnings(const nscd::StepDiagnostics& d, long step, double t
                  "(max interpenetration %.3g m)\n",
                  step, t, d.n_warnings, d.max_interpenetration);
   return d.n_warnings;
+}
+
+int warn_start_placement(const nscd::GrainSystem& sys) {
+  const auto lines = nscd::describe(nscd::start_placement(sys, sys.settings().tol));
+  for (const auto& l : lines) std::fprintf(stderr, "warning: %s\n", l.c_str());
+  return static_cast<int>(lines.size());
 }
 
 Mesh timed_case_mesh(const Case& c, bool smoke, PhaseTimers& timers) {

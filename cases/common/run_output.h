@@ -77,6 +77,10 @@ void append_obstacle_forces(std::vector<double>& row, const nscd::StepDiagnostic
 /// Prints a warning for a contact solve accepted out of budget; returns the count.
 long report_contact_warnings(const nscd::StepDiagnostics& d, long step, double t);
 
+/// Before the run, on stderr: grains that start behind a plane or overlapping an obstacle by
+/// more than the contact tolerance (contact_nscd/start_check.h); returns how many lines.
+int warn_start_placement(const nscd::GrainSystem& sys);
+
 /// The case's mesh (mesh_source_from_case), timed as the phase "mesh".
 Mesh timed_case_mesh(const Case& c, bool smoke, PhaseTimers& timers);
 

@@ -245,6 +245,7 @@ class CoupledRun {
       auto _ = timers_.scope("initial grains");
       build_grains(c, mesh_, grains_);
     }
+    if (root_) warn_start_placement(grains_);
     coupled_ = std::make_unique<CoupledSolver>(mesh_, fluid_, grains_, settings(c, problem_),
                                                std::vector<GrainShape>{}, &timers_);
     coupled_->initialize();

@@ -182,6 +182,7 @@ int run_grains(const Case& c, const RunContext& ctx) {
     auto _ = timers.scope("initial grains");
     build_grain_scene(c, mesh ? &*mesh : nullptr, scene_options(), sys);
   }
+  warn_start_placement(sys);
   const Vec3 gravity = vec3(c.reals("grains.gravity"));
   const double dt = c.real("time.dt");
   long n_steps = static_cast<long>(std::llround(c.real("time.end") / dt));

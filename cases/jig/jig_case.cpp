@@ -372,6 +372,7 @@ class JigRun {
     hydrostatic_start(mesh_, problem_, *fluid_);
     grains_ = std::make_unique<nscd::GrainSystem>(3, nscd_settings(c));
     build_grains(c, mesh_, pile_, *grains_, spec_.rho_light, spec_.rho_heavy);
+    if (root_) cases::warn_start_placement(*grains_);
     coupled_ = std::make_unique<coupling::CoupledSolver>(mesh_, *fluid_, *grains_, coupling::coupling_settings(c, problem_.properties.gravity, false),
                                                          std::vector<coupling::GrainShape>{}, &timers_);
     coupled_->initialize();

@@ -158,5 +158,16 @@ rc, _, err = run("check", str(SRC / "cases/jig/demo.toml"), "--set", "mesh.param
 check(rc == 2 and "jig_tank.geo" in err and "lc = -1e+308" in err,
       f"a negative mesh size: exit 2 naming the mesh and its parameter ({rc}, {err.strip()[:200]})")
 
+# --- a likely mistake that is valid input: a warning before the run ----------------------
+with tempfile.TemporaryDirectory() as tmp:
+    # the pile's box moved 1 cm along +x: the first lattice column starts behind its -x face
+    rc, _, err = run("run", str(SRC / "cases/examples/pile.toml"), "--quiet", "--out", str(pathlib.Path(tmp) / "o"),
+                     "--set", "obstacles.box.lo=[0.01,0,0]", "--set", "time.end=0.004")
+    check(rc == 0 and re.search(r'warning: obstacle "box": \d+ grain\(s\) start behind a plane', err) is not None,
+          f"grains behind a box face: a warning naming the obstacle ({err.strip()[:200]})")
+    rc, _, err = run("run", str(SRC / "cases/examples/pile.toml"), "--quiet", "--out", str(pathlib.Path(tmp) / "p"),
+                     "--set", "time.end=0.004")
+    check(rc == 0 and "start behind" not in err and "start overlapping" not in err, "the example itself: no warning")
+
 print(f"{len(failures)} failed")
 sys.exit(1 if failures else 0)

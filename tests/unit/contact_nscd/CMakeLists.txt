@@ -5,6 +5,7 @@ sortflow_test(test_position_correction LABEL unit SOURCES test_position_correcti
   DEPS sortflow_contact_nscd)
 sortflow_test(test_nscd_keys LABEL unit SOURCES test_nscd_keys.cpp DEPS sortflow_contact_nscd)
 sortflow_test(test_grain_scene LABEL unit SOURCES test_grain_scene.cpp DEPS sortflow_contact_nscd)
+sortflow_test(test_start_check LABEL unit SOURCES test_start_check.cpp DEPS sortflow_contact_nscd)
 sortflow_test(test_general_local_solve LABEL unit SOURCES test_general_local_solve.cpp DEPS sortflow_contact_nscd)
 sortflow_test(test_rigid_rotation LABEL unit SOURCES test_rigid_rotation.cpp
   DEPS sortflow_contact_nscd)
