@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <array>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <sstream>
 #include <stdexcept>
 
 #include "core/input_error.h"
@@ -61,6 +65,31 @@ const std::vector<std::pair<std::string, std::vector<std::string>>> kKindKeys{
     {"plate", {"size"}},
     {"fragment", {"n_spheres", "semi_axes"}}};
 
+/// Everything a shape's members depend on, as text: the kind's keys as the case resolves them,
+/// case.seed for a fragment, and for a CSV table its path, size and modification time.
+std::string shape_identity(const Case& c, const std::string& p) {
+  std::ostringstream os;
+  os.precision(17);
+  os << c.string(p + "kind");
+  if (c.string(p + "kind") == "fragment") os << "|case.seed " << c.integer("case.seed");
+  for (const char* k : {"length", "diameter", "max_spacing", "volume", "scale"})
+    if (c.has(p + k)) os << "|" << k << " " << c.real(p + k);
+  for (const char* k : {"n_spheres", "seed"})
+    if (c.has(p + k)) os << "|" << k << " " << c.integer(p + k);
+  for (const char* k : {"spheres", "size", "semi_axes"})
+    if (c.has(p + k)) {
+      os << "|" << k;
+      for (double v : c.reals(p + k)) os << " " << v;
+    }
+  if (c.has(p + "file")) {
+    const auto f = c.file_path(p + "file");
+    std::error_code ec;
+    os << "|file " << f.string() << " " << std::filesystem::file_size(f, ec) << " "
+       << std::filesystem::last_write_time(f, ec).time_since_epoch().count();
+  }
+  return os.str();
+}
+
 }  // namespace
 
 void declare_shape_keys(CaseSchema& s) {
@@ -113,14 +142,30 @@ void check_shape_keys(const Case& c) {
 }
 
 std::vector<ClusterShape> read_shapes(const Case& c) {
+  // Built once per process: `sortflow run` checks the case (check_grain_scene, the runners'
+  // checks) and then runs it, a sweep loads every variant; each reads the shapes, and a shape's
+  // mass properties cost up to ~1 s (a 99-member plate). Keyed by name and identity, so a
+  // changed key (a sweep variant) builds anew.
+  static std::mutex mutex;
+  static std::map<std::string, ClusterShape> built;
   std::vector<ClusterShape> out;
   for (const auto& n : c.children("shapes")) {
     const std::string p = "shapes." + n + ".";
+    const std::string key = n + "|" + shape_identity(c, p);
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (auto it = built.find(key); it != built.end()) {
+        out.push_back(it->second);
+        continue;
+      }
+    }
     try {
       out.push_back(make_cluster_shape(n, shape_members(c, p)));
     } catch (const std::invalid_argument& e) {
       c.fail(p + "kind", std::string("gives an invalid shape: ") + e.what());
     }
+    std::lock_guard<std::mutex> lock(mutex);
+    built.emplace(key, out.back());
   }
   return out;
 }

@@ -42,6 +42,8 @@ void declare_shape_keys(CaseSchema& s);
 /// Checks beyond the schema (kind-specific keys, materials naming shapes); does not build them.
 void check_shape_keys(const Case& c);
 /// The case's [shapes.*] in file order (mass properties computed); InputError naming the key.
+/// Each distinct shape is built once per process (a cache keyed by its resolved keys): the
+/// check and the run of `sortflow run`, and a sweep's variants, share it.
 std::vector<ClusterShape> read_shapes(const Case& c);
 /// The shapes of [materials.<material>] (indices into read_shapes()'s order).
 MaterialShapes material_shapes(const Case& c, const std::string& material);
