@@ -13,6 +13,7 @@
 #include "cases/jig/jig_pile.h"
 #include "contact_nscd/grain_scene.h"
 #include "contact_nscd/nscd_keys.h"
+#include "contact_nscd/shape_keys.h"
 #include "core/case_mesh.h"
 #include "core/input_error.h"
 #include "core/output.h"
@@ -53,11 +54,13 @@ std::vector<std::string> friction_shorthand() {
   return keys;
 }
 
-/// The jig's grain scene: the light and heavy materials and the walls' ("wall"), obstacles
-/// beyond jig.obstacle_groups as [obstacles.*]; the grains come from the deposited pile.
+/// The jig's grain scene: the light and heavy materials (spheres, or rigid clusters when they
+/// have shapes) and the walls' ("wall"), obstacles beyond jig.obstacle_groups as
+/// [obstacles.*]; the grains come from the deposited pile.
 nscd::SceneOptions scene_options(const Case* c = nullptr) {
   nscd::SceneOptions o;
   o.fills = false;
+  o.clusters = true;
   if (c) o.materials = {c->string("jig.light"), c->string("jig.heavy")};
   o.implicit_materials = {"wall"};
   return o;
@@ -73,7 +76,7 @@ void declare_jig(CaseSchema& s) {
   s.add("jig.mass_light").real().positive().required().unit("kg").doc("mass of light grains");
   s.add("jig.mass_heavy").real().positive().required().unit("kg").doc("mass of heavy grains");
   s.add("jig.diameter").reals().lengths({2}).positive().def("[0.009, 0.011]").unit("m").doc(
-      "grain diameters, uniform in [min, max]");
+      "grain diameters, uniform in [min, max] (species of spheres; clusters take their shapes' size)");
   s.add("jig.configuration").string().choices({"inverse", "mixed"}).def_str("inverse").doc(
       "initial bed: light below heavy, or random");
   s.add("jig.width").reals().lengths({2}).positive().def("[0.33, 0.33]").unit("m").doc(
@@ -132,6 +135,13 @@ void check_jig(const Case& c) {
     if (!mesh.boundary(o)) c.fail("jig.obstacle_groups", "names '" + o + "', not a physical group of the mesh");
   const auto d = c.reals("jig.diameter");
   if (d[0] > d[1]) c.fail("jig.diameter", "must be [min, max] with min <= max");
+  const auto w = c.reals("jig.width");
+  const auto shapes = nscd::read_shapes(c);
+  for (const char* k : {"jig.light", "jig.heavy"}) {
+    const double rc = nscd::cluster_radius(c, c.string(k), shapes);
+    if (2 * 1.06 * rc > std::min(w[0], w[1]))
+      c.fail(k, "has shapes wider than the tank (bounding diameter " + std::to_string(2 * rc) + " m)");
+  }
   const auto e = c.reals("jig.layers");
   for (std::size_t i = 1; i < e.size(); ++i)
     if (e[i] <= e[i - 1]) c.fail("jig.layers", "must increase");
@@ -158,9 +168,15 @@ PileSpec pile_spec(const Case& c) {
   s.slop = c.real("jig.pile_slop");
   s.requeue = c.real("jig.pile_requeue");
   s.rest_speed = c.real("jig.pile_rest_speed");
+  s.light_shapes = nscd::material_shapes(c, c.string("jig.light"));
+  s.heavy_shapes = nscd::material_shapes(c, c.string("jig.heavy"));
+  if (s.has_clusters()) s.shapes = nscd::read_shapes(c);
   return s;
 }
 
+/// The metrics' view of the grains: centres (of mass), velocities, species, and for a
+/// cluster the volume-equivalent radius d_eq / 2, so that a grain's volume and mass in the
+/// metrics (Σm/ΣV, x_L,m) are the cluster's.
 GrainSnapshot snapshot(const nscd::GrainSystem& sys, double rho_light, double rho_heavy) {
   GrainSnapshot s;
   const auto& g = sys.grains();
@@ -172,6 +188,7 @@ GrainSnapshot snapshot(const nscd::GrainSystem& sys, double rho_light, double rh
   for (Index i = 0; i < g.size(); ++i) {
     s.species[i] = g.material[i] == 1 ? 1 : 0;
     s.density[i] = s.species[i] ? rho_heavy : rho_light;
+    if (g.shape[i] >= 0) s.radius[i] = 0.5 * sys.shapes()[g.shape[i]].equivalent_diameter;
   }
   return s;
 }
@@ -277,8 +294,9 @@ class JigOutputs {
   double ratio_integral_ = 0, ratio_time_ = 0, rho_sup_ = std::nan("");
 };
 
-void build_grains(const Case& c, const Mesh& mesh, const Pile& pile, nscd::GrainSystem& sys, double rho_l,
-                  double rho_h) {
+void build_grains(const Case& c, const Mesh& mesh, const PileSpec& spec, const Pile& pile, nscd::GrainSystem& sys) {
+  const double rho_l = spec.rho_light, rho_h = spec.rho_heavy;
+  for (const auto& shape : spec.shapes) sys.add_shape(shape);
   auto& laws = sys.laws();
   nscd::add_scene_materials(c, scene_options(&c), laws);  // light 0, heavy 1, wall 2
   const int light = laws.index(c.string("jig.light")), heavy = laws.index(c.string("jig.heavy")),
@@ -298,8 +316,14 @@ void build_grains(const Case& c, const Mesh& mesh, const Pile& pile, nscd::Grain
     sys.obstacles().add_boundary(mesh, *mesh.boundary(name), g);
   }
   nscd::add_obstacles(c, &mesh, sys);
-  for (std::size_t i = 0; i < pile.size(); ++i)
-    sys.grains().add(pile.x[i], pile.radius[i], pile.species[i] ? rho_h : rho_l, pile.species[i] ? heavy : light);
+  for (std::size_t i = 0; i < pile.size(); ++i) {
+    const double rho = pile.species[i] ? rho_h : rho_l;
+    const int m = pile.species[i] ? heavy : light;
+    if (pile.shape[i] < 0)
+      sys.grains().add(pile.x[i], pile.radius[i], rho, m);
+    else
+      sys.add_cluster(pile.x[i], pile.q[i], pile.shape[i], rho, m);
+  }
 }
 
 /// The fluid problem of the case with the jig's pulsed inflow on the grid.
@@ -313,11 +337,27 @@ fluid::FluidProblem jig_fluid_problem(const Case& c, int dim) {
   return problem;
 }
 
+/// The mean volume of a grain of species s (m^3): the mean diameter's sphere, or the mean of
+/// the species' shapes' volumes by their number fractions.
+double mean_grain_volume(const PileSpec& spec, int s) {
+  const nscd::MaterialShapes& ms = spec.species_shapes(s);
+  if (ms.empty()) {
+    const double d = 0.5 * (spec.d_min + spec.d_max);
+    return M_PI * d * d * d / 6;
+  }
+  double v = 0, previous = 0;
+  for (std::size_t k = 0; k < ms.shape.size(); ++k) {
+    v += (ms.cumulative[k] - previous) * spec.shapes[ms.shape[k]].volume;
+    previous = ms.cumulative[k];
+  }
+  return v;
+}
+
 /// Smoke runs check the case end to end, not its physics: a thin bed of at most ~300 grains
 /// (both species scaled alike) so that even the full jig deposits in seconds.
 void thin_smoke_bed(PileSpec& spec) {
-  const double d = 0.5 * (spec.d_min + spec.d_max), v = M_PI * d * d * d / 6;
-  const double n = spec.mass_light / (spec.rho_light * v) + spec.mass_heavy / (spec.rho_heavy * v);
+  const double v_l = mean_grain_volume(spec, 0), v_h = mean_grain_volume(spec, 1);
+  const double n = spec.mass_light / (spec.rho_light * v_l) + spec.mass_heavy / (spec.rho_heavy * v_h);
   if (n > 300) {
     spec.mass_light *= 300 / n;
     spec.mass_heavy *= 300 / n;
@@ -371,7 +411,7 @@ class JigRun {
     fluid_ = std::make_unique<fluid::FluidSolver>(mesh_, problem_);
     hydrostatic_start(mesh_, problem_, *fluid_);
     grains_ = std::make_unique<nscd::GrainSystem>(3, nscd_settings(c));
-    build_grains(c, mesh_, pile_, *grains_, spec_.rho_light, spec_.rho_heavy);
+    build_grains(c, mesh_, spec_, pile_, *grains_);
     coupled_ = std::make_unique<coupling::CoupledSolver>(mesh_, *fluid_, *grains_, coupling::coupling_settings(c, problem_.properties.gravity, false),
                                                          std::vector<coupling::GrainShape>{}, &timers_);
     coupled_->initialize();
@@ -441,6 +481,7 @@ class JigRun {
                 pile_.size(), c_.string("jig.light").c_str(), c_.string("jig.heavy").c_str(),
                 spec_.configuration.c_str(), mesh_.n_nodes(), mesh_.n_cells(), fluid_->n_dofs(),
                 fluid_->solver_description().c_str(), dt, cycles, omp_get_max_threads());
+    for (const auto& shape : grains_->shapes()) std::printf("  %s\n", nscd::describe(shape).c_str());
   }
   void write_fields(JigOutputs& out, double t) {
     auto _ = timers_.scope("output");

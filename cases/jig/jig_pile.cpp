@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "contact_nscd/grain_fill.h"
+#include "contact_nscd/grain_scene.h"
 #include "contact_nscd/grain_system.h"
 
 namespace sortflow::jig {
@@ -19,22 +20,38 @@ double Pile::height() const {
   return h;
 }
 
-void draw_radii(const PileSpec& spec, std::vector<double>& radius, std::vector<int>& species) {
+bool Pile::has_clusters() const {
+  return std::any_of(shape.begin(), shape.end(), [](int k) { return k >= 0; });
+}
+
+void draw_grains(const PileSpec& spec, std::vector<double>& radius, std::vector<int>& species,
+                 std::vector<int>& shape) {
   std::mt19937_64 rng(spec.seed * 7919 + 17);
-  std::uniform_real_distribution<double> d(spec.d_min, spec.d_max);
+  std::uniform_real_distribution<double> d(spec.d_min, spec.d_max), u(0.0, 1.0);
   radius.clear();
   species.clear();
+  shape.clear();
   for (int s = 0; s < 2; ++s) {
     const double rho = s == 0 ? spec.rho_light : spec.rho_heavy;
     const double target = s == 0 ? spec.mass_light : spec.mass_heavy;
+    const nscd::MaterialShapes& ms = spec.species_shapes(s);
     double m = 0;
     while (true) {
-      const double r = 0.5 * d(rng);
-      const double mi = rho * 4.0 / 3.0 * M_PI * r * r * r;
+      double r, mi;
+      int k = -1;
+      if (ms.empty()) {
+        r = 0.5 * d(rng);
+        mi = rho * 4.0 / 3.0 * M_PI * r * r * r;
+      } else {
+        k = ms.pick(u(rng));
+        r = spec.shapes.at(k).bounding_radius;
+        mi = rho * spec.shapes[k].volume;
+      }
       // stop at the count whose mass is closest to the target
       if (m + mi > target && (m + mi - target) > (target - m)) break;
       radius.push_back(r);
       species.push_back(s);
+      shape.push_back(k);
       m += mi;
     }
   }
@@ -42,8 +59,8 @@ void draw_radii(const PileSpec& spec, std::vector<double>& radius, std::vector<i
 
 Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)>& progress) {
   std::vector<double> radius;
-  std::vector<int> species;
-  draw_radii(spec, radius, species);
+  std::vector<int> species, shape;
+  draw_grains(spec, radius, species, shape);
   const std::size_t n = radius.size();
   // Order of the lattice sites from the bottom: inverse = light first, mixed = shuffled.
   std::vector<std::size_t> order(n);
@@ -54,13 +71,17 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
   } else if (spec.configuration != "inverse") {
     throw std::invalid_argument("pile configuration must be inverse or mixed, got " + spec.configuration);
   }
+  // The sites' spacing: 1.06 the largest diameter (a cluster's: its bounding sphere's).
+  double d_site = spec.d_max;
+  for (std::size_t i = 0; i < n; ++i)
+    if (shape[i] >= 0) d_site = std::max(d_site, 2 * radius[i]);
   nscd::FillSpec fill;
   fill.dim = 3;
   fill.lo = Vec3(0, 0, 0);
   fill.hi = Vec3(spec.width_x, 1e3, spec.width_z);
-  fill.r_min = fill.r_max = 0.5 * spec.d_max;
-  fill.spacing = 1.06 * spec.d_max;
-  fill.jitter = 0.02 * spec.d_max;
+  fill.r_min = fill.r_max = 0.5 * d_site;
+  fill.spacing = 1.06 * d_site;
+  fill.jitter = 0.02 * d_site;
   fill.n_max = static_cast<long>(n);
   fill.seed = spec.seed;
   nscd::FilledGrains sites = nscd::lattice_fill(fill);
@@ -80,9 +101,19 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
   (void)m_heavy;
   const int g = sys.obstacles().add_group("tank", m_wall);
   sys.obstacles().add_box_container(Vec3(0, 0, 0), Vec3(spec.width_x, 1e3, spec.width_z), {"-x", "+x", "-y", "-z", "+z"}, g);
+  for (const auto& s : spec.shapes) sys.add_shape(s);
+  // clusters at uniformly random orientations, drawn in the order of the sites (seeded)
+  std::mt19937_64 turn(spec.seed * 15485863 + 29);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = order[k];
-    sys.grains().add(sites.x[k], radius[i], species[i] ? spec.rho_heavy : spec.rho_light, species[i]);
+    const double rho = species[i] ? spec.rho_heavy : spec.rho_light;
+    if (shape[i] < 0) {
+      sys.grains().add(sites.x[k], radius[i], rho, species[i]);
+    } else {
+      const double u1 = u(turn), u2 = u(turn), u3 = u(turn);
+      sys.add_cluster(sites.x[k], nscd::uniform_rotation(u1, u2, u3), shape[i], rho, species[i]);
+    }
   }
   const Vec3 gravity(0, -9.81, 0);
   double t = 0, vrms = 1e9;
@@ -111,6 +142,8 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
     pile.x.push_back(gr.x[i]);
     pile.radius.push_back(gr.radius[i]);
     pile.species.push_back(gr.material[i]);
+    pile.shape.push_back(gr.shape[i]);
+    pile.q.push_back(gr.shape[i] >= 0 ? gr.q[i] : Eigen::Quaterniond::Identity());
   }
   return pile;
 }
@@ -122,6 +155,17 @@ std::string pile_key(const PileSpec& s) {
      << "," << s.mass_light << "," << s.mass_heavy << "," << s.configuration << "," << s.seed << "," << s.friction
      << "," << s.dt << "," << s.max_time << "," << s.rest_speed << ",rms," << s.tol;
   if (s.slop != 0.0 || s.requeue != 1.0) os << ",slop," << s.slop << "," << s.requeue;
+  for (int sp = 0; sp < 2 && s.has_clusters(); ++sp) {  // each species' shapes, member by member
+    const nscd::MaterialShapes& ms = s.species_shapes(sp);
+    os << (sp == 0 ? ",shapes_light" : ",shapes_heavy");
+    for (std::size_t k = 0; k < ms.shape.size(); ++k) {
+      const nscd::ClusterShape& shape = s.shapes.at(ms.shape[k]);
+      os << "," << shape.name << "," << ms.cumulative[k];
+      for (Index j = 0; j < shape.size(); ++j)
+        os << "," << shape.offsets[j].x() << "," << shape.offsets[j].y() << "," << shape.offsets[j].z() << ","
+           << shape.radii[j];
+    }
+  }
   // FNV-1a of the spec text: a stable short name.
   std::uint64_t h = 1469598103934665603ull;
   for (char c : os.str()) {
@@ -134,29 +178,78 @@ std::string pile_key(const PileSpec& s) {
   return buf;
 }
 
-void save_pile(const std::filesystem::path& path, const Pile& pile) {
+namespace {
+
+const char* kSphereHeader = "x,y,z,radius,species";
+const char* kClusterHeader = "x,y,z,radius,species,shape,qw,qx,qy,qz";
+
+std::vector<std::string> split_commas(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  std::istringstream ls(line);
+  while (std::getline(ls, field, ',')) out.push_back(field);
+  return out;
+}
+
+}  // namespace
+
+void save_pile(const std::filesystem::path& path, const Pile& pile, const std::vector<std::string>& shape_names) {
   std::filesystem::create_directories(path.parent_path());
   auto tmp = path;
   tmp += ".tmp" + std::to_string(getpid());
+  const bool clusters = pile.has_clusters();
   {
     std::ofstream out(tmp);
     out.precision(17);
-    out << "x,y,z,radius,species\n";
-    for (std::size_t i = 0; i < pile.size(); ++i)
+    out << (clusters ? kClusterHeader : kSphereHeader) << "\n";
+    for (std::size_t i = 0; i < pile.size(); ++i) {
       out << pile.x[i].x() << "," << pile.x[i].y() << "," << pile.x[i].z() << "," << pile.radius[i] << ","
-          << pile.species[i] << "\n";
+          << pile.species[i];
+      if (clusters) {
+        const int k = pile.shape[i];
+        if (k >= static_cast<int>(shape_names.size())) throw std::runtime_error("save_pile: a shape without a name");
+        const Eigen::Quaterniond& q = pile.q[i];
+        out << "," << (k < 0 ? std::string("-") : shape_names[k]) << "," << q.w() << "," << q.x() << "," << q.y()
+            << "," << q.z();
+      }
+      out << "\n";
+    }
     if (!out) throw std::runtime_error("cannot write " + tmp.string());
   }
   std::filesystem::rename(tmp, path);
 }
 
-Pile load_pile(const std::filesystem::path& path) {
+Pile load_pile(const std::filesystem::path& path, const std::vector<std::string>& shape_names) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read pile " + path.string());
   Pile p;
   std::string line;
   std::getline(in, line);
+  const bool clusters = line.rfind(kClusterHeader, 0) == 0;
+  long row = 1;
   while (std::getline(in, line)) {
+    ++row;
+    if (clusters) {
+      const auto f = split_commas(line);
+      if (f.size() != 10) continue;
+      int k = -1;
+      if (f[5] != "-") {
+        k = static_cast<int>(std::find(shape_names.begin(), shape_names.end(), f[5]) - shape_names.begin());
+        if (k == static_cast<int>(shape_names.size()))
+          throw std::runtime_error("pile " + path.string() + ":" + std::to_string(row) + ": shape '" + f[5] +
+                                   "' is not a shape of the case");
+      }
+      p.x.emplace_back(std::stod(f[0]), std::stod(f[1]), std::stod(f[2]));
+      p.radius.push_back(std::stod(f[3]));
+      p.species.push_back(std::stoi(f[4]));
+      p.shape.push_back(k);
+      // 17 digits give the saved orientation back exactly; a file written by hand may need
+      // normalising
+      Eigen::Quaterniond q(std::stod(f[6]), std::stod(f[7]), std::stod(f[8]), std::stod(f[9]));
+      if (std::abs(q.norm() - 1) > 1e-12) q.normalize();
+      p.q.push_back(q);
+      continue;
+    }
     std::istringstream ls(line);
     double v[5];
     char comma;
@@ -165,6 +258,8 @@ Pile load_pile(const std::filesystem::path& path) {
     p.x.emplace_back(v[0], v[1], v[2]);
     p.radius.push_back(v[3]);
     p.species.push_back(static_cast<int>(v[4]));
+    p.shape.push_back(-1);
+    p.q.push_back(Eigen::Quaterniond::Identity());
   }
   return p;
 }
@@ -172,12 +267,14 @@ Pile load_pile(const std::filesystem::path& path) {
 Pile cached_pile(const std::filesystem::path& dir, const PileSpec& spec, bool* generated,
                  const std::function<void(double, double)>& progress) {
   const auto path = dir / pile_key(spec);
+  std::vector<std::string> names;
+  for (const auto& s : spec.shapes) names.push_back(s.name);
   if (std::filesystem::exists(path)) {
     if (generated) *generated = false;
-    return load_pile(path);
+    return load_pile(path, names);
   }
   Pile p = deposit_pile(spec, progress);
-  save_pile(path, p);
+  save_pile(path, p, names);
   if (generated) *generated = true;
   return p;
 }

@@ -8,6 +8,18 @@
 // deterministic), so it is generated once, saved as CSV (x, y, z, radius, species) under a
 // name that encodes the spec (pile_key) and reused by every variant of a sweep; a set of
 // seeds gives a set of deposits for error bars.
+//
+// Rigid clusters (issue 17): a species whose material has shapes (materials.<name>.shape, or
+// shapes + shape_fractions; shape_keys.h) is a bed of clusters instead: each grain's shape is
+// drawn by the fractions (the count again follows from the mass, m = ρ V_shape), it is placed
+// at a lattice site at a uniformly random orientation (seeded), the lattice spacing 1.06 × the
+// largest of d_max and the shapes' bounding diameters so that no two bounding spheres overlap.
+// Such a pile is saved with the columns x, y, z, radius, species, shape, qw, qx, qy, qz (x the
+// centre of mass, radius the bounding radius, shape the shape's name or "-" for a sphere, q the
+// orientation body -> world); a file of five columns is a pile of spheres. The pile key then
+// also encodes each species' shapes (names, fractions and member spheres), so a pile of spheres
+// is never reused for clusters, nor one of other shapes. A pile of spheres only keeps its key,
+// its file and its deposition exactly as before.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +28,10 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
+#include "contact_nscd/cluster_shape.h"
+#include "contact_nscd/shape_keys.h"
 #include "core/types.h"
 
 namespace sortflow::jig {
@@ -34,24 +50,40 @@ struct PileSpec {
   double tol = 1e-5;             ///< NSCD interpenetration tolerance of the deposition, m
   double slop = 0.0;             ///< NSCD held overlap (fraction of tol) of the deposition
   double requeue = 1.0;          ///< NSCD requeue threshold (fraction of the tolerance)
+  /// Rigid clusters: the case's shapes (read_shapes order; empty when both species are
+  /// spheres) and each species' shapes and number fractions (empty: spheres of [d_min, d_max]).
+  std::vector<nscd::ClusterShape> shapes;
+  nscd::MaterialShapes light_shapes, heavy_shapes;
+  const nscd::MaterialShapes& species_shapes(int s) const { return s == 0 ? light_shapes : heavy_shapes; }
+  bool has_clusters() const { return !light_shapes.empty() || !heavy_shapes.empty(); }
 };
 
 struct Pile {
-  std::vector<Vec3> x;
-  std::vector<double> radius;
-  std::vector<int> species;  ///< 0 light, 1 heavy
+  std::vector<Vec3> x;        ///< centre (of mass), m
+  std::vector<double> radius; ///< m (a cluster's bounding radius)
+  std::vector<int> species;   ///< 0 light, 1 heavy
+  std::vector<int> shape;     ///< -1 sphere; k >= 0: PileSpec::shapes[k] (a cluster)
+  std::vector<Eigen::Quaterniond> q;  ///< orientation, body -> world (identity for a sphere)
   std::size_t size() const { return x.size(); }
   double height() const;     ///< max(y + r)
+  bool has_clusters() const;
 };
 
-/// The radii of each species drawn until its mass is reached (deterministic in the seed).
-void draw_radii(const PileSpec& spec, std::vector<double>& radius, std::vector<int>& species);
+/// The grains of each species drawn until its mass is reached (deterministic in the seed):
+/// spheres' radii uniform in [d_min, d_max] / 2, or clusters' shapes by the species' fractions
+/// (shape -1 for a sphere, radius then the shape's bounding radius).
+void draw_grains(const PileSpec& spec, std::vector<double>& radius, std::vector<int>& species,
+                 std::vector<int>& shape);
 /// Deposit a pile; `progress(t, v_rms)` is called after every step (may be empty).
 Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)>& progress = {});
 /// A file name that identifies the spec ("pile_inverse_s1_<hash>.csv").
 std::string pile_key(const PileSpec& spec);
-void save_pile(const std::filesystem::path& path, const Pile& pile);
-Pile load_pile(const std::filesystem::path& path);
+/// `shape_names`: the names of PileSpec::shapes (written for the clusters; needed when the
+/// pile has clusters). std::runtime_error on a file that cannot be read or written, or a
+/// shape name that is not in `shape_names`.
+void save_pile(const std::filesystem::path& path, const Pile& pile,
+               const std::vector<std::string>& shape_names = {});
+Pile load_pile(const std::filesystem::path& path, const std::vector<std::string>& shape_names = {});
 /// Load the cached pile of this spec from `dir`, or deposit and save it (atomically).
 Pile cached_pile(const std::filesystem::path& dir, const PileSpec& spec, bool* generated = nullptr,
                  const std::function<void(double, double)>& progress = {});

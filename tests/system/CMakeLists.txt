@@ -18,6 +18,10 @@ endforeach()
 add_test(NAME system_jig_smoke COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_jig.py
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} smoke)
 set_tests_properties(system_jig_smoke PROPERTIES LABELS system TIMEOUT 900)
+# the jig with rigid clusters (cases/examples/jig_shapes.toml): pile, cache, metrics
+add_test(NAME system_jig_shapes COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_jig.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} shapes)
+set_tests_properties(system_jig_shapes PROPERTIES LABELS system TIMEOUT 900)
 add_test(NAME system_jig_sweep COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_jig.py
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} sweep)
 set_tests_properties(system_jig_sweep PROPERTIES LABELS system TIMEOUT 900)

@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""System tests of the jig case: smoke runs of the real case files (demo, quarter, full) and a
-sweep over C in {1, 600} x 2 seeds with --jobs 2 whose summary rows and plots are checked.
+"""System tests of the jig case: smoke runs of the real case files (demo, quarter, full), a
+sweep over C in {1, 600} x 2 seeds with --jobs 2 whose summary rows and plots are checked, and
+the jig with rigid clusters (cases/examples/jig_shapes.toml: its pile, cache and metrics).
 
-Usage: test_jig.py SORTFLOW_EXE SOURCE_DIR [smoke|sweep]
+Usage: test_jig.py SORTFLOW_EXE SOURCE_DIR [smoke|sweep|shapes]
 """
 import csv
 import math
@@ -68,10 +69,77 @@ def check_contact_tables(tmp, piles):
           "the shorthand and [contact.*] tables together are refused (exit 2, naming the key)")
 
 
+CLUSTER_HEADER = "x,y,z,radius,species,shape,qw,qx,qy,qz"
+
+
+def check_shapes(tmp, piles):
+    """The jig with clusters: plastic rods below glass short rods and fragments (70/30)."""
+    case = SRC / "cases/examples/jig_shapes.toml"
+    base = [EXE, "run", str(case), "--smoke", "--set", f"jig.pile_dir={piles}"]
+    out = tmp / "shapes"
+    p = run(base + ["--out", str(out)], tmp)
+    check(p.returncode == 0, "jig_shapes: smoke run exits 0")
+    check("depositing the initial pile" in p.stdout, "jig_shapes: the pile of clusters is deposited")
+    # The deposition stops at rest (RMS speed < jig.pile_rest_speed = 5 mm/s) or at its
+    # max_time of 4 s: its progress line ends before 4 s only if it came to rest.
+    times = [float(l.split("t = ")[1].split()[0]) for l in p.stdout.splitlines() if l.startswith("finished:")]
+    check(len(times) == 2 and times[0] < 4.0, f"jig_shapes: the deposit comes to rest before 4 s (t = {times[:1]})")
+    for f in ("grains.xdmf", "members.xdmf", "members.h5", "layers.csv", "jig_timeseries.csv", "metrics.csv"):
+        check((out / f).exists(), f"jig_shapes: {f} written")
+    files = sorted(piles.glob("pile_*.csv"))
+    check(len(files) == 1, f"jig_shapes: one pile file ({len(files)})")
+    if not files or not (out / "metrics.csv").exists():
+        return
+    lines = files[0].read_text().splitlines()
+    check(lines[0] == CLUSTER_HEADER, f"jig_shapes: the pile has the cluster columns ({lines[0]})")
+    rows = list(csv.DictReader(lines))
+    kinds = {(r["species"], r["shape"]) for r in rows}
+    check(kinds == {("0", "rod"), ("1", "short_rod"), ("1", "fragment")},
+          f"jig_shapes: light rods, heavy short rods and fragments ({sorted(kinds)})")
+    q_err = max(abs(math.sqrt(sum(float(r[k]) ** 2 for k in ("qw", "qx", "qy", "qz"))) - 1) for r in rows)
+    check(q_err < 1e-12, f"jig_shapes: unit orientations in the pile (|q| - 1 <= {q_err:.1e})")
+    heavy = [r for r in rows if r["species"] == "1"]
+    frac = sum(r["shape"] == "short_rod" for r in heavy) / max(1, len(heavy))
+    # 180 heavy grains drawn with p = 0.7: binomial sd 0.034, so 4 sd is 0.14
+    check(abs(frac - 0.7) < 0.14, f"jig_shapes: short rods {frac:.3f} of the heavy grains (0.7 asked)")
+    # Deposited: centres inside the tank, a bed of 300 grains of V ~ 4.5e-7 m^3 on 0.01 m^2 at a
+    # packing >= 0.35 is < 4 cm deep, + a rod's half length: every centre below 6 cm.
+    y = [float(r["y"]) for r in rows]
+    inside = all(0 < float(r["x"]) < 0.1 and 0 < float(r["z"]) < 0.1 for r in rows) and min(y) > 0
+    check(inside and max(y) < 0.06, f"jig_shapes: the pile lies in the tank (top centre {max(y):.4f} m)")
+    m = dict(l.strip().split(",", 1) for l in (out / "metrics.csv").read_text().splitlines()[1:])
+    check(int(float(m["grains"])) == len(rows), f"jig_shapes: every pile grain in the run ({m['grains']})")
+    rho = float(m["rho_sup_final"])
+    # a mass-weighted mean of 1410 and 2500 kg/m^3 whatever the volumes
+    check(1410 <= rho <= 2500, f"jig_shapes: rho_sup between the two densities ({rho})")
+    r_ = float(m["r"])
+    check(math.isfinite(r_) and 0.3 < r_ < 3, f"jig_shapes: r = {r_} finite")
+    first = [r for r in csv.DictReader(open(out / "layers.csv")) if r["cycle"] == "0"]
+    n_l = sum(int(float(r["n_L"])) for r in first)
+    n_h = sum(int(float(r["n_H"])) for r in first)
+    check((n_l, n_h) == (len(rows) - len(heavy), len(heavy)),
+          f"jig_shapes: the layers count every grain centre (n_L {n_l}, n_H {n_h})")
+    # The cached pile: read back (no deposition), the same run to every byte.
+    again = tmp / "shapes_again"
+    p = run(base + ["--quiet", "--out", str(again)], tmp)
+    check(p.returncode == 0 and "depositing" not in p.stdout, "jig_shapes: the second run reads the cached pile")
+    a, b = out / "jig_timeseries.csv", again / "jig_timeseries.csv"
+    check(b.exists() and a.read_bytes() == b.read_bytes(), "jig_shapes: the cached pile gives the same run")
+    # The demo is the same jig with spheres: its pile must be another file, of five columns.
+    p = run([EXE, "run", str(SRC / "cases/jig/demo.toml"), "--smoke", "--quiet", "--set", f"jig.pile_dir={piles}",
+             "--out", str(tmp / "spheres")], tmp)
+    files = sorted(piles.glob("pile_*.csv"))
+    heads = sorted(f.read_text().splitlines()[0] for f in files)
+    check(p.returncode == 0 and heads == sorted([CLUSTER_HEADER, "x,y,z,radius,species"]),
+          "jig_shapes: the sphere demo deposits its own pile (never the clusters')")
+
+
 with tempfile.TemporaryDirectory() as tmp:
     tmp = pathlib.Path(tmp)
     piles = tmp / "piles"
-    if WHAT == "smoke":
+    if WHAT == "shapes":
+        check_shapes(tmp, piles)
+    elif WHAT == "smoke":
         # A "measured" profile shaped like the initial inverse bed: light grains at the bottom.
         measured = tmp / "measured.csv"
         measured.write_text("height,x_L\n0.005,1.0\n0.015,0.9\n0.025,0.6\n0.035,0.1\n0.045,0.0\n")
