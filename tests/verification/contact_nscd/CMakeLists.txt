@@ -10,3 +10,5 @@ sortflow_test(test_cluster_contacts LABEL verification SOURCES test_cluster_cont
   DEPS sortflow_contact_nscd)
 sortflow_test(test_cluster_mass_properties LABEL verification
   SOURCES test_cluster_mass_properties.cpp DEPS sortflow_contact_nscd)
+sortflow_test(test_cluster_mesh_obstacles LABEL verification SOURCES test_cluster_mesh_obstacles.cpp
+  DEPS sortflow_contact_nscd)
