@@ -7,3 +7,4 @@ sortflow_test(test_coupling_packed_bed LABEL verification SOURCES test_packed_be
 # dense pile, 1 s at dt = 1 ms and 0.5 ms (3000 coupled steps): minutes, so label long, not verification
 sortflow_test(test_coupling_pile_stability LABEL long SOURCES test_pile_stability.cpp DEPS sortflow_coupling TIMEOUT 1800)
 sortflow_test(test_coupling_one_way_stream LABEL verification SOURCES test_one_way_stream.cpp DEPS sortflow_coupling TIMEOUT 600)
+sortflow_test(test_coupling_one_way_cluster LABEL verification SOURCES test_one_way_cluster.cpp DEPS sortflow_coupling TIMEOUT 600)
