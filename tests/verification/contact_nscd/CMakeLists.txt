@@ -12,3 +12,5 @@ sortflow_test(test_cluster_mass_properties LABEL verification
   SOURCES test_cluster_mass_properties.cpp DEPS sortflow_contact_nscd)
 sortflow_test(test_cluster_mesh_obstacles LABEL verification SOURCES test_cluster_mesh_obstacles.cpp
   DEPS sortflow_contact_nscd)
+sortflow_test(test_cluster_repose LABEL verification SOURCES test_cluster_repose.cpp
+  DEPS sortflow_contact_nscd TIMEOUT 900)
