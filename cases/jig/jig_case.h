@@ -4,7 +4,8 @@
 // A run: load the tank mesh; build the fluid problem from [fluid]/[boundary]/[solver] (the
 // jig's bottom inflow u_b(t) is set by [jig] inflow_law, stroke h and period T:
 // "sine" u_b = (h π/T) sin(2π t/T)); get the initial pile (deposited once per PileSpec and
-// cached in jig.pile_dir, so every variant of a sweep starts from the same bed); coupled
+// cached in jig.pile_dir, so every variant of a sweep starts from the same bed; spheres, or
+// rigid clusters for a material with shapes, jig_pile.h); coupled
 // steps (coupling::CoupledSolver) for jig.cycles periods; metrics (jig_metrics.h):
 //   layers.csv          after each cycle (end of settling, t = kT): cycle, t, layer_bottom,
 //                       layer_top, x_L, x_L_mass, n_L, n_H

@@ -29,9 +29,9 @@ namespace sortflow::jig {
 
 /// What the metrics read of the grains.
 struct GrainSnapshot {
-  std::vector<Vec3> position;   ///< centre, m
+  std::vector<Vec3> position;   ///< centre (of mass), m
   std::vector<Vec3> velocity;   ///< m/s
-  std::vector<double> radius;   ///< m
+  std::vector<double> radius;   ///< m (a rigid cluster: d_eq / 2, the radius of its volume)
   std::vector<double> density;  ///< kg/m³
   std::vector<int> species;     ///< 0 light, 1 heavy
   std::size_t size() const { return position.size(); }
