@@ -1,6 +1,8 @@
 #include "fluid_fem/fluid_keys.h"
 
 #include <algorithm>
+#include <cmath>
+#include <string>
 
 #include "core/case_mesh.h"
 #include "core/input_error.h"
@@ -26,6 +28,24 @@ void declare_fluid_properties(CaseSchema& s) {
       .unit("m/s")
       .doc("initial superficial velocity u(x, y, z, 0)");
   s.add("fluid.initial_pressure").expression().def(0.0).unit("Pa").doc("initial pressure");
+  s.add("fluid.geometry")
+      .string()
+      .choices({"planar", "axisymmetric"})
+      .def_str("planar")
+      .doc(
+          "planar, or axisymmetric (2D mesh: x the axis, y = r >= 0, swirl-free; fluxes and forces "
+          "of the full revolution)");
+  s.add("fluid.turbulence")
+      .string()
+      .choices({"none", "uniform", "k_epsilon"})
+      .def_str("none")
+      .doc("RANS closure (docs/MODEL.md 1.3): none (laminar), uniform (fluid.eddy_viscosity), k_epsilon");
+  s.add("fluid.eddy_viscosity")
+      .expression()
+      .def(0.0)
+      .when("turbulence", {"uniform"})
+      .unit("m^2/s")
+      .doc("uniform closure: kinematic eddy viscosity nu_T(x, y, z, t) >= 0; mu_eff = mu + rho nu_T");
 }
 
 /// [boundary.<group>]: the condition of each physical group, by kind (docs/MODEL.md §1.1).
@@ -171,6 +191,25 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
   pb.properties.viscosity = c.real("fluid.viscosity");
   const auto g = c.reals("fluid.gravity");
   pb.properties.gravity = Vec3(g[0], g[1], g.size() > 2 && dim == 3 ? g[2] : 0.0);
+  if (c.string("fluid.geometry") == "axisymmetric") {
+    if (dim != 2)
+      c.fail("fluid.geometry", "\"axisymmetric\" needs a 2D mesh (x the axis, y = r >= 0); " +
+                                   c.describe("mesh.file") + " is " + std::to_string(dim) + "D");
+    if (pb.properties.gravity[1] != 0.0)
+      c.fail("fluid.gravity", "must lie along the axis x with fluid.geometry = \"axisymmetric\" "
+                              "(set [g_x, 0.0])");
+    pb.geometry = FlowGeometry::axisymmetric;
+  }
+  const std::string turbulence = c.string("fluid.turbulence");
+  if (turbulence == "uniform") {
+    pb.turbulence = Turbulence::uniform;
+    pb.eddy_viscosity = c.expression("fluid.eddy_viscosity");
+  }
+  if (turbulence == "k_epsilon") {
+    pb.turbulence = Turbulence::k_epsilon;
+    c.fail("fluid.turbulence", "\"k_epsilon\" is not available yet (the k-epsilon transport is "
+                               "being added); use \"none\" or \"uniform\"");
+  }
   for (const auto& name : c.children("boundary")) {
     const std::string k = "boundary." + name + ".";
     BoundaryCondition bc;

@@ -2,7 +2,8 @@
 // a fluid (the fluid, coupled and jig runners: cases/), so that [fluid], [boundary] and
 // [solver] mean the same everywhere:
 //   [mesh] file / parameters / size_factor (core/case_mesh.h);
-//   [fluid] density / viscosity / gravity / initial_velocity / initial_pressure;
+//   [fluid] density / viscosity / gravity / initial_velocity / initial_pressure / geometry
+//   (planar | axisymmetric) / turbulence (none | uniform | k_epsilon) / eddy_viscosity (uniform);
 //   [boundary.<group>] kind = wall | slip | inflow | pressure and per kind penalty,
 //   normal_penalty, symmetric, velocity (wall), normal_velocity / normal_velocity_table /
 //   tangential_velocity (inflow), pressure (pressure);

@@ -10,6 +10,24 @@
 // coefficient: the drag a grain exerts, γ (v_p − u/φ), is passed as f = γ v_p and γ, so that
 // the u-dependent part is implicit (docs/MODEL.md §3.3). s_m and s_u are optional analytic sources
 // (manufactured-solution tests).
+//
+// Geometry (FluidProblem::geometry): `planar` (2D or 3D, the equations above) or `axisymmetric`
+// (2D mesh only, swirl-free): the mesh lies in the meridian half-plane with x the symmetry
+// AXIS and y = r >= 0 the RADIUS (a node at y < 0 is an input error), u = (u_x, u_r), and every
+// volume and boundary integral carries the weight r (the residual is that of the full
+// revolution divided by 2π); ∇·u = ∂u_x/∂x + (1/r)∂(r u_r)/∂r and the viscous term has the
+// hoop part 2μ u_r/r² (2μ D:D(w) with D_θθ = u_r/r). Axis (r = 0): the r-weight makes every
+// boundary term vanish there, so any kind may be given to the axis group (`slip` is the natural
+// one); u_r = 0 is imposed strongly at the axis nodes (their r-momentum row becomes u_r = 0).
+// Fluxes and forces (FluidSolver::boundary_fluxes) are those of the full revolution, 2π ∫ r dΓ;
+// the net radial force is zero by symmetry. Axisymmetric runs have φ ≡ 1 and no drag (no grains)
+// and gravity along the axis only. The turbulence helper (k–ε) uses the same convention.
+//
+// Eddy viscosity (docs/MODEL.md §1.3, RANS): with a nodal ν_T (FluidSolver::set_eddy_viscosity),
+// μ is replaced by μ_eff = μ + ρ ν_T in the viscous term, the Nitsche terms (C μ_eff / h_n), the
+// boundary traction and τ's viscous part (ν_eff = μ_eff/ρ); ν_T is frozen during a step (no
+// Jacobian entry). μ_eff is constant per cell, the cell mean of the P1 interpolant of ν_T
+// (which is what ∫_K μ_eff D(u):∇w gives exactly for P1 u and φ ≡ 1).
 #pragma once
 
 #include <functional>
@@ -67,6 +85,15 @@ struct BoundaryCondition {
 
 enum class TimeScheme { backward_euler, bdf2 };
 
+/// Planar (2D/3D) or axisymmetric (2D, x the axis, y = r >= 0; see the file comment).
+enum class FlowGeometry { planar, axisymmetric };
+
+/// The turbulence closure of docs/MODEL.md §1.3, chosen by name ([fluid] turbulence). The solver
+/// itself only sees ν_T (set_eddy_viscosity); the runner fills it: `uniform` from the expression
+/// FluidProblem::eddy_viscosity at the nodes, `k_epsilon` from the k–ε transport module.
+enum class Turbulence { none, uniform, k_epsilon };
+const char* to_string(Turbulence t);
+
 /// The element length h in τ and τ_c.
 enum class ElementSize {
   /// Diameter of the disk/ball of the cell's area/volume: (4|K|/π)^½, (6|K|/π)^⅓. Default:
@@ -101,6 +128,10 @@ struct FluidProblem {
   FluidProperties properties;
   std::vector<BoundaryCondition> boundaries;  ///< one per physical group of the mesh
   TimeScheme scheme = TimeScheme::backward_euler;
+  FlowGeometry geometry = FlowGeometry::planar;
+  Turbulence turbulence = Turbulence::none;
+  /// `uniform`: ν_T(x, y, z, t) in m²/s (≥ 0), evaluated at the nodes.
+  Expression eddy_viscosity;
   Stabilisation stabilisation;
   NewtonOptions newton;
   /// PETSc options (e.g. "-ksp_type gmres -pc_type asm"), inserted with prefix `fluid_` unless
@@ -144,10 +175,14 @@ struct PointSample {
 /// Per physical group: volume flux and fluid force on the boundary.
 struct BoundaryFlux {
   std::string group;
-  double flux = 0.0;  ///< ∫ u_n dΓ (m³/s; m²/s in 2D): the flux the continuity equation uses
+  /// ∫ u_n dΓ (m³/s; m²/s in 2D planar; axisymmetric: 2π ∫ u_n r dΓ, m³/s): the flux the
+  /// continuity equation uses
+  double flux = 0.0;
   double velocity_flux = 0.0;  ///< ∫ u·n dΓ with the discrete u (differs on weak walls)
-  Vec3 force = Vec3::Zero();  ///< force of the fluid on the boundary, ∫ −(2μφD(u/φ) − φ p) n dΓ (N)
-  double area = 0.0;
+  /// force of the fluid on the boundary, ∫ −(2μ_eff φD(u/φ) − φ p) n dΓ (N; N/m in 2D planar;
+  /// axisymmetric: the full revolution, (2π ∫ t_x r dΓ, 0, 0))
+  Vec3 force = Vec3::Zero();
+  double area = 0.0;  ///< |Γ| (axisymmetric: 2π ∫ r dΓ, m²)
 };
 
 }  // namespace sortflow::fluid

@@ -14,6 +14,7 @@
 
 #include "core/input_error.h"
 #include "fluid_fem/petsc_system.h"
+#include "fluid_fem/quadrature.h"
 #include "fluid_fem/vans_kernels.h"
 
 namespace sortflow::fluid {
@@ -28,6 +29,18 @@ const char* to_string(BoundaryKind kind) {
       return "inflow";
     case BoundaryKind::pressure:
       return "pressure";
+  }
+  return "?";
+}
+
+const char* to_string(Turbulence t) {
+  switch (t) {
+    case Turbulence::none:
+      return "none";
+    case Turbulence::uniform:
+      return "uniform";
+    case Turbulence::k_epsilon:
+      return "k_epsilon";
   }
   return "?";
 }
@@ -147,12 +160,17 @@ struct FluidSolver::Geometry {
     Vec3 normal = Vec3::Zero();
     double measure = 0.0, h_n = 0.0;
     std::array<Vec3, 3> qp{};
-    /// the kernels' view of the facet: its local nodes in the cell and |F|
+    bool axisymmetric = false;  ///< quadrature weights × r (= qp[q].y)
+    /// the kernels' view of the facet: its local nodes in the cell, |F| (and the radii)
     template <int D>
     FacetData<D> data() const {
       FacetData<D> fd;
       for (int j = 0; j < D; ++j) fd.local[j] = local[j];
       fd.measure = measure;
+      if (axisymmetric) {
+        fd.axisymmetric = true;
+        for (int q = 0; q < 3; ++q) fd.radius[q] = qp[q][1];
+      }
       return fd;
     }
   };
@@ -168,8 +186,10 @@ struct FluidSolver::Geometry {
 
   void build_cells(const Mesh& mesh, ElementSize size, const PetscSystem& sys);
   void build_block_positions(const Mesh& mesh, PetscSystem& sys);
-  void build_facets(const Mesh& mesh, const std::vector<BoundaryCondition>& conditions);
-  static Facet make_facet(const Mesh& mesh, const BoundaryGroup& bg, std::size_t f);
+  void build_facets(const Mesh& mesh, const std::vector<BoundaryCondition>& conditions,
+                    bool axisymmetric);
+  static Facet make_facet(const Mesh& mesh, const BoundaryGroup& bg, std::size_t f,
+                          bool axisymmetric);
   void index_cell_facets();
 };
 
@@ -211,6 +231,8 @@ FluidSolver::FluidSolver(const Mesh& mesh, FluidProblem problem, MPI_Comm comm)
   hist_.assign(static_cast<std::size_t>(n) * dim_, 0.0);
   force_.assign(n, Vec3::Zero());
   gamma_.assign(n, 0.0);
+  axisymmetric_ = problem_.geometry == FlowGeometry::axisymmetric;
+  if (axisymmetric_) check_axisymmetric();
   build_geometry();
 
   bool has_pressure = false;
@@ -219,6 +241,65 @@ FluidSolver::FluidSolver(const Mesh& mesh, FluidProblem problem, MPI_Comm comm)
   closed_ = problem_.mean_pressure == MP::on ||
             (problem_.mean_pressure == MP::automatic && !has_pressure);
   if (closed_) pinned_.push_back(static_cast<long>(0) * bs_ + dim_);
+  for (Index a : axis_nodes_) pinned_.push_back(static_cast<long>(a) * bs_ + 1);
+  if (problem_.turbulence == Turbulence::uniform) set_uniform_eddy_viscosity(time_);
+}
+
+void FluidSolver::set_uniform_eddy_viscosity(double t) {
+  std::vector<double> nu(mesh_.n_nodes());
+  for (std::size_t i = 0; i < nu.size(); ++i) {
+    const Vec3& x = mesh_.node(static_cast<Index>(i));
+    nu[i] = problem_.eddy_viscosity(x[0], x[1], x[2], t);
+    if (!(nu[i] >= 0.0) || !std::isfinite(nu[i]))
+      throw InputError("fluid.eddy_viscosity = \"" + problem_.eddy_viscosity.text() + "\" is " +
+                       std::to_string(nu[i]) + " at node " + std::to_string(i) + " (" +
+                       std::to_string(x[0]) + ", " + std::to_string(x[1]) + ", " +
+                       std::to_string(x[2]) + "), t = " + std::to_string(t) +
+                       " s; it must be finite and >= 0 (m^2/s)");
+  }
+  nu_t_ = std::move(nu);
+}
+
+/// Axisymmetric input: a 2D mesh in y = r ≥ 0, gravity along the axis; collects the axis nodes.
+void FluidSolver::check_axisymmetric() {
+  if (dim_ != 2)
+    throw InputError("fluid.geometry = \"axisymmetric\" needs a 2D mesh (x the axis, y = r), got a " +
+                     std::to_string(dim_) + "D mesh");
+  double extent = 0.0;
+  for (const Vec3& x : mesh_.nodes()) extent = std::max(extent, x.head<2>().lpNorm<Eigen::Infinity>());
+  const double tol = 1e-12 * std::max(extent, 1e-300);
+  for (std::size_t i = 0; i < mesh_.n_nodes(); ++i) {
+    const double r = mesh_.node(static_cast<Index>(i))[1];
+    if (r < -tol)
+      throw InputError("fluid.geometry = \"axisymmetric\": mesh node " + std::to_string(i) +
+                       " has y = r = " + std::to_string(r) + " < 0 (the mesh must lie in y >= 0)");
+    if (r <= tol) axis_nodes_.push_back(static_cast<Index>(i));
+  }
+  if (problem_.properties.gravity[1] != 0.0 || problem_.properties.gravity[2] != 0.0)
+    throw InputError("fluid.gravity must lie along the axis (x) with fluid.geometry = "
+                     "\"axisymmetric\", got [" +
+                     std::to_string(problem_.properties.gravity[0]) + ", " +
+                     std::to_string(problem_.properties.gravity[1]) + ", ...]");
+}
+
+double FluidSolver::cell_viscosity(Index c) const {
+  const double mu = problem_.properties.viscosity;
+  if (nu_t_.empty()) return mu;
+  const Index* cn = mesh_.cell(c);
+  double s = 0.0;
+  for (int a = 0; a <= dim_; ++a) s += nu_t_[cn[a]];
+  return mu + problem_.properties.density * s / (dim_ + 1);
+}
+
+void FluidSolver::set_eddy_viscosity(std::vector<double> nu_t) {
+  if (!nu_t.empty() && nu_t.size() != mesh_.n_nodes())
+    throw std::invalid_argument("fluid: eddy viscosity size " + std::to_string(nu_t.size()) +
+                                ", mesh has " + std::to_string(mesh_.n_nodes()) + " nodes");
+  for (double v : nu_t)
+    if (!(v >= 0.0) || !std::isfinite(v))
+      throw std::invalid_argument("fluid: eddy viscosity must be finite and >= 0, got " +
+                                  std::to_string(v));
+  nu_t_ = std::move(nu_t);
 }
 
 FluidSolver::~FluidSolver() = default;
@@ -227,7 +308,7 @@ void FluidSolver::build_geometry() {
   geo_ = std::make_unique<Geometry>();
   geo_->build_cells(mesh_, problem_.stabilisation.element_size, *sys_);
   geo_->build_block_positions(mesh_, *sys_);
-  geo_->build_facets(mesh_, problem_.boundaries);
+  geo_->build_facets(mesh_, problem_.boundaries, axisymmetric_);
   geo_->index_cell_facets();
 }
 
@@ -270,13 +351,14 @@ void FluidSolver::Geometry::build_block_positions(const Mesh& mesh, PetscSystem&
 /// assembly (cell by cell) reads each group's facets front to back instead of at random (a
 /// cache miss per facet otherwise).
 void FluidSolver::Geometry::build_facets(const Mesh& mesh,
-                                         const std::vector<BoundaryCondition>& conditions) {
+                                         const std::vector<BoundaryCondition>& conditions,
+                                         bool axisymmetric) {
   for (const auto& bc : conditions) {
     Group grp;
     grp.bc = &bc;
     const BoundaryGroup* bg = mesh.boundary(bc.group);
     for (std::size_t f = 0; f < bg->n_facets(); ++f)
-      if (my_cell_slot[bg->facet_cell[f]] >= 0) grp.facets.push_back(make_facet(mesh, *bg, f));
+      if (my_cell_slot[bg->facet_cell[f]] >= 0) grp.facets.push_back(make_facet(mesh, *bg, f, axisymmetric));
     std::stable_sort(grp.facets.begin(), grp.facets.end(), [this](const Facet& x, const Facet& y) {
       return my_cell_slot[x.cell] < my_cell_slot[y.cell];
     });
@@ -288,7 +370,8 @@ void FluidSolver::Geometry::build_facets(const Mesh& mesh,
 /// h_n = D |K| / |F|, and its quadrature points x_q = Σ_j λ_qj x_j.
 FluidSolver::Geometry::Facet FluidSolver::Geometry::make_facet(const Mesh& mesh,
                                                                const BoundaryGroup& bg,
-                                                               std::size_t f) {
+                                                               std::size_t f,
+                                                               bool axisymmetric) {
   const int D = mesh.dim(), NB = D + 1;
   const auto& qpts = facet_points(D);
   Facet fc;
@@ -310,6 +393,7 @@ FluidSolver::Geometry::Facet FluidSolver::Geometry::make_facet(const Mesh& mesh,
     for (int j = 0; j < D; ++j) x += qpts[q][j] * mesh.node(bg.facet_nodes[f * D + j]);
     fc.qp[q] = x;
   }
+  fc.axisymmetric = axisymmetric;
   return fc;
 }
 
@@ -337,6 +421,10 @@ void FluidSolver::set_porosity(const std::vector<double>& phi, const std::vector
     throw std::invalid_argument("fluid: porosity_old size");
   phi_ = phi.empty() ? std::vector<double>(n, 1.0) : phi;
   phi_n_ = phi_old.empty() ? phi_ : phi_old;
+  if (axisymmetric_)
+    for (std::size_t i = 0; i < n; ++i)
+      if (phi_[i] != 1.0 || phi_n_[i] != 1.0)
+        throw std::invalid_argument("fluid: the axisymmetric geometry has phi = 1 (no grains)");
 }
 
 void FluidSolver::set_volume_force(const std::vector<Vec3>& f) {
@@ -348,6 +436,10 @@ void FluidSolver::set_drag_coefficient(const std::vector<double>& gamma) {
   if (!gamma.empty() && gamma.size() != mesh_.n_nodes())
     throw std::invalid_argument("fluid: drag coefficient size");
   gamma_ = gamma.empty() ? std::vector<double>(mesh_.n_nodes(), 0.0) : gamma;
+  if (axisymmetric_)
+    for (double g : gamma_)
+      if (g != 0.0)
+        throw std::invalid_argument("fluid: the axisymmetric geometry has no drag (no grains)");
 }
 
 void FluidSolver::set_coupling(const CouplingFields& f) {
@@ -361,6 +453,7 @@ void FluidSolver::set_state(const std::vector<Vec3>& u, const std::vector<double
     for (int k = 0; k < dim_; ++k) x_[i * bs_ + k] = u.empty() ? 0.0 : u[i][k];
     x_[i * bs_ + dim_] = p.empty() ? 0.0 : p[i];
   }
+  for (Index a : axis_nodes_) x_[static_cast<std::size_t>(a) * bs_ + 1] = 0.0;  // u_r = 0
   x_n_ = x_nm1_ = x_;
 }
 
@@ -412,7 +505,10 @@ class FluidSolver::Assembly {
         sys_(*solver.sys_),
         jacobian_(jacobian),
         blocked_(sys_.blocked()),
-        uniform_allowed_(!(solver.problem_.momentum_source || solver.problem_.mass_source)),
+        uniform_allowed_(!(solver.problem_.momentum_source || solver.problem_.mass_source) &&
+                         !solver.axisymmetric_),
+        axisymmetric_(solver.axisymmetric_),
+        nu_t_(solver.nu_t_.empty() ? nullptr : solver.nu_t_.data()),
         nq_(facet_points(D).size()),
         row_zeroed_(solver.row_zeroed_) {
     // The value array is zeroed block row by block row, when a cell first adds into it
@@ -431,6 +527,7 @@ class FluidSolver::Assembly {
       const Index c = g_.my_cells[s];
       const Index* cn = mesh_.cell(c);
       prefetch_rows(s + 1);
+      if (nu_t_) w.kp.mu = effective_viscosity(cn);
       const bool uniform = cell_terms(c, cn, w);
       if (g_.cell_facet_off[s + 1] > g_.cell_facet_off[s]) facet_terms(c, s, uniform, w);
       scatter(cn, static_cast<Index>(s), w.eb);
@@ -470,11 +567,24 @@ class FluidSolver::Assembly {
     return kp;
   }
 
+  /// μ_eff = μ + ρ ν̄_T on the cell of nodes cn (ν̄_T the mean of its nodal values)
+  double effective_viscosity(const Index* cn) const {
+    double s = 0.0;
+    for (int a = 0; a < NB; ++a) s += nu_t_[cn[a]];
+    return mu0_ + rho_ * s / NB;
+  }
+
   // ---- cell terms ----
   /// The cell terms of cell c into w.eb. Cells with uniform φ and γ = 0 at their nodes take
   /// cell_kernel_uniform (closed-form integrals) when there is no analytic source; the others
   /// the quadrature kernel cell_kernel. Returns true for the uniform kernel.
   bool cell_terms(Index c, const Index* cn, Scratch& w) const {
+    if constexpr (D == 2)
+      if (axisymmetric_) {
+        gather_cell(c, w.cd);
+        cell_kernel_axisymmetric(w.cd, w.kp, w.eb, jacobian_);
+        return false;
+      }
     if (uniform_allowed_ && gather_uniform(cn, w.us)) {
       cell_kernel_uniform<D>(cgeo_[c], w.us, w.kp, w.eb, jacobian_);
       return true;
@@ -668,6 +778,9 @@ class FluidSolver::Assembly {
   PetscSystem& sys_;
   const bool jacobian_, blocked_;
   const bool uniform_allowed_;
+  const bool axisymmetric_;        ///< cell_kernel_axisymmetric on every cell
+  const double* nu_t_;             ///< nodal ν_T, nullptr: laminar
+  const double mu0_ = s_.problem_.properties.viscosity, rho_ = s_.problem_.properties.density;
   const std::size_t nq_;           ///< facet quadrature points
   std::vector<char>& row_zeroed_;  ///< matrix block rows zeroed yet
   double* vals_ = nullptr;         ///< the matrix's value array
@@ -770,6 +883,8 @@ StepReport FluidSolver::step(double dt) {
   if (!(dt > 0.0)) throw std::invalid_argument("fluid: step needs dt > 0");
   StepReport rep;
   const double a0 = assembly_seconds_;
+  if (problem_.turbulence == Turbulence::uniform && !problem_.eddy_viscosity.is_constant())
+    set_uniform_eddy_viscosity(time_ + dt);  // ν_T at the new time level
   rep.converged = advance(dt, 0, rep);
   rep.assembly_seconds = assembly_seconds_ - a0;
   if (!rep.converged)
@@ -884,10 +999,16 @@ void FluidSolver::fluxes_impl(std::vector<BoundaryFlux>& out) const {
       }
       Vec3 force;
       double vflux = 0.0;
-      facet_traction<D>(cd, f.data<D>(), f.normal, problem_.properties.viscosity, force, vflux);
+      // (r-weighted on an axisymmetric facet; μ_eff of the cell with an eddy viscosity)
+      facet_traction<D>(cd, f.data<D>(), f.normal, cell_viscosity(f.cell), force, vflux);
       bf.force += force;
       bf.velocity_flux += vflux;
-      bf.area += f.measure;
+      double rmean = 1.0;  // ∫_F r / |F| (axisymmetric)
+      if (axisymmetric_) {
+        rmean = 0.0;
+        for (std::size_t q = 0; q < qpts.size(); ++q) rmean += qw[q] * f.qp[q][1];
+      }
+      bf.area += f.measure * rmean;
       const BoundaryCondition& bc = *grp.bc;
       if (bc.kind == BoundaryKind::pressure) bf.flux += vflux;
       if (bc.kind == BoundaryKind::inflow)
@@ -898,8 +1019,14 @@ void FluidSolver::fluxes_impl(std::vector<BoundaryFlux>& out) const {
             ug = bc.velocity_function(x, time_);
           else
             ug = -inflow_normal_speed(bc, x, time_) * f.normal;
-          bf.flux += qw[q] * f.measure * ug.dot(f.normal);
+          bf.flux += qw[q] * f.measure * (axisymmetric_ ? x[1] : 1.0) * ug.dot(f.normal);
         }
+    }
+    if (axisymmetric_) {  // the full revolution: 2π ∫ r dΓ; the net radial force is zero
+      bf.flux *= 2.0 * M_PI;
+      bf.velocity_flux *= 2.0 * M_PI;
+      bf.area *= 2.0 * M_PI;
+      bf.force = Vec3(2.0 * M_PI * bf.force[0], 0.0, 0.0);
     }
     out.push_back(bf);
   }
@@ -935,6 +1062,27 @@ double FluidSolver::mass_balance() const {
 double FluidSolver::divergence_l2() const {
   double s = 0.0;
   const int NB = dim_ + 1;
+  if (axisymmetric_) {  // ∇·u = ∂_x u_x + ∂_r u_r + u_r/r, norm with the weight 2π r
+    const auto rule = simplex_rule(2, 4);
+    for (Index c : geo_->my_cells) {
+      const Index* cn = mesh_.cell(c);
+      const double* gr = geo_->grad(c, 2);
+      double div2 = 0.0;
+      for (int a = 0; a < NB; ++a)
+        for (int i = 0; i < 2; ++i) div2 += x_[static_cast<std::size_t>(cn[a]) * bs_ + i] * gr[a * 2 + i];
+      for (const auto& q : rule) {
+        double r = 0.0, ur = 0.0;
+        for (int a = 0; a < NB; ++a) {
+          r += q.bary[a] * mesh_.node(cn[a])[1];
+          ur += q.bary[a] * x_[static_cast<std::size_t>(cn[a]) * bs_ + 1];
+        }
+        const double div = div2 + ur / r;
+        s += 2.0 * M_PI * r * q.weight * geo_->volume(c, 2) * div * div;
+      }
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &s, 1, MPI_DOUBLE, MPI_SUM, comm_);
+    return std::sqrt(s);
+  }
   for (Index c : geo_->my_cells) {
     const Index* cn = mesh_.cell(c);
     const double* gr = geo_->grad(c, dim_);

@@ -7,6 +7,7 @@
 //
 //   FluidSolver fluid(mesh, problem);            // MPI_COMM_WORLD by default
 //   fluid.set_coupling(fields);                  // φⁿ⁺¹, φⁿ, f, γ (nodal), optional
+//   fluid.set_eddy_viscosity(nu_t);              // RANS: nodal ν_T (m²/s), optional
 //   StepReport r = fluid.step(dt);               // advances time by dt
 //   fluid.velocity(i), fluid.pressure(i);        // nodal u = φ u_f and p
 //   fluid.sample(cell, bary);                    // u, p, ∇p, φ at a point
@@ -19,6 +20,10 @@
 //
 // Closed domains (no `pressure` group): the pressure is pinned at node 0 during the solve,
 // which replaces one redundant continuity equation, then shifted to zero mean.
+//
+// Axisymmetric geometry (FluidProblem::geometry, fluid_problem.h): x the axis, y = r ≥ 0; the
+// u_r dofs of the axis nodes (|y| ≤ 1e-12 × the mesh size) are pinned to 0 like the closed
+// domain's pressure dof, and set_state zeroes them.
 //
 // Parallel: the mesh is replicated on every rank, cells are assembled by the rank owning
 // their lowest node (PetscSystem), and the solution is gathered on every rank after each
@@ -65,6 +70,17 @@ class FluidSolver {
   void set_drag_coefficient(const std::vector<double>& gamma);
   /// Initial condition (superficial velocity and pressure per node).
   void set_state(const std::vector<Vec3>& u, const std::vector<double>& p);
+  /// The eddy viscosity ν_T (m²/s, ≥ 0) per node for the coming steps (docs/MODEL.md §1.3):
+  /// μ_eff = μ + ρ ν_T per cell (the cell mean of ν_T's P1 interpolant) in the viscous, Nitsche
+  /// and traction terms and in τ. Empty: laminar (the default; the laminar assembly is then
+  /// exactly that of a solver without turbulence). Called by the runner's closure (`uniform`)
+  /// or the k–ε module between steps. With FluidProblem::turbulence = uniform the solver sets
+  /// it itself, from FluidProblem::eddy_viscosity at the nodes (at construction, and at the new
+  /// time level of every step if the expression is not a constant). Throws std::invalid_argument on a wrong size or a
+  /// negative or non-finite value.
+  void set_eddy_viscosity(std::vector<double> nu_t);
+  const std::vector<double>& eddy_viscosity() const { return nu_t_; }
+  bool axisymmetric() const { return axisymmetric_; }
   void set_time(double t) { time_ = t; }
 
   // ---- solving ----
@@ -125,6 +141,12 @@ class FluidSolver {
   void shift_mean_pressure();
   template <int D>
   void fluxes_impl(std::vector<BoundaryFlux>& out) const;
+  /// μ_eff of cell c: μ, or μ + ρ × the mean of ν_T at its nodes.
+  double cell_viscosity(Index c) const;
+  void check_axisymmetric();
+  /// turbulence = uniform: ν_T := FluidProblem::eddy_viscosity at the nodes at time t
+  /// (InputError naming fluid.eddy_viscosity on a negative or non-finite value).
+  void set_uniform_eddy_viscosity(double t);
 
   const Mesh& mesh_;
   FluidProblem problem_;
@@ -138,6 +160,9 @@ class FluidSolver {
   std::vector<double> hist_;                  ///< BDF history b (n_nodes·d)
   std::vector<Vec3> force_;
   std::vector<double> gamma_;
+  std::vector<double> nu_t_;  ///< nodal ν_T, empty: laminar
+  bool axisymmetric_ = false;
+  std::vector<Index> axis_nodes_;  ///< axisymmetric: nodes on r = 0 (u_r pinned)
   TimeLevel level_;
   double time_ = 0.0, dt_prev_ = 0.0;
   long n_steps_ = 0;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <unsupported/Eigen/AutoDiff>
 
 #include "fluid_fem/quadrature.h"
 
@@ -51,7 +52,8 @@ namespace {
 template <int D>
 struct FacetPoint {
   FacetPoint(const CellData<D>& c, const FacetData<D>& f, std::size_t qi)
-      : w(facet_weights(D)[qi] * f.measure),
+      : w(f.axisymmetric ? facet_weights(D)[qi] * f.measure * f.radius[qi]
+                         : facet_weights(D)[qi] * f.measure),
         N(shape_values(f, qi)),
         phi(N.dot(c.phi)),
         iphi(1.0 / phi),
@@ -411,6 +413,171 @@ void cell_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>& 
       double* pcol = blk + D * BS;  // pressure column
       for (int i = 0; i < D; ++i) pcol[i] = mp * grad(i, b);
       pcol[D] = c2 * phi * gg;
+    }
+  }
+}
+
+// -------------------------------------------------------------------------------------
+// Cell kernel, axisymmetric (see the header)
+// -------------------------------------------------------------------------------------
+namespace {
+
+inline double value_of(double x) { return x; }
+template <class T>
+double value_of(const T& x) {
+  return x.value();
+}
+
+/// The axisymmetric cell residual for dofs x[a·3 + c] (c = 2: p), in the interlaced order;
+/// T = double (residual) or an AutoDiffScalar seeded with the unit directions (Jacobian).
+template <class T>
+void axisymmetric_residual(const CellData<2>& c, const KernelParams& k, const T* x, T* R) {
+  constexpr int NB = 3, BS = 3;
+  using std::sqrt;
+  const double rho = k.rho, mu = k.mu, V = c.volume, hh = c.h, nu = mu / rho;
+  const double gx = k.gravity[0], gr = k.gravity[1];  // gravity along the axis (g_r = 0 checked)
+  auto grad = [&c](int i, int a) { return c.grad(i, a); };
+  for (int l = 0; l < NB * BS; ++l) R[l] = T(0.0);
+  // constant gradients: G_ij = ∂_j u_i, ∇p
+  T G[2][2], gp[2];
+  for (int i = 0; i < 2; ++i) {
+    gp[i] = T(0.0);
+    for (int j = 0; j < 2; ++j) G[i][j] = T(0.0);
+  }
+  for (int a = 0; a < NB; ++a)
+    for (int i = 0; i < 2; ++i) {
+      gp[i] += x[a * BS + 2] * grad(i, a);
+      for (int j = 0; j < 2; ++j) G[i][j] += x[a * BS + i] * grad(j, a);
+    }
+  const T div2 = G[0][0] + G[1][1];
+  T Dsym[2][2];  // 2μ D(u), in-plane
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) Dsym[i][j] = mu * (G[i][j] + G[j][i]);
+
+  // ---- Galerkin terms, degree-4 rule ----
+  static const std::vector<QuadraturePoint> rule = simplex_rule(2, 4);
+  for (const auto& q : rule) {
+    double N[NB], xq[2] = {0.0, 0.0};
+    for (int a = 0; a < NB; ++a) {
+      N[a] = q.bary[a];
+      xq[0] += N[a] * c.x[a][0];
+      xq[1] += N[a] * c.x[a][1];
+    }
+    const double r = xq[1], w = q.weight * V * r;
+    T u[2];
+    double hist[2] = {0.0, 0.0}, f[2] = {0.0, 0.0}, phidot = 0.0;
+    for (int i = 0; i < 2; ++i) u[i] = T(0.0);
+    for (int a = 0; a < NB; ++a) {
+      for (int i = 0; i < 2; ++i) {
+        u[i] += N[a] * x[a * BS + i];
+        hist[i] += N[a] * c.hist(i, a);
+        f[i] += N[a] * c.f(i, a);
+      }
+      phidot += N[a] * c.phidot[a];
+    }
+    Vec3 src = Vec3::Zero();
+    double msrc = 0.0;
+    if (k.momentum_source || k.mass_source) {
+      const Vec3 X(xq[0], xq[1], 0.0);
+      if (k.momentum_source) src = (*k.momentum_source)(X, k.time);
+      if (k.mass_source) msrc = (*k.mass_source)(X, k.time);
+    }
+    const double g[2] = {gx, gr};
+    T pw[2], F[2][2];
+    for (int i = 0; i < 2; ++i) {
+      pw[i] = rho * (k.alpha * u[i] - hist[i]) + gp[i] - rho * g[i] - f[i] - src[i];
+      for (int j = 0; j < 2; ++j) F[i][j] = Dsym[i][j] - rho * u[i] * u[j];
+    }
+    const T hoop = 2.0 * mu * u[1] / (r * r);
+    for (int a = 0; a < NB; ++a) {
+      for (int i = 0; i < 2; ++i) {
+        T v = N[a] * pw[i];
+        for (int j = 0; j < 2; ++j) v += F[i][j] * grad(j, a);
+        R[a * BS + i] += w * v;
+      }
+      R[a * BS + 1] += w * N[a] * hoop;
+      R[a * BS + 2] += w * (N[a] * (phidot - msrc) - (grad(0, a) * u[0] + grad(1, a) * u[1]));
+    }
+  }
+
+  // ---- stabilisation at the centroid, weight |K| r_c ----
+  const Stabilisation& st = k.stab;
+  if (!(st.pspg || st.supg || st.lsic)) return;
+  const double cb = 1.0 / NB;
+  double xc[2] = {0.0, 0.0}, bc[2] = {0.0, 0.0}, fc[2] = {0.0, 0.0}, phidot = 0.0;
+  T uc[2] = {T(0.0), T(0.0)};
+  for (int a = 0; a < NB; ++a) {
+    for (int i = 0; i < 2; ++i) {
+      xc[i] += cb * c.x[a][i];
+      bc[i] += cb * c.hist(i, a);
+      fc[i] += cb * c.f(i, a);
+      uc[i] += cb * x[a * BS + i];
+    }
+    phidot += cb * c.phidot[a];
+  }
+  const double rc = xc[1], wc = V * rc;
+  Vec3 src = Vec3::Zero();
+  double msrc = 0.0;
+  if (k.momentum_source || k.mass_source) {
+    const Vec3 X(xc[0], xc[1], 0.0);
+    if (k.momentum_source) src = (*k.momentum_source)(X, k.time);
+    if (k.mass_source) msrc = (*k.mass_source)(X, k.time);
+  }
+  const T divc = div2 + uc[1] / rc;  // ∂_x u_x + ∂_r u_r + u_r/r
+  const double g[2] = {gx, gr};
+  T res[2];
+  for (int i = 0; i < 2; ++i) {
+    const T Gu = G[i][0] * uc[0] + G[i][1] * uc[1];
+    res[i] = rho * (k.alpha * uc[i] - bc[i]) + rho * (Gu + uc[i] * divc) + gp[i] - rho * g[i] -
+             fc[i] - src[i] - Dsym[i][1] / rc;
+  }
+  res[1] += 2.0 * mu * uc[1] / (rc * rc);
+  const T speed2 = uc[0] * uc[0] + uc[1] * uc[1];
+  T S = 4.0 * speed2 / (hh * hh) + (4.0 * nu / (hh * hh)) * (4.0 * nu / (hh * hh));
+  if (k.inv_dt > 0.0) S += 4.0 * k.inv_dt * k.inv_dt;
+  const T tau = 1.0 / sqrt(S);
+  const double speed_v = std::sqrt(value_of(speed2));
+  // τ_c = (h|u|/2) min(1, Re_h/3): h²|u|²/(12ν) below Re_h = 3
+  const T tau_c = speed_v * hh / (2.0 * nu) < 3.0
+                      ? T(hh * hh * speed2 / (12.0 * nu))
+                      : (speed_v > 0.0 ? T(0.5 * hh * sqrt(speed2)) : T(0.0));
+  const T e = divc + phidot - msrc;
+  for (int a = 0; a < NB; ++a) {
+    const T ufg = grad(0, a) * uc[0] + grad(1, a) * uc[1];
+    for (int i = 0; i < 2; ++i) {
+      const double divw = grad(i, a) + (i == 1 ? cb / rc : 0.0);
+      if (st.supg) R[a * BS + i] += wc * tau * ufg * res[i];
+      if (st.lsic) R[a * BS + i] += wc * rho * tau_c * e * divw;
+    }
+    if (st.pspg) R[a * BS + 2] += (wc / rho) * tau * (grad(0, a) * res[0] + grad(1, a) * res[1]);
+  }
+}
+
+}  // namespace
+
+void cell_kernel_axisymmetric(const CellData<2>& c, const KernelParams& k, ElemBlock<2>& out,
+                              bool jacobian) {
+  constexpr int N = ElemBlock<2>::N;  // 9 dofs
+  double x[N];
+  for (int a = 0; a < 3; ++a) {
+    x[a * 3] = c.u(0, a);
+    x[a * 3 + 1] = c.u(1, a);
+    x[a * 3 + 2] = c.p[a];
+  }
+  if (!jacobian) {
+    axisymmetric_residual<double>(c, k, x, out.r);
+    return;
+  }
+  using AD = Eigen::AutoDiffScalar<Eigen::Matrix<double, N, 1>>;
+  AD xa[N], R[N];
+  for (int l = 0; l < N; ++l) xa[l] = AD(x[l], N, l);
+  axisymmetric_residual<AD>(c, k, xa, R);
+  for (int row = 0; row < N; ++row) {
+    out.r[row] = R[row].value();
+    const int a = row / 3, comp = row % 3;
+    for (int col = 0; col < N; ++col) {
+      const double d = R[row].derivatives().size() ? R[row].derivatives()[col] : 0.0;
+      out.at(a, comp, col / 3, col % 3) = d;
     }
   }
 }

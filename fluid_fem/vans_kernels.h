@@ -32,6 +32,21 @@
 //                 + ∫ q u_Γ·n (inflow; 0 on walls) + ∫ ρ[(u_Γ·n)⁺ u + (u_Γ·n)⁻ u_Γ]/φ·w
 //   slip          −∫ (w·n)(n·2μφD(u/φ)n) + ∫ μ C_n/h_n (u·n)(w·n)
 //   pressure      ∫ φ (p_ref − p) w·n + ∫ q u·n + ∫ ρ (u·n)⁺ u/φ·w  (zero backflow momentum)
+//
+// Axisymmetric geometry (2D mesh, x the axis, y = r; fluid_problem.h), φ ≡ 1, γ = 0:
+// cell_kernel_axisymmetric, every integral weighted by r (degree-4 rule, 6 points: the
+// integrands are of degree 3 with the weight, the hoop term is rational):
+//   momentum  ∫ [ρ ū_t·w − ρ (u⊗u):∇w + 2μ D(u):∇w + 2μ u_r w_r / r² + ∇p·w − (ρg + f + s_u)·w] r
+//   continuity ∫ [q ∂φ/∂t − ∇q·u − q s_m] r   (= ∫ q [∂_x u_x + (1/r)∂_r(r u_r)] r − ∫_Γ q u·n r)
+//   SUPG, PSPG, LSIC as above with the one-point weight |K| r_c at the centroid, the strong
+//   residual with the axisymmetric operators that are non-zero for P1 u:
+//     r = ρ ū_t + ρ[(∇u) u + u ∇·u] + ∇p − ρg − f − s_u − [2μ D(u) e_r / r − 2μ u_r/r² e_r]
+//   (∇·u = ∂_x u_x + ∂_r u_r + u_r/r; the kept viscous terms are σ_ir/r − δ_ir σ_θθ/r of the
+//   cylindrical ∇·σ, the second derivatives vanish for P1), and LSIC's ∇·w = ∂_x w_x + ∂_r w_r
+//   + w_r/r. The Jacobian is exact, by forward-mode automatic differentiation of the same code
+//   (Eigen's AutoDiffScalar, 9 directions: the cell's dofs). The facet terms are facet_kernel's
+//   with the weight r at the facet quadrature points (FacetData::axisymmetric): no hoop term
+//   enters a boundary integral (σ n has no θ component for n in the meridian plane).
 // References: Tezduyar (1992), Brooks & Hughes (1982); Nitsche (1971); Constant et al. (2018).
 #pragma once
 
@@ -163,6 +178,9 @@ template <int D>
 struct FacetData {
   std::array<int, D> local{};  ///< local node indices in the cell
   double measure = 0.0;
+  /// axisymmetric: the facet quadrature weights carry the radius r of their point
+  bool axisymmetric = false;
+  std::array<double, 3> radius{};
 };
 
 /// Facet quadrature points in facet barycentrics (D of them); shared by caller and kernel.
@@ -185,6 +203,11 @@ template <int D>
 void facet_kernel_uniform(const CellGeometry<D>& g, const UniformCellState<D>& c,
                           const FacetData<D>& f, const FacetCondition& bc, const KernelParams& k,
                           ElemBlock<D>& out, bool jacobian);
+
+/// Axisymmetric cell terms (see the file comment), φ ≡ 1 and γ = 0 on the cell (c.phi, c.gamma
+/// are not read); `out` is overwritten, in the interlaced order. c.x holds (x, r, 0) per node.
+void cell_kernel_axisymmetric(const CellData<2>& c, const KernelParams& k, ElemBlock<2>& out,
+                              bool jacobian);
 
 /// Traction (2μφD(u/φ) − φp) n at the facet quadrature points and their weights·|F|, for
 /// the boundary-force diagnostic; also u·n.

@@ -66,7 +66,17 @@ FluidFieldWriter::FluidFieldWriter(const std::filesystem::path& dir, const Mesh&
 void FluidFieldWriter::write(const fluid::FluidSolver& f, const std::vector<double>& porosity, double t) {
   const std::vector<double> u = flatten(f.velocities());
   const std::vector<double> p = f.pressures();
-  out_.write(t, {{"velocity", 3, u.data()}, {"pressure", 1, p.data()}, {"porosity", 1, porosity.data()}});
+  if (f.problem().turbulence == fluid::Turbulence::none) {
+    out_.write(t, {{"velocity", 3, u.data()}, {"pressure", 1, p.data()}, {"porosity", 1, porosity.data()}});
+    return;
+  }
+  // RANS: the eddy viscosity too (zero until the closure has set it)
+  std::vector<double> nu_t = f.eddy_viscosity();
+  if (nu_t.empty()) nu_t.assign(p.size(), 0.0);
+  out_.write(t, {{"velocity", 3, u.data()},
+                 {"pressure", 1, p.data()},
+                 {"porosity", 1, porosity.data()},
+                 {"eddy_viscosity", 1, nu_t.data()}});
 }
 
 ProbeWriter::ProbeWriter(const std::filesystem::path& dir, const Mesh& mesh, std::vector<fluid::Probe> probes,

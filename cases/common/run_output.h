@@ -7,7 +7,8 @@
 //                     output per call; with clusters also <dir>/members.h5 + members.xdmf, every
 //                     member sphere (radius, body id, material) so ParaView shows the shapes;
 //   FluidFieldWriter  <dir>/fluid.h5 + fluid.xdmf: nodal velocity (superficial, m/s),
-//                     pressure (Pa) and porosity on the mesh;
+//                     pressure (Pa) and porosity on the mesh, and with a turbulence closure
+//                     (fluid.turbulence != none) the eddy viscosity nu_T (m²/s);
 //   ProbeWriter       <dir>/probes.csv: u, p, φ at the case's [[probes]] every step;
 //   boundary_columns / append_boundary_values: per fluid boundary group the flux ∫u·n dΓ
 //                     (m³/s) and the force (N) as CSV columns <group>_flux, <group>_Fx ...

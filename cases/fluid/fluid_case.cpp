@@ -100,6 +100,13 @@ void announce(const Case& c, const Mesh& mesh, const FluidSolver& fluid) {
   std::printf("fluid: %dD mesh %s, %zu nodes, %zu cells, %ld dofs, solver %s\n", mesh.dim(),
               c.string("mesh.file").c_str(), mesh.n_nodes(), mesh.n_cells(), fluid.n_dofs(),
               fluid.solver_description().c_str());
+  const FluidProblem& pb = fluid.problem();
+  if (pb.geometry == FlowGeometry::axisymmetric || pb.turbulence != Turbulence::none)
+    std::printf("fluid: geometry %s, turbulence %s%s\n",
+                pb.geometry == FlowGeometry::axisymmetric ? "axisymmetric (x the axis, y = r)" : "planar",
+                to_string(pb.turbulence),
+                pb.turbulence == Turbulence::uniform ? (", nu_T = " + pb.eddy_viscosity.text() + " m^2/s").c_str()
+                                                     : "");
 }
 
 int run_fluid(const Case& c, const RunContext& ctx) {

@@ -15,3 +15,6 @@ add_test(NAME test_fluid_mpi
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(test_fluid_mpi PROPERTIES LABELS verification TIMEOUT 300
   ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+# axisymmetric geometry and eddy viscosity (MMS, Hagen-Poiseuille, Taylor, Schlichting jet)
+sortflow_test(test_fluid_axisymmetric LABEL verification SOURCES test_fluid_axisymmetric.cpp
+  DEPS sortflow_fluid_fem)

@@ -94,8 +94,10 @@ using VecFn = std::function<Vec3(const Vec3&)>;
 using ScalarFn = std::function<double(const Vec3&)>;
 
 /// ‖u − u_h‖, |u − u_h|_H1 (∇u by central differences), ‖p − p_h‖ with both pressures
-/// shifted to zero mean. Degree-4 (2D) / degree-3 (3D) quadrature.
-inline Errors errors(const FluidSolver& s, const VecFn& u, const ScalarFn& p) {
+/// shifted to zero mean. Degree-4 (2D) / degree-3 (3D) quadrature. `weight`: an optional
+/// weight of the norms (the radius r for the axisymmetric geometry).
+inline Errors errors(const FluidSolver& s, const VecFn& u, const ScalarFn& p,
+                     const ScalarFn& weight = nullptr) {
   const auto& m = s.mesh();
   const int d = m.dim(), nb = d + 1;
   const auto rule = simplex_rule(d, 4);
@@ -121,7 +123,7 @@ inline Errors errors(const FluidSolver& s, const VecFn& u, const ScalarFn& p) {
         Vec3 x = Vec3::Zero();
         for (int a = 0; a < nb; ++a) x += q.bary[a] * m.node(cn[a]);
         const auto smp = s.sample(static_cast<sortflow::Index>(c), q.bary);
-        const double w = q.weight * V;
+        const double w = q.weight * V * (weight ? weight(x) : 1.0);
         if (pass == 0) {
           pm_ex += w * p(x);
           pm_h += w * smp.p;
