@@ -204,6 +204,9 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
   if (turbulence == "uniform") {
     pb.turbulence = Turbulence::uniform;
     pb.eddy_viscosity = c.expression("fluid.eddy_viscosity");
+    if (pb.eddy_viscosity.is_constant() && !(pb.eddy_viscosity(0, 0, 0, 0) >= 0.0))
+      c.fail("fluid.eddy_viscosity", "must be >= 0 (m^2/s)");
+    // (an expression is checked at every node by the solver)
   }
   if (turbulence == "k_epsilon") {
     pb.turbulence = Turbulence::k_epsilon;

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
+#include <stdexcept>
 
 #include "core/input_error.h"
 #include "fluid_fem/petsc_system.h"
@@ -101,6 +103,58 @@ TEST_CASE("FluidSolver checks the boundary groups against the mesh", "[unit][inp
     CHECK(e.messages()[0].find("'lid'") != std::string::npos);
     CHECK(e.messages()[1].find("'top'") != std::string::npos);
   }
+}
+
+TEST_CASE("axisymmetric and eddy-viscosity inputs are checked", "[unit][input]") {
+  FluidProblem pb;
+  pb.geometry = FlowGeometry::axisymmetric;
+  pb.properties.gravity = Vec3::Zero();
+  pb.boundaries = {wall("left", 10), wall("right", 10), slip("bottom"), wall("top", 10),
+                   wall("front", 10), wall("back", 10)};
+  auto message = [](const sortflow::Mesh& mesh, const FluidProblem& p) -> std::string {
+    try {
+      FluidSolver s(mesh, p);
+    } catch (const sortflow::InputError& e) {
+      return e.messages().at(0);
+    }
+    return "";
+  };
+  // a 3D mesh
+  CHECK(message(sortflow::make_box_mesh(3, {2, 2, 2}, Vec3(1, 1, 1)), pb).find("fluid.geometry") !=
+        std::string::npos);
+  pb.boundaries.resize(4);
+  // gravity across the axis
+  pb.properties.gravity = Vec3(0, -9.81, 0);
+  const sortflow::Mesh square = sortflow::make_box_mesh(2, {2, 2, 1}, Vec3(1, 1, 0));
+  CHECK(message(square, pb).find("fluid.gravity") != std::string::npos);
+  pb.properties.gravity = Vec3::Zero();
+  // a node at r < 0
+  std::vector<Vec3> nodes(square.nodes());
+  for (Vec3& x : nodes) x[1] -= 0.5;
+  std::map<std::string, std::vector<Index>> facets;
+  for (const auto& g : square.boundaries()) facets[g.name] = g.facet_nodes;
+  const sortflow::Mesh shifted(2, nodes, std::vector<Index>(square.cell(0), square.cell(0) + 3 * square.n_cells()),
+                               facets);
+  CHECK(message(shifted, pb).find("y = r") != std::string::npos);
+  // a valid one: u_r = 0 on the axis after set_state; no grains in this geometry
+  FluidSolver s(square, pb);
+  s.set_state(std::vector<Vec3>(square.n_nodes(), Vec3(1, 1, 0)), {});
+  for (std::size_t i = 0; i < square.n_nodes(); ++i)
+    CHECK(s.velocity(static_cast<Index>(i))[1] == (square.node(static_cast<Index>(i))[1] == 0.0 ? 0.0 : 1.0));
+  CHECK_THROWS_AS(s.set_porosity(std::vector<double>(square.n_nodes(), 0.5), {}), std::invalid_argument);
+  // ν_T: size and sign
+  CHECK_THROWS_AS(s.set_eddy_viscosity(std::vector<double>(3, 0.1)), std::invalid_argument);
+  CHECK_THROWS_AS(s.set_eddy_viscosity(std::vector<double>(square.n_nodes(), -0.1)), std::invalid_argument);
+  s.set_eddy_viscosity(std::vector<double>(square.n_nodes(), 0.1));
+  CHECK(s.eddy_viscosity().size() == square.n_nodes());
+  s.set_eddy_viscosity({});
+  CHECK(s.eddy_viscosity().empty());
+  // the uniform closure's expression must stay >= 0
+  FluidProblem pu;
+  pu.boundaries = {wall("left", 10), wall("right", 10), wall("bottom", 10), wall("top", 10)};
+  pu.turbulence = Turbulence::uniform;
+  pu.eddy_viscosity = expr("0.1 - x");
+  CHECK(message(square, pu).find("fluid.eddy_viscosity") != std::string::npos);
 }
 
 TEST_CASE("sample() interpolates P1 fields and their pressure gradient exactly", "[unit][sample]") {

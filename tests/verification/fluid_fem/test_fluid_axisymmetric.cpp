@@ -1,6 +1,6 @@
 // The axisymmetric geometry (x the axis, y = r) and the eddy viscosity (RANS, docs/MODEL.md §1.3):
 //   * manufactured solution in axisymmetric form on [0, 1]² (the axis y = 0 `slip`, the other
-//     sides the exact velocity, Nitsche C = 100), n = 8..64: r-weighted norms, rates asserted
+//     sides the exact velocity, Nitsche C = 100), n = 8..128: r-weighted norms, rates asserted
 //     on the two finest meshes as for the planar MMS (velocity L2 ≥ 1.8, H1 ≥ 0.9, pressure ≥ 1);
 //   * Hagen–Poiseuille flow in a pipe (exact): u_x = U(1 − r²/R²), −dp/dx = 4μU/R², the flux
 //     πR²U/2 and the wall force 4πμUL of the full revolution;
@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <stdexcept>
 
 #include "core/point_locator.h"
 #include "tests/verification/fluid_fem/fluid_test_util.h"
@@ -124,7 +125,9 @@ Vec3 schlichting(const Vec3& x, double K, double nu) {
 
 TEST_CASE("MMS axisymmetric", "[verification][axisymmetric]") {
   const AxisymmetricManufactured m = make_axisymmetric_mms();
-  const std::vector<int> ns = {8, 16, 32, 64};
+  // the velocity rate approaches 2 from below (1.6, 1.8, 1.9 from n = 16 on): the finest pair,
+  // 64 -> 128, is the asymptotic one
+  const std::vector<int> ns = {8, 16, 32, 64, 128};
   std::vector<Errors> e;
   for (int n : ns) e.push_back(solve_axisymmetric_mms(m, n));
   if (rank() == 0) {
@@ -326,7 +329,7 @@ TEST_CASE("Round jet, uniform eddy viscosity, against Schlichting", "[verificati
   const sortflow::PointLocator loc(mesh);
   auto ux = [&](double x, double rr) {
     const auto l = loc.locate(Vec3(x, rr, 0));
-    REQUIRE(l.found());
+    if (!l.found()) throw std::runtime_error("jet test: sample point outside the mesh");
     return s.sample(l.cell, l.bary).u[0];
   };
   // closed form: u_c = 3K/(8πν_eff x) = B U_e d/x with B = 3U_e d/(32 ν_eff)
@@ -336,7 +339,7 @@ TEST_CASE("Round jet, uniform eddy viscosity, against Schlichting", "[verificati
               alpha, r.newton_iterations);
   std::printf("  %6s %10s %10s %8s %10s %8s %10s\n", "x/d", "u_c", "exact", "B", "J/J_in",
               "profile", "r_1/2/x");
-  double worst_uc = 0.0, worst_J = 0.0, worst_prof = 0.0;
+  double worst_uc = 0.0, worst_J = 0.0, worst_prof = 0.0, B_far = 0.0;
   std::vector<double> lx, lu;
   for (double xd : {12.5, 15.0, 17.5, 20.0, 22.5, 25.0, 27.5}) {
     const double x = xd * d, uc = ux(x, 0.0), uc_exact = 3 * K / (8 * M_PI * nu_eff * x);
@@ -353,9 +356,10 @@ TEST_CASE("Round jet, uniform eddy viscosity, against Schlichting", "[verificati
         rhalf = rr - R / nr * (0.5 * uc - u) / (prev - u);
       prev = u;
     }
-    const double B = Ue * x / (uc * d);
+    const double B = uc * x / (Ue * d);  // U_e/u_c = x/(B d)
     std::printf("  %6.1f %10.5f %10.5f %8.3f %10.5f %8.4f %10.4f\n", xd, uc, uc_exact, B, J / (rho * K),
                 prof, rhalf / x);
+    if (xd >= 20.0) B_far += B / 4;  // the mean over x = 20..27.5 d
     worst_uc = std::max(worst_uc, std::abs(uc / uc_exact - 1));
     worst_J = std::max(worst_J, std::abs(J / (rho * K) - 1));
     worst_prof = std::max(worst_prof, prof);
@@ -374,14 +378,15 @@ TEST_CASE("Round jet, uniform eddy viscosity, against Schlichting", "[verificati
     sxx += (lx[i] - mx) * (lx[i] - mx);
   }
   const double slope = sxy / sxx;
-  std::printf("  closed form B = 3 U_e d/(32 nu_eff) = %.3f; decay exponent %.3f; worst |u_c/exact - 1| "
-              "%.2e, |J/J_in - 1| %.2e, profile %.2e\n",
-              B_exact, slope, worst_uc, worst_J, worst_prof);
+  std::printf("  B (x = 20..27.5 d) = %.3f, closed form B = 3 U_e d/(32 nu_eff) = %.3f; decay exponent "
+              "%.3f; worst |u_c/exact - 1| %.2e, |J/J_in - 1| %.2e, profile %.2e\n",
+              B_far, B_exact, slope, worst_uc, worst_J, worst_prof);
   // Schlichting's solution is the boundary-layer limit: the full equations differ by O(S²),
   // S = r_1/2/x ≈ 0.1 (1 %), and P1 on ~10 cells per half-width adds O((h/r_1/2)²) ≈ 1 %:
   // 3 % on u_c (hence on B), the profile (in units of u_c) and the momentum flux; the decay
   // exponent −1 within 0.03.
   CHECK(worst_uc < 0.03);
+  CHECK(std::abs(B_far / B_exact - 1) < 0.03);
   CHECK(worst_J < 0.03);
   CHECK(worst_prof < 0.03);
   CHECK(std::abs(slope + 1.0) < 0.03);
