@@ -14,6 +14,8 @@ struct Manufactured {
   std::function<double(const sortflow::Vec3&)> p, phi;
   double rho = 1.0, mu = 0.05;
   int dim = 2;
+  /// if set, the effective viscosity μ + ρν_T(x) replaces μ (an eddy viscosity)
+  std::function<double(const sortflow::Vec3&)> mu_eff;
 
   sortflow::Vec3 source(const sortflow::Vec3& x) const {
     using sortflow::Vec3;
@@ -27,7 +29,7 @@ struct Manufactured {
         e[j] = h;
         G.col(j) = (vel(y + e) - vel(y - e)) / (2 * h);
       }
-      return Eigen::Matrix3d(mu * phi(y) * (G + G.transpose()));
+      return Eigen::Matrix3d((mu_eff ? mu_eff(y) : mu) * phi(y) * (G + G.transpose()));
     };
     Vec3 s = Vec3::Zero();
     for (int j = 0; j < dim; ++j) {
@@ -56,6 +58,8 @@ struct AxisymmetricManufactured {
   std::function<sortflow::Vec3(const sortflow::Vec3&)> u;
   std::function<double(const sortflow::Vec3&)> p;
   double rho = 1.0, mu = 0.05;
+  /// if set, the effective viscosity μ + ρν_T(x) replaces μ (an eddy viscosity)
+  std::function<double(const sortflow::Vec3&)> mu_eff;
 
   sortflow::Vec3 source(const sortflow::Vec3& x) const {
     using sortflow::Vec3;
@@ -65,7 +69,7 @@ struct AxisymmetricManufactured {
       Eigen::Matrix2d G;
       G.col(0) = ((u(y + ex) - u(y - ex)) / (2 * h)).head<2>();
       G.col(1) = ((u(y + er) - u(y - er)) / (2 * h)).head<2>();
-      return Eigen::Matrix2d(mu * (G + G.transpose()));
+      return Eigen::Matrix2d((mu_eff ? mu_eff(y) : mu) * (G + G.transpose()));
     };
     const double r = x[1];
     const Vec3 ua = u(x);
@@ -79,7 +83,7 @@ struct AxisymmetricManufactured {
       s[i] -= (T(x + ex)(0, i) - T(x - ex)(0, i)) / (2 * h) +
               ((r + h) * T(x + er)(1, i) - (r - h) * T(x - er)(1, i)) / (2 * h * r);
     }
-    s[1] += 2.0 * mu * ua[1] / (r * r);  // − (−T_θθ/r)
+    s[1] += 2.0 * (mu_eff ? mu_eff(x) : mu) * ua[1] / (r * r);  // − (−T_θθ/r)
     s[0] += (p(x + ex) - p(x - ex)) / (2 * h);
     s[1] += (p(x + er) - p(x - er)) / (2 * h);
     return s;

@@ -2,6 +2,8 @@
 //   * manufactured solution in axisymmetric form on [0, 1]² (the axis y = 0 `slip`, the other
 //     sides the exact velocity, Nitsche C = 100), n = 8..128: r-weighted norms, rates asserted
 //     on the two finest meshes as for the planar MMS (velocity L2 ≥ 1.8, H1 ≥ 0.9, pressure ≥ 1);
+//   * the same with a non-uniform eddy viscosity (nodal ν_T, μ_eff = μ(1 + 2x + r²)), and the
+//     planar 2D MMS field with it (n = 8..64): the rates of a constant viscosity;
 //   * Hagen–Poiseuille flow in a pipe (exact): u_x = U(1 − r²/R²), −dp/dx = 4μU/R², the flux
 //     πR²U/2 and the wall force 4πμUL of the full revolution;
 //   * the Taylor test of the axisymmetric Jacobian (automatic differentiation + r-weighted
@@ -39,6 +41,16 @@ AxisymmetricManufactured make_axisymmetric_mms() {
   return m;
 }
 
+/// ν_T = (μ_eff − μ)/ρ at the nodes (empty without an eddy viscosity).
+template <class M>
+std::vector<double> nodal_eddy_viscosity(const M& m, const sortflow::Mesh& mesh) {
+  if (!m.mu_eff) return {};
+  std::vector<double> nu(mesh.n_nodes());
+  for (std::size_t i = 0; i < nu.size(); ++i)
+    nu[i] = (m.mu_eff(mesh.node(static_cast<Index>(i))) - m.mu) / m.rho;
+  return nu;
+}
+
 Errors solve_axisymmetric_mms(const AxisymmetricManufactured& m, int n) {
   const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {n, n, 1}, Vec3(1.0, 1.0, 1.0));
   FluidProblem pb;
@@ -52,6 +64,7 @@ Errors solve_axisymmetric_mms(const AxisymmetricManufactured& m, int n) {
   pb.momentum_source = [m](const Vec3& x, double) { return m.source(x); };
   pb.mass_source = [m](const Vec3& x, double) { return m.mass_source(x); };
   FluidSolver s(mesh, pb);
+  s.set_eddy_viscosity(nodal_eddy_viscosity(m, mesh));
   std::vector<Vec3> u0(mesh.n_nodes());
   std::vector<double> p0(mesh.n_nodes());
   for (std::size_t i = 0; i < u0.size(); ++i) {
@@ -121,17 +134,9 @@ Vec3 schlichting(const Vec3& x, double K, double nu) {
   return Vec3(3 * K / (8 * M_PI * nu * x[0]) / den, c / x[0] * (xi - xi * xi * xi / 4) / den, 0.0);
 }
 
-}  // namespace
-
-TEST_CASE("MMS axisymmetric", "[verification][axisymmetric]") {
-  const AxisymmetricManufactured m = make_axisymmetric_mms();
-  // the velocity rate approaches 2 from below (1.6, 1.8, 1.9 from n = 16 on): the finest pair,
-  // 64 -> 128, is the asymptotic one
-  const std::vector<int> ns = {8, 16, 32, 64, 128};
-  std::vector<Errors> e;
-  for (int n : ns) e.push_back(solve_axisymmetric_mms(m, n));
+void report_and_check(const char* title, const std::vector<int>& ns, const std::vector<Errors>& e) {
   if (rank() == 0) {
-    std::printf("MMS axisymmetric (r-weighted norms)\n  %4s %12s %5s %12s %5s %12s %5s\n", "n",
+    std::printf("%s\n  %4s %12s %5s %12s %5s %12s %5s\n", title, "n",
                 "|u|L2", "rate", "|u|H1", "rate", "|p|L2", "rate");
     for (std::size_t i = 0; i < ns.size(); ++i)
       std::printf("  %4d %12.4e %5.1f %12.4e %5.1f %12.4e %5.1f\n", ns[i], e[i].u_l2,
@@ -148,6 +153,67 @@ TEST_CASE("MMS axisymmetric", "[verification][axisymmetric]") {
     CHECK(rate(e[i - 1].u_l2, e[i].u_l2) >= 1.5);
     CHECK(rate(e[i - 1].u_h1, e[i].u_h1) >= 0.9);
   }
+}
+
+/// A smooth positive eddy viscosity: μ_eff = μ (1 + 2 x + r²), up to 4μ (ν_T from 0 to 3ν).
+std::function<double(const Vec3&)> variable_viscosity(double mu) {
+  return [mu](const Vec3& x) { return mu * (1.0 + 2.0 * x[0] + x[1] * x[1]); };
+}
+
+}  // namespace
+
+TEST_CASE("MMS axisymmetric", "[verification][axisymmetric]") {
+  const AxisymmetricManufactured m = make_axisymmetric_mms();
+  // the velocity rate approaches 2 from below (1.6, 1.8, 1.9 from n = 16 on): the finest pair,
+  // 64 -> 128, is the asymptotic one
+  const std::vector<int> ns = {8, 16, 32, 64, 128};
+  std::vector<Errors> e;
+  for (int n : ns) e.push_back(solve_axisymmetric_mms(m, n));
+  report_and_check("MMS axisymmetric (r-weighted norms)", ns, e);
+}
+
+// ν_T nodal, μ_eff per cell (the mean of its P1 interpolant): the same rates expected, the
+// cell mean being a second-order quadrature of ∫_K μ_eff D(u):∇w.
+TEST_CASE("MMS axisymmetric, non-uniform eddy viscosity", "[verification][axisymmetric][eddy]") {
+  AxisymmetricManufactured m = make_axisymmetric_mms();
+  m.mu_eff = variable_viscosity(m.mu);
+  const std::vector<int> ns = {8, 16, 32, 64, 128};
+  std::vector<Errors> e;
+  for (int n : ns) e.push_back(solve_axisymmetric_mms(m, n));
+  report_and_check("MMS axisymmetric, eddy viscosity mu_eff = mu (1 + 2x + r^2)", ns, e);
+}
+
+TEST_CASE("MMS 2D planar, non-uniform eddy viscosity", "[verification][eddy]") {
+  // the planar MMS field of test_fluid_mms.cpp (φ = 1), source at the quadrature points
+  const double pi = M_PI;
+  Manufactured m;
+  m.dim = 2;
+  m.u = [pi](const Vec3& x) {
+    return Vec3(std::sin(pi * x[0]) * std::cos(pi * x[1]), -std::cos(pi * x[0]) * std::sin(pi * x[1]), 0);
+  };
+  m.p = [pi](const Vec3& x) { return std::cos(pi * x[0]) * std::cos(pi * x[1]); };
+  m.phi = [](const Vec3&) { return 1.0; };
+  m.mu_eff = variable_viscosity(m.mu);
+  const std::vector<int> ns = {8, 16, 32, 64};
+  std::vector<Errors> e;
+  for (int n : ns) {
+    const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {n, n, 1}, Vec3(1.0, 1.0, 1.0));
+    FluidProblem pb;
+    pb.properties.density = m.rho;
+    pb.properties.viscosity = m.mu;
+    auto uex = m.u;
+    for (const auto& g : box_groups(2))
+      pb.boundaries.push_back(inflow_fn(g, [uex](const Vec3& x, double) { return uex(x); }));
+    pb.momentum_source = [m](const Vec3& x, double) { return m.source(x); };
+    FluidSolver s(mesh, pb);
+    s.set_eddy_viscosity(nodal_eddy_viscosity(m, mesh));
+    std::vector<Vec3> u0(mesh.n_nodes());
+    for (std::size_t i = 0; i < u0.size(); ++i) u0[i] = m.u(mesh.node(static_cast<Index>(i)));
+    s.set_state(u0, {});
+    REQUIRE(s.solve_steady().converged);
+    e.push_back(errors(s, m.u, m.p));
+  }
+  report_and_check("MMS 2D planar, eddy viscosity mu_eff = mu (1 + 2x + y^2)", ns, e);
 }
 
 TEST_CASE("Hagen-Poiseuille pipe", "[verification][axisymmetric]") {
