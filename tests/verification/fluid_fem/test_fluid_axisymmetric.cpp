@@ -401,8 +401,11 @@ TEST_CASE("Round jet, uniform eddy viscosity, against Schlichting", "[verificati
   // closed form: u_c = 3K/(8πν_eff x) = B U_e d/x with B = 3U_e d/(32 ν_eff)
   const double B_exact = 3 * Ue * d / (32 * nu_eff);
   const double c = 0.25 * std::sqrt(3 * K / M_PI);
-  std::printf("round jet, uniform nu_T = %.4g m^2/s (alpha = nu_T/(U_e d) = %.4f), Newton %d\n", nu_t,
-              alpha, r.newton_iterations);
+  std::printf(
+      "round jet, uniform nu_T = %.4g m^2/s (alpha = nu_T/(U_e d) = %.4f), %zu cells, Newton %d, "
+      "%ld assemblies in %.2f s (%.0f ns/cell), solve %.2f s\n",
+      nu_t, alpha, mesh.n_cells(), r.newton_iterations, s.n_assemblies(), s.assembly_seconds(),
+      1e9 * s.assembly_seconds() / (s.n_assemblies() * double(mesh.n_cells())), r.solve_seconds);
   std::printf("  %6s %10s %10s %8s %10s %8s %10s\n", "x/d", "u_c", "exact", "B", "J/J_in",
               "profile", "r_1/2/x");
   double worst_uc = 0.0, worst_J = 0.0, worst_prof = 0.0, B_far = 0.0;
