@@ -39,13 +39,17 @@ void declare_fluid_properties(CaseSchema& s) {
       .string()
       .choices({"none", "uniform", "k_epsilon"})
       .def_str("none")
-      .doc("RANS closure (docs/MODEL.md 1.3): none (laminar), uniform (fluid.eddy_viscosity), k_epsilon");
+      .doc(
+          "RANS closure (docs/MODEL.md 1.3): none (laminar), uniform (fluid.eddy_viscosity), "
+          "k_epsilon");
   s.add("fluid.eddy_viscosity")
       .expression()
       .def(0.0)
       .when("turbulence", {"uniform"})
       .unit("m^2/s")
-      .doc("uniform closure: kinematic eddy viscosity nu_T(x, y, z, t) >= 0; mu_eff = mu + rho nu_T");
+      .doc(
+          "uniform closure: kinematic eddy viscosity nu_T(x, y, z, t) >= 0; mu_eff = mu + rho "
+          "nu_T");
 }
 
 /// [boundary.<group>]: the condition of each physical group, by kind (docs/MODEL.md §1.1).
@@ -196,8 +200,9 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
       c.fail("fluid.geometry", "\"axisymmetric\" needs a 2D mesh (x the axis, y = r >= 0); " +
                                    c.describe("mesh.file") + " is " + std::to_string(dim) + "D");
     if (pb.properties.gravity[1] != 0.0)
-      c.fail("fluid.gravity", "must lie along the axis x with fluid.geometry = \"axisymmetric\" "
-                              "(set [g_x, 0.0])");
+      c.fail("fluid.gravity",
+             "must lie along the axis x with fluid.geometry = \"axisymmetric\" "
+             "(set [g_x, 0.0])");
     pb.geometry = FlowGeometry::axisymmetric;
   }
   const std::string turbulence = c.string("fluid.turbulence");
@@ -210,8 +215,9 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
   }
   if (turbulence == "k_epsilon") {
     pb.turbulence = Turbulence::k_epsilon;
-    c.fail("fluid.turbulence", "\"k_epsilon\" is not available yet (the k-epsilon transport is "
-                               "being added); use \"none\" or \"uniform\"");
+    c.fail("fluid.turbulence",
+           "\"k_epsilon\" is not available yet (the k-epsilon transport is "
+           "being added); use \"none\" or \"uniform\"");
   }
   for (const auto& name : c.children("boundary")) {
     const std::string k = "boundary." + name + ".";

@@ -263,10 +263,12 @@ void FluidSolver::set_uniform_eddy_viscosity(double t) {
 /// Axisymmetric input: a 2D mesh in y = r ≥ 0, gravity along the axis; collects the axis nodes.
 void FluidSolver::check_axisymmetric() {
   if (dim_ != 2)
-    throw InputError("fluid.geometry = \"axisymmetric\" needs a 2D mesh (x the axis, y = r), got a " +
-                     std::to_string(dim_) + "D mesh");
+    throw InputError(
+        "fluid.geometry = \"axisymmetric\" needs a 2D mesh (x the axis, y = r), got a " +
+        std::to_string(dim_) + "D mesh");
   double extent = 0.0;
-  for (const Vec3& x : mesh_.nodes()) extent = std::max(extent, x.head<2>().lpNorm<Eigen::Infinity>());
+  for (const Vec3& x : mesh_.nodes())
+    extent = std::max(extent, x.head<2>().lpNorm<Eigen::Infinity>());
   const double tol = 1e-12 * std::max(extent, 1e-300);
   for (std::size_t i = 0; i < mesh_.n_nodes(); ++i) {
     const double r = mesh_.node(static_cast<Index>(i))[1];
@@ -276,10 +278,11 @@ void FluidSolver::check_axisymmetric() {
     if (r <= tol) axis_nodes_.push_back(static_cast<Index>(i));
   }
   if (problem_.properties.gravity[1] != 0.0 || problem_.properties.gravity[2] != 0.0)
-    throw InputError("fluid.gravity must lie along the axis (x) with fluid.geometry = "
-                     "\"axisymmetric\", got [" +
-                     std::to_string(problem_.properties.gravity[0]) + ", " +
-                     std::to_string(problem_.properties.gravity[1]) + ", ...]");
+    throw InputError(
+        "fluid.gravity must lie along the axis (x) with fluid.geometry = "
+        "\"axisymmetric\", got [" +
+        std::to_string(problem_.properties.gravity[0]) + ", " +
+        std::to_string(problem_.properties.gravity[1]) + ", ...]");
 }
 
 double FluidSolver::cell_viscosity(Index c) const {
@@ -358,7 +361,8 @@ void FluidSolver::Geometry::build_facets(const Mesh& mesh,
     grp.bc = &bc;
     const BoundaryGroup* bg = mesh.boundary(bc.group);
     for (std::size_t f = 0; f < bg->n_facets(); ++f)
-      if (my_cell_slot[bg->facet_cell[f]] >= 0) grp.facets.push_back(make_facet(mesh, *bg, f, axisymmetric));
+      if (my_cell_slot[bg->facet_cell[f]] >= 0)
+        grp.facets.push_back(make_facet(mesh, *bg, f, axisymmetric));
     std::stable_sort(grp.facets.begin(), grp.facets.end(), [this](const Facet& x, const Facet& y) {
       return my_cell_slot[x.cell] < my_cell_slot[y.cell];
     });
@@ -370,8 +374,7 @@ void FluidSolver::Geometry::build_facets(const Mesh& mesh,
 /// h_n = D |K| / |F|, and its quadrature points x_q = Σ_j λ_qj x_j.
 FluidSolver::Geometry::Facet FluidSolver::Geometry::make_facet(const Mesh& mesh,
                                                                const BoundaryGroup& bg,
-                                                               std::size_t f,
-                                                               bool axisymmetric) {
+                                                               std::size_t f, bool axisymmetric) {
   const int D = mesh.dim(), NB = D + 1;
   const auto& qpts = facet_points(D);
   Facet fc;
@@ -778,8 +781,8 @@ class FluidSolver::Assembly {
   PetscSystem& sys_;
   const bool jacobian_, blocked_;
   const bool uniform_allowed_;
-  const bool axisymmetric_;        ///< cell_kernel_axisymmetric on every cell
-  const double* nu_t_;             ///< nodal ν_T, nullptr: laminar
+  const bool axisymmetric_;  ///< cell_kernel_axisymmetric on every cell
+  const double* nu_t_;       ///< nodal ν_T, nullptr: laminar
   const double mu0_ = s_.problem_.properties.viscosity, rho_ = s_.problem_.properties.density;
   const std::size_t nq_;           ///< facet quadrature points
   std::vector<char>& row_zeroed_;  ///< matrix block rows zeroed yet
@@ -1069,7 +1072,8 @@ double FluidSolver::divergence_l2() const {
       const double* gr = geo_->grad(c, 2);
       double div2 = 0.0;
       for (int a = 0; a < NB; ++a)
-        for (int i = 0; i < 2; ++i) div2 += x_[static_cast<std::size_t>(cn[a]) * bs_ + i] * gr[a * 2 + i];
+        for (int i = 0; i < 2; ++i)
+          div2 += x_[static_cast<std::size_t>(cn[a]) * bs_ + i] * gr[a * 2 + i];
       for (const auto& q : rule) {
         double r = 0.0, ur = 0.0;
         for (int a = 0; a < NB; ++a) {

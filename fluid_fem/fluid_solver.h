@@ -72,12 +72,12 @@ class FluidSolver {
   void set_state(const std::vector<Vec3>& u, const std::vector<double>& p);
   /// The eddy viscosity ν_T (m²/s, ≥ 0) per node for the coming steps (docs/MODEL.md §1.3):
   /// μ_eff = μ + ρ ν_T per cell (the cell mean of ν_T's P1 interpolant) in the viscous, Nitsche
-  /// and traction terms and in τ. Empty: laminar (the default; the laminar assembly is then
-  /// exactly that of a solver without turbulence). Called by the runner's closure (`uniform`)
-  /// or the k–ε module between steps. With FluidProblem::turbulence = uniform the solver sets
-  /// it itself, from FluidProblem::eddy_viscosity at the nodes (at construction, and at the new
-  /// time level of every step if the expression is not a constant). Throws std::invalid_argument on a wrong size or a
-  /// negative or non-finite value.
+  /// and traction terms and in τ; frozen during a step. Empty: laminar (the default; the
+  /// laminar assembly is then exactly that of a solver without turbulence). The k–ε module
+  /// calls it between steps; with FluidProblem::turbulence = uniform the solver sets it itself
+  /// from FluidProblem::eddy_viscosity at the nodes (at construction, and at the new time level
+  /// of every step if the expression is not a constant). Throws std::invalid_argument on a
+  /// wrong size or a negative or non-finite value.
   void set_eddy_viscosity(std::vector<double> nu_t);
   const std::vector<double>& eddy_viscosity() const { return nu_t_; }
   bool axisymmetric() const { return axisymmetric_; }

@@ -422,7 +422,9 @@ void cell_kernel_uniform(const CellGeometry<D>& geo, const UniformCellState<D>& 
 // -------------------------------------------------------------------------------------
 namespace {
 
-inline double value_of(double x) { return x; }
+inline double value_of(double x) {
+  return x;
+}
 template <class T>
 double value_of(const T& x) {
   return x.value();
