@@ -2,7 +2,7 @@
 // the jet axis x, closed at x = 0 by the nozzle plate with one exit disk of diameter d. The 3D
 // counterpart of meshes/nozzle_jet.geo (same parameters, groups and size field with
 // r = sqrt(y^2 + z^2)); for 3D runs and for checking the axisymmetric one. Tetrahedra grow
-// fast with 1/h^3: h = 0.1 gives about 10^5 nodes.
+// fast with 1/h^3: 12,476 nodes for h = 0.2, 72,977 for h = 0.1 (gmsh 4.8).
 //   d, length, radius, h, far: as in nozzle_jet.geo (h default 0.1 here).
 // Physical groups: "exit" (the disk), "plate", "open_side" (r = R d), "outlet" (x = L d),
 // volume "air".
