@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include "cases/common/run_output.h"
 #include "core/case_mesh.h"
@@ -12,6 +13,7 @@
 #include "core/runner.h"
 #include "fluid_fem/fluid_keys.h"
 #include "fluid_fem/fluid_solver.h"
+#include "fluid_fem/jet_keys.h"
 #include "fluid_fem/petsc_system.h"
 
 namespace sortflow::cases {
@@ -22,6 +24,7 @@ namespace {
 
 void declare_fluid_case(CaseSchema& s) {
   declare_fluid_keys(s);
+  declare_jet_keys(s);
   s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step");
   s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
   s.add("time.scheme")
@@ -37,8 +40,16 @@ void declare_fluid_case(CaseSchema& s) {
   declare_probe_keys(s);
 }
 
+/// The case's mesh source, with the jet's equivalent exit diameter when it has a [jet].
+MeshSource fluid_mesh_source(const Case& c, const std::optional<JetSettings>& jet, bool smoke) {
+  MeshSource src = mesh_source_from_case(c, smoke);
+  if (jet) apply_jet(*jet, src);
+  return src;
+}
+
 void check_fluid_case(const Case& c) {
-  const Mesh mesh = load_mesh(mesh_source_from_case(c, false));
+  const std::optional<JetSettings> jet = jet_from_case(c);
+  const Mesh mesh = load_mesh(fluid_mesh_source(c, jet, false));
   check_fluid_boundaries(c, mesh);
 }
 
@@ -113,9 +124,16 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   ensure_petsc_initialized();
   const bool root = mpi_rank() == 0;
   PhaseTimers timers;
-  const Mesh mesh = timed_case_mesh(c, ctx.smoke, timers);
+  const std::optional<JetSettings> jet = jet_from_case(c);
+  const Mesh mesh = [&] {
+    auto _ = timers.scope("mesh");
+    return load_mesh(fluid_mesh_source(c, jet, ctx.smoke));
+  }();
   check_fluid_boundaries(c, mesh);
-  FluidSolver fluid(mesh, fluid_problem_from_case(c, mesh.dim()));
+  FluidProblem problem = fluid_problem_from_case(c, mesh.dim());
+  if (jet) apply_jet(*jet, problem);
+  if (jet && root) std::printf("%s", describe(jet->exit).c_str());
+  FluidSolver fluid(mesh, std::move(problem));
   set_initial_state(c, mesh, fluid);
   FluidOutputs out(c, ctx.out_dir, mesh, fluid, root);
   const bool steady = c.string("time.scheme") == "steady";
