@@ -470,11 +470,10 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
   report.ksp_iterations += sh.iterations + sl.iterations;
   const double theta = opt_.bound_fraction;
   for (std::size_t i = 0; i < phi.size(); ++i) {
-    const double bound = theta * phi_l_[i];
-    if (phi_h_[i] >= bound) {
+    if (phi_h_[i] >= theta * phi_l_[i]) {
       phi[i] = phi_h_[i];
-    } else {
-      phi[i] = bound;
+    } else {  // a troubled node: the monotone value
+      phi[i] = phi_l_[i];
       ++n_bounded;
     }
   }

@@ -45,10 +45,11 @@
 // backflow and Dirichlet data) > 0, and A_L⁻¹ ≥ 0 with no zero row, so φ_L > 0 at every node.
 // The Krylov solution is finished by one Jacobi sweep from its positive part, which gives
 // φ_L,i ≥ b_i / a_ii > 0 at every node exactly, whatever the solver tolerance. The new value
-// is φ_i = max(φ_H,i, θ φ_L,i), θ = bound_fraction (½): the second-order SUPG value wherever
-// it is not below θ times the monotone value (everywhere on a resolved smooth field — the
-// manufactured-solution tests count the bounded nodes: none), the bound elsewhere (a
-// steep front's undershoot). So k, ε > 0 at every node after every step, and ν_T is finite.
+// is the second-order SUPG value φ_H,i wherever φ_H,i ≥ θ φ_L,i (θ = bound_fraction, ½;
+// everywhere on a resolved smooth field — the manufactured-solution tests count the bounded
+// nodes: none), else the monotone value φ_L,i (a "troubled" node: a steep front's undershoot,
+// typically the ambient side of a jet's edge, where the SUPG wiggles of a jump exceed the
+// tiny ambient value). So k, ε > 0 at every node after every step, and ν_T is finite.
 //
 // Boundaries, by physical group (every group of the mesh needs one):
 //   inflow   Dirichlet k = 1.5 (I U)², ε = C_μ^¾ k^{3/2} / ℓ (I intensity, ℓ length scale,
@@ -124,7 +125,7 @@ struct KEpsilonOptions {
   /// (0.6 % of air's ν), time scale k_a/ε_a = 1 s.
   double ambient_k = 1e-6, ambient_epsilon = 1e-6;
   bool sustain_ambient = true;
-  /// θ in φ = max(φ_H, θ φ_L), in (0, 1).
+  /// θ: a node keeps the SUPG value φ_H unless φ_H < θ φ_L (then φ_L), in (0, 1).
   double bound_fraction = 0.5;
   std::vector<KEpsilonBoundary> boundaries;  ///< one per physical group of the mesh
   /// PETSc options for the scalar solves (prefix turbulence_ added).
@@ -139,7 +140,7 @@ struct KEpsilonReport {
   int ksp_iterations = 0;    ///< summed over the four solves
   double change_k = 0.0;     ///< ‖kⁿ⁺¹ − kⁿ‖₂ / ‖kⁿ⁺¹‖₂ (nodal)
   double change_epsilon = 0.0;
-  long n_bounded_k = 0;      ///< nodes that took θ φ_L instead of φ_H
+  long n_bounded_k = 0;      ///< nodes that took φ_L instead of φ_H
   long n_bounded_epsilon = 0;
   double min_k = 0.0, min_epsilon = 0.0;
   double max_nu_t = 0.0;

@@ -63,7 +63,7 @@ void declare_k_epsilon_keys(CaseSchema& s) {
       .min(0.0, true)
       .max(1.0, true)
       .def(0.5)
-      .doc("theta in phi = max(phi_SUPG, theta phi_monotone): the positivity bound");
+      .doc("theta: a node takes the monotone value where phi_SUPG < theta phi_monotone");
   s.add("turbulence.steady_tolerance")
       .real()
       .positive()
