@@ -259,6 +259,17 @@ void KEpsilon::update_dirichlet(const std::vector<Vec3>& u) {
   }
 }
 
+VelocityInvariants velocity_invariants(const Mat3& G, int dim, double hoop) {
+  Mat3 Gf = Mat3::Zero();
+  Gf.topLeftCorner(dim, dim) = G.topLeftCorner(dim, dim);
+  if (dim == 2) Gf(2, 2) = hoop;
+  const Mat3 S = 0.5 * (Gf + Gf.transpose()), W = 0.5 * (Gf - Gf.transpose());
+  VelocityInvariants out;
+  out.strain_squared = 2.0 * (S.array() * S.array()).sum();
+  out.pope = (W * W * S).trace();
+  return out;
+}
+
 namespace {
 
 /// The lagged coefficients of one equation at a quadrature point.
@@ -269,23 +280,11 @@ struct PointCoefficients {
   Eigen::Vector3d grad_diffusivity = Eigen::Vector3d::Zero();
 };
 
-/// Element assembly of both discretisations (H, L) of one equation, for D = 2, 3.
+/// Element matrices and right-hand sides of both discretisations (H, L) of one equation.
 template <int D>
 struct CellAssembly {
   static constexpr int NB = D + 1;
-  using VecD = Eigen::Matrix<double, D, 1>;
-  using MatD = Eigen::Matrix<double, D, D>;
   double AH[NB][NB], AL[NB][NB], bH[NB], bL[NB];
-
-  /// Velocity-gradient invariants at a point: 2 D:D and tr(Ω Ω D) (hoop term u_r/r if axi).
-  static void invariants(const MatD& G, double hoop, double& s2, double& x_pope) {
-    Eigen::Matrix3d Gf = Eigen::Matrix3d::Zero();
-    Gf.topLeftCorner<D, D>() = G;
-    if (D == 2) Gf(2, 2) = hoop;
-    const Eigen::Matrix3d S = 0.5 * (Gf + Gf.transpose()), W = 0.5 * (Gf - Gf.transpose());
-    s2 = 2.0 * (S.array() * S.array()).sum();
-    x_pope = (W * W * S).trace();
-  }
 };
 
 }  // namespace
@@ -335,18 +334,17 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
   auto cell_loop = [&](auto dim_tag) {
     constexpr int D = decltype(dim_tag)::value, NB = D + 1;
     using VecD = Eigen::Matrix<double, D, 1>;
-    using MatD = Eigen::Matrix<double, D, D>;
     CellAssembly<D> e;
     for (std::size_t s = 0; s < g.my_cells.size(); ++s) {
       const Index* cn = mesh_.cell(g.my_cells[s]);
       const double* gr = &g.grad[s * NB * D];
       const double V = g.volume[s], h = g.h[s];
       VecD gradN[NB];
-      MatD G = MatD::Zero();
+      Mat3 G = Mat3::Zero();
       Eigen::Vector3d gk = Eigen::Vector3d::Zero(), ge = Eigen::Vector3d::Zero();
       for (int a = 0; a < NB; ++a) {
         for (int i = 0; i < D; ++i) gradN[a][i] = gr[a * D + i];
-        G += u[cn[a]].template head<D>() * gradN[a].transpose();
+        G.topLeftCorner<D, D>() += u[cn[a]].template head<D>() * gradN[a].transpose();
         gk.head<D>() += k_lag_[cn[a]] * gradN[a];
         ge.head<D>() += eps_lag_[cn[a]] * gradN[a];
       }
@@ -370,9 +368,9 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
         }
         const double r = axi ? xq[1] : 1.0;
         const double w = q.weight * V * r;
-        double s2 = 0, xp = 0;
-        CellAssembly<D>::invariants(G, axi ? uq[1] / xq[1] : 0.0, s2, xp);
-        const PointCoefficients pc = coefficients(kq, eq_, gk, ge, s2, xp, lq, xq);
+        const VelocityInvariants vi = velocity_invariants(G, D, axi ? uq[1] / xq[1] : 0.0);
+        const PointCoefficients pc =
+            coefficients(kq, eq_, gk, ge, vi.strain_squared, vi.pope, lq, xq);
         const VecD ud = uq.template head<D>();
         double ugN[NB], op[NB];
         for (int a = 0; a < NB; ++a) ugN[a] = ud.dot(gradN[a]);

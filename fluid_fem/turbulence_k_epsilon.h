@@ -148,6 +148,14 @@ struct KEpsilonReport {
   double seconds = 0.0;
 };
 
+/// Velocity-gradient invariants at a point: strain_squared = 2 D:D (P_k = ν_T · it) and
+/// pope = tr(Ω Ω D) (Pope's χ = (k/ε)³ · it). G_ij = ∂u_i/∂x_j, its top-left d×d block used;
+/// 2D axisymmetric: hoop = u_r/r, the D_θθ component (0 otherwise).
+struct VelocityInvariants {
+  double strain_squared = 0.0, pope = 0.0;
+};
+VelocityInvariants velocity_invariants(const Mat3& G, int dim, double hoop = 0.0);
+
 class KEpsilon {
  public:
   /// Throws InputError if a mesh group has no condition, a condition names no mesh group, or

@@ -1,2 +1,3 @@
 # unit tests of fluid_fem
 sortflow_test(test_fluid_units LABEL unit SOURCES test_fluid_units.cpp DEPS sortflow_fluid_fem)
+sortflow_test(test_turbulence_units LABEL unit SOURCES test_turbulence_units.cpp DEPS sortflow_fluid_fem)
