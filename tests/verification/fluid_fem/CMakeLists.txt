@@ -21,3 +21,10 @@ sortflow_test(test_k_epsilon LABEL verification SOURCES test_k_epsilon.cpp DEPS 
   ARGS "[ke_mms2d],[ke_mms_axi],[ke_decay],[ke_positivity]")
 add_test(NAME test_k_epsilon_3d COMMAND test_k_epsilon "[ke_mms3d]" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(test_k_epsilon_3d PROPERTIES LABELS verification TIMEOUT 300)
+add_executable(test_k_epsilon_mpi test_k_epsilon_mpi.cpp)
+target_link_libraries(test_k_epsilon_mpi PRIVATE sortflow_fluid_fem sortflow_test_main)
+add_test(NAME test_k_epsilon_mpi
+  COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 --oversubscribe $<TARGET_FILE:test_k_epsilon_mpi>
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(test_k_epsilon_mpi PROPERTIES LABELS verification TIMEOUT 300
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
