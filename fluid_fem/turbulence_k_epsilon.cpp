@@ -139,7 +139,8 @@ KEpsilon::KEpsilon(const Mesh& mesh, KEpsilonOptions options, MPI_Comm comm)
   }
   for (const auto& g : mesh_.boundaries())
     if (!named.count(g.name))
-      errors.push_back("turbulence: mesh boundary group '" + g.name + "' has no k-epsilon condition");
+      errors.push_back("turbulence: mesh boundary group '" + g.name +
+                       "' has no k-epsilon condition");
   if (!errors.empty()) throw InputError(errors);
 
   ensure_petsc_initialized();
@@ -274,8 +275,8 @@ namespace {
 
 /// The lagged coefficients of one equation at a quadrature point.
 struct PointCoefficients {
-  double gamma = 0.0;  ///< implicit sink coefficient (1/s)
-  double source = 0.0; ///< explicit source ≥ 0
+  double gamma = 0.0;   ///< implicit sink coefficient (1/s)
+  double source = 0.0;  ///< explicit source ≥ 0
   double diffusivity = 0.0;
   Eigen::Vector3d grad_diffusivity = Eigen::Vector3d::Zero();
 };
@@ -324,7 +325,11 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
     } else {
       pc.gamma = C.c2 * eq_ / kq;
       pc.source = C.c1 * C.c_mu * kq * s2 + (opt_.sustain_ambient ? C.c2 * ea * ea / ka : 0.0);
-      if (opt_.pope_correction) signed_src += C.c3 * xp * kq * kq / eq_;  // C₃ χ ε²/k
+      if (opt_.pope_correction) {  // C₃ χ ε²/k, |χ| ≤ χ_max
+        const double T = kq / eq_;
+        const double chi = std::clamp(T * T * T * xp, -opt_.pope_chi_max, opt_.pope_chi_max);
+        signed_src += C.c3 * chi * eq_ * eq_ / kq;
+      }
     }
     pc.source += std::max(signed_src, 0.0);
     pc.gamma += std::max(-signed_src, 0.0) / lagq;  // Patankar: −s⁻ φⁿ⁺¹/φᵐ
@@ -468,10 +473,11 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
   report.ksp_iterations += sh.iterations + sl.iterations;
   const double theta = opt_.bound_fraction;
   for (std::size_t i = 0; i < phi.size(); ++i) {
-    if (phi_h_[i] >= theta * phi_l_[i]) {
+    const double bound = theta * phi_l_[i];
+    if (phi_h_[i] >= bound) {
       phi[i] = phi_h_[i];
-    } else {  // a troubled node: the monotone value
-      phi[i] = phi_l_[i];
+    } else {  // a troubled node: the bound (continuous in φ_H)
+      phi[i] = bound;
       ++n_bounded;
     }
   }
@@ -492,10 +498,9 @@ KEpsilonReport KEpsilon::step(const std::vector<Vec3>& u, double dt, int picard)
   for (int m = 0; m < std::max(picard, 1); ++m) {
     k_lag_ = k_;
     eps_lag_ = eps_;
-    Equation ek{true, opt_.constants.sigma_k, opt_.ambient_k, &k_old_, &k_lag_,
-                &geo_->dirichlet_k};
-    Equation ee{false, opt_.constants.sigma_epsilon, opt_.ambient_epsilon, &eps_old_, &eps_lag_,
-                &geo_->dirichlet_eps};
+    Equation ek{true, opt_.constants.sigma_k, opt_.ambient_k, &k_old_, &k_lag_, &geo_->dirichlet_k};
+    Equation ee{false,     opt_.constants.sigma_epsilon, opt_.ambient_epsilon, &eps_old_,
+                &eps_lag_, &geo_->dirichlet_eps};
     rep.n_bounded_k = rep.n_bounded_epsilon = 0;
     solve_equation(ek, u, inv_dt, k_, rep, rep.n_bounded_k);
     solve_equation(ee, u, inv_dt, eps_, rep, rep.n_bounded_epsilon);
@@ -537,6 +542,8 @@ KEpsilonReport KEpsilon::solve_steady(const std::vector<Vec3>& u, double dt, dou
   return rep;
 }
 
-std::string KEpsilon::solver_description() const { return high_->solver_description(); }
+std::string KEpsilon::solver_description() const {
+  return high_->solver_description();
+}
 
 }  // namespace sortflow::fluid

@@ -13,6 +13,7 @@
 //   χ  = ω_ij ω_jk s_ki with ω = (k/ε)(∇u − ∇uᵀ)/2, s = (k/ε) D (Pope 1978), i.e.
 //        χ = (k/ε)³ tr(Ω Ω D), Ω = (∇u − ∇uᵀ)/2; in an axisymmetric jet without swirl
 //        χ = ¼ (k/ε)³ (∂u_x/∂r − ∂u_r/∂x)² u_r/r; in a planar 2D flow χ = 0 identically.
+//        Bounded, |χ| ≤ χ_max (option pope_chi_max, 1): a stated limiter for the jet's edge.
 //   Constants: C_μ = 0.09, C₁ = 1.44, C₂ = 1.92, σ_k = 1.0, σ_ε = 1.3, C₃ = 0.79.
 //
 // ε_a, k_a: ambient values (m³/s³, m²/s²). The terms +ε_a and +C₂ε_a²/k_a are the ambient
@@ -45,11 +46,13 @@
 // backflow and Dirichlet data) > 0, and A_L⁻¹ ≥ 0 with no zero row, so φ_L > 0 at every node.
 // The Krylov solution is finished by one Jacobi sweep from its positive part, which gives
 // φ_L,i ≥ b_i / a_ii > 0 at every node exactly, whatever the solver tolerance. The new value
-// is the second-order SUPG value φ_H,i wherever φ_H,i ≥ θ φ_L,i (θ = bound_fraction, ½;
-// everywhere on a resolved smooth field — the manufactured-solution tests count the bounded
-// nodes: none), else the monotone value φ_L,i (a "troubled" node: a steep front's undershoot,
-// typically the ambient side of a jet's edge, where the SUPG wiggles of a jump exceed the
-// tiny ambient value). So k, ε > 0 at every node after every step, and ν_T is finite.
+// is φ_i = max(φ_H,i, θ φ_L,i), θ = bound_fraction (½): the second-order SUPG value wherever
+// it is not below θ times the monotone value (everywhere on a resolved smooth field — the
+// manufactured-solution tests count the bounded nodes: none), the bound elsewhere (a steep
+// front's undershoot, typically the ambient side of a jet's edge, where the SUPG wiggles of a
+// large jump exceed the tiny ambient value). So k, ε > 0 at every node after every step, and
+// ν_T is finite. The bound is continuous in φ_H, so a pseudo-time iteration can converge with
+// bounded nodes (tested to 1e-10); switching such nodes to φ_L instead made a limit cycle.
 //
 // Boundaries, by physical group (every group of the mesh needs one):
 //   inflow   Dirichlet k = 1.5 (I U)², ε = C_μ^¾ k^{3/2} / ℓ (I intensity, ℓ length scale,
@@ -119,13 +122,17 @@ struct KEpsilonOptions {
   double viscosity = 1.8e-5;  ///< μ, Pa s (> 0)
   bool axisymmetric = false;  ///< 2D mesh in the (x, r) half-plane, y = r ≥ 0
   bool pope_correction = false;
+  /// |χ| ≤ pope_chi_max (> 0) in Pope's term. In the jet |χ| is O(0.1) (¼ (S k/ε)² (k/ε) u_r/r
+  /// with S k/ε ≈ 4, u_r/r ≈ 0.03 S); at the jet's edge, where k/ε is the ambient time scale
+  /// (1 s by default, 10⁴ times the jet's), χ would reach 10¹² and swamp the ε equation.
+  double pope_chi_max = 1.0;
   KEpsilonConstants constants;
   /// Ambient k_a (m²/s²) and ε_a (m²/s³), > 0: backflow values at open boundaries, initial
   /// state, inflow floor and the sustaining terms. Defaults: ν_T,a = C_μ k_a²/ε_a = 9e-8 m²/s
   /// (0.6 % of air's ν), time scale k_a/ε_a = 1 s.
   double ambient_k = 1e-6, ambient_epsilon = 1e-6;
   bool sustain_ambient = true;
-  /// θ: a node keeps the SUPG value φ_H unless φ_H < θ φ_L (then φ_L), in (0, 1).
+  /// θ in φ = max(φ_H, θ φ_L), in (0, 1).
   double bound_fraction = 0.5;
   std::vector<KEpsilonBoundary> boundaries;  ///< one per physical group of the mesh
   /// PETSc options for the scalar solves (prefix turbulence_ added).
@@ -136,15 +143,15 @@ struct KEpsilonOptions {
 
 /// What one step did.
 struct KEpsilonReport {
-  bool converged = true;     ///< every linear solve converged
-  int ksp_iterations = 0;    ///< summed over the four solves
-  double change_k = 0.0;     ///< ‖kⁿ⁺¹ − kⁿ‖₂ / ‖kⁿ⁺¹‖₂ (nodal)
+  bool converged = true;   ///< every linear solve converged
+  int ksp_iterations = 0;  ///< summed over the four solves
+  double change_k = 0.0;   ///< ‖kⁿ⁺¹ − kⁿ‖₂ / ‖kⁿ⁺¹‖₂ (nodal)
   double change_epsilon = 0.0;
-  long n_bounded_k = 0;      ///< nodes that took φ_L instead of φ_H
+  long n_bounded_k = 0;  ///< nodes that took θ φ_L instead of φ_H
   long n_bounded_epsilon = 0;
   double min_k = 0.0, min_epsilon = 0.0;
   double max_nu_t = 0.0;
-  int n_steps = 0;           ///< solve_steady: pseudo-time steps taken
+  int n_steps = 0;  ///< solve_steady: pseudo-time steps taken
   double seconds = 0.0;
 };
 
@@ -187,8 +194,8 @@ class KEpsilon {
   double time() const { return time_; }
   long n_steps() const { return n_steps_; }
   /// Inflow k, ε of I, U, ℓ: k = 1.5 (I U)², ε = C_μ^¾ k^{3/2} / ℓ.
-  static std::array<double, 2> inflow_values(double intensity, double velocity,
-                                             double length_scale, double c_mu = 0.09);
+  static std::array<double, 2> inflow_values(double intensity, double velocity, double length_scale,
+                                             double c_mu = 0.09);
   std::string solver_description() const;
 
  private:

@@ -15,8 +15,9 @@ void declare_k_epsilon_keys(CaseSchema& s) {
       .real()
       .positive()
       .unit("m")
-      .doc("inflow turbulence length scale l: eps = C_mu^0.75 k^1.5 / l (e.g. 0.07 d); required "
-           "with an inflow group unless inflow_k and inflow_epsilon are given");
+      .doc(
+          "inflow turbulence length scale l: eps = C_mu^0.75 k^1.5 / l (e.g. 0.07 d); required "
+          "with an inflow group unless inflow_k and inflow_epsilon are given");
   s.add("turbulence.reference_velocity")
       .real()
       .positive()
@@ -53,6 +54,11 @@ void declare_k_epsilon_keys(CaseSchema& s) {
       .def_bool(false)
       .doc("Pope's (1978) round-jet vortex-stretching term C3 chi eps^2/k");
   s.add("turbulence.pope_c3").real().positive().def(0.79).doc("C3 of Pope's correction");
+  s.add("turbulence.pope_chi_max")
+      .real()
+      .positive()
+      .def(1.0)
+      .doc("bound on |chi| in Pope's term (chi ~ 0.1 in a jet, huge where k/eps is ambient)");
   s.add("turbulence.wall")
       .string()
       .choices({"zero_flux"})
@@ -63,7 +69,7 @@ void declare_k_epsilon_keys(CaseSchema& s) {
       .min(0.0, true)
       .max(1.0, true)
       .def(0.5)
-      .doc("theta: a node takes the monotone value where phi_SUPG < theta phi_monotone");
+      .doc("theta in phi = max(phi_SUPG, theta phi_monotone): the positivity bound");
   s.add("turbulence.steady_tolerance")
       .real()
       .positive()
@@ -88,6 +94,7 @@ KEpsilonSettings read_k_epsilon_options(const Case& c, bool axisymmetric) {
   o.axisymmetric = axisymmetric;
   o.pope_correction = c.boolean("turbulence.pope_correction");
   o.constants.c3 = c.real("turbulence.pope_c3");
+  o.pope_chi_max = c.real("turbulence.pope_chi_max");
   o.ambient_k = c.real("turbulence.ambient_k");
   o.ambient_epsilon = c.real("turbulence.ambient_epsilon");
   o.sustain_ambient = c.boolean("turbulence.sustain_ambient");

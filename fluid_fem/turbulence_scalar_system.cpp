@@ -57,7 +57,8 @@ void ScalarSystem::insert_options(const std::string& text) {
   PetscGetArgs(&argc, &argv);
   for (std::size_t i = 0; i < tokens.size(); ++i) {
     std::string name = tokens[i];
-    if (!is_option_name(name)) throw std::invalid_argument("PETSc option expected, got '" + name + "'");
+    if (!is_option_name(name))
+      throw std::invalid_argument("PETSc option expected, got '" + name + "'");
     if (name.rfind("-turbulence_", 0) != 0) name = "-turbulence_" + name.substr(1);
     std::string value;
     if (i + 1 < tokens.size() && !is_option_name(tokens[i + 1])) value = tokens[++i];
@@ -108,11 +109,10 @@ ScalarSystem::ScalarSystem(MPI_Comm comm, Index n_nodes, const std::vector<Index
   check(KSPSetOptionsPrefix(ksp, "turbulence_"), "KSPSetOptionsPrefix");
   PC pc;
   check(KSPGetPC(ksp, &pc), "KSPGetPC");
-  check(KSPSetType(ksp, KSPGMRES), "KSPSetType");
-  check(KSPGMRESSetRestart(ksp, 50), "KSPGMRESSetRestart");
+  check(KSPSetType(ksp, KSPBCGS), "KSPSetType");
   check(PCSetType(pc, size_ == 1 ? PCILU : PCBJACOBI), "PCSetType");
-  check(KSPSetTolerances(ksp, 1e-10, 1e-300, PETSC_DEFAULT, 2000), "KSPSetTolerances");
-  check(KSPSetInitialGuessNonzero(ksp, PETSC_TRUE), "KSPSetInitialGuessNonzero");
+  check(KSPSetTolerances(ksp, 1e-10, 1e-300, 1e300, 2000),
+        "KSPSetTolerances");  // no dtol: a new system may start far from the old x
   check(KSPSetFromOptions(ksp), "KSPSetFromOptions");
 }
 
@@ -156,8 +156,7 @@ ScalarSolveResult ScalarSystem::solve(std::vector<double>& x) {
       for (Index k = k0; k < k1 && !touched; ++k) touched = vals_[k] != 0.0;
       if (!touched) continue;
       const PetscInt row = i;
-      check(MatSetValues(A, 1, &row, k1 - k0, h_->cols.data() + k0, vals_.data() + k0,
-                         ADD_VALUES),
+      check(MatSetValues(A, 1, &row, k1 - k0, h_->cols.data() + k0, vals_.data() + k0, ADD_VALUES),
             "MatSetValues");
       check(VecSetValue(b, row, rhs_[i], ADD_VALUES), "VecSetValue");
     }
@@ -168,6 +167,11 @@ ScalarSolveResult ScalarSystem::solve(std::vector<double>& x) {
   check(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   h_->scatter_owned(x, own_begin_, own_end_, h_->x);
   check(KSPSetOperators(h_->ksp, A, A), "KSPSetOperators");
+  KSPType kt;
+  check(KSPGetType(h_->ksp, &kt), "KSPGetType");
+  const bool krylov = kt && std::strcmp(kt, KSPPREONLY) != 0;
+  check(KSPSetInitialGuessNonzero(h_->ksp, krylov ? PETSC_TRUE : PETSC_FALSE),
+        "KSPSetInitialGuessNonzero");
   check(KSPSolve(h_->ksp, b, h_->x), "KSPSolve");
   KSPConvergedReason reason;
   PetscInt its = 0;

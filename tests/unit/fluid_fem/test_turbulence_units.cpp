@@ -109,7 +109,7 @@ TEST_CASE("ScalarSystem: the Jacobi sweep from the positive part is positive",
   for (Index i = 0; i < n; ++i) CHECK(y[i] == Approx(1.0 / diag[i]).epsilon(1e-14));
   sys.jacobi_sweep_from_positive_part(x);  // the solution is a fixed point
   for (double v : x) CHECK(v > 0);
-  CHECK(sys.solver_description() == "gmres/ilu");
+  CHECK(sys.solver_description() == "bcgs/ilu");
 }
 
 TEST_CASE("[turbulence] keys map the fluid's boundary kinds", "[unit][turbulence]") {
@@ -156,8 +156,7 @@ TEST_CASE("KEpsilon checks groups and values before computing", "[unit][turbulen
     o.boundaries.push_back(bc);
   }
   // "top" has no condition, the inflow has no length scale
-  CHECK_THROWS_WITH(KEpsilon(mesh, o),
-                    Catch::Contains("'top'") && Catch::Contains("length_scale"));
+  CHECK_THROWS_WITH(KEpsilon(mesh, o), Catch::Contains("'top'") && Catch::Contains("length_scale"));
   o.boundaries[0].length_scale = 0.01;
   KEpsilonBoundary top;
   top.group = "top";

@@ -15,17 +15,30 @@
 // 2. Decaying homogeneous turbulence (u = 0, uniform k₀ = ε₀ = 1, walls, no sustaining
 //    terms): closed form k(t) = k₀ (1 + (C₂−1) ε₀ t/k₀)^(−1/(C₂−1)),
 //    ε(t) = ε₀ (1 + (C₂−1) ε₀ t/k₀)^(−C₂/(C₂−1)), at T = 2 k₀/ε₀ with Δt = T/20..T/160.
-//    Linearised implicit Euler is first order: rates on the two finest Δt in [0.85, 1.15]; at Δt = T/160 the
-//    relative error of k below 2 % and of ε below 6 % (estimate before the run: implicit
+//    Linearised implicit Euler is first order: rates on the two finest Δt in [0.85, 1.15]; at Δt =
+//    T/160 the relative error of k below 2 % and of ε below 6 % (estimate before the run: implicit
 //    Euler on y' = −λ y has relative error ≈ ½ Δt ∫λ² dt; ∫(ε/k)² dt ≈ 0.7 for k, times
 //    ≈ C₂² for ε: 0.4 % and 1.6 %, with a factor ≤ 3 for the k–ε coupling).
 //    With the sustaining terms on, still air at (k_a, ε_a) stays there to round-off.
 // 3. Positivity under a discontinuous inflow (k and ε jump by 10⁶ across the inlet), strong
 //    convection (ν = 10⁻⁵): the SUPG solution undershoots (it is not monotone), so the bound
-//    must act on some nodes, and k, ε > 0 everywhere after every step.
+//    must act on some nodes, and k, ε > 0 everywhere after every step. Pseudo-time (Δt = 0.05,
+//    flow-through time 1) to a steady state: the bound is continuous in φ_H, so the iteration
+//    must reach a relative change ≤ 1e-10 within 300 steps with bounded nodes present (a first
+//    version that switched bounded nodes to φ_L stalled at 1e-3: a limit cycle).
+// 4. A frozen round-jet velocity field on a jet-sized axisymmetric mesh (14.7k nodes), with and
+//    without Pope's term: 60 pseudo-time steps, k, ε > 0 and every solve converged; the time
+//    per step is printed. No steady state is asserted: with the velocity frozen, production
+//    in the shear layer is not limited by the mean flow's response (homogeneous-shear growth:
+//    the relative change settles at a constant ≈ 3 % per step, an exponential growth), so the
+//    steady jet is a test of the coupled loop.
 // k, ε > 0 is checked after every solve of every test.
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <map>
 
 #include "fluid_fem/turbulence_k_epsilon.h"
 #include "tests/verification/fluid_fem/fluid_test_util.h"
@@ -88,9 +101,11 @@ struct KeManufactured {
     double s2 = 0, xp = 0;
     invariants(x, s2, xp);
     const double kk = k(x), ee = e(x), nut = C.c_mu * kk * kk / ee;
-    const double R = is_k ? nut * s2 - ee + ea
-                          : C.c1 * C.c_mu * kk * s2 - C.c2 * ee * ee / kk + C.c2 * ea * ea / ka +
-                                (pope ? C.c3 * xp * kk * kk / ee : 0.0);
+    const double R =
+        is_k ? nut * s2 - ee + ea
+             : C.c1 * C.c_mu * kk * s2 - C.c2 * ee * ee / kk + C.c2 * ea * ea / ka +
+                   (pope ? C.c3 * std::clamp(std::pow(kk / ee, 3) * xp, -1.0, 1.0) * ee * ee / kk
+                         : 0.0);
     return u(x).dot(grad(f, x)) - div - R;
   }
 };
@@ -139,7 +154,8 @@ void field_errors(const Mesh& mesh, bool axi, const std::vector<double>& fh, con
   for (Index c = 0; c < static_cast<Index>(mesh.n_cells()); ++c) {
     const Index* cn = mesh.cell(c);
     Eigen::Matrix3d J = Eigen::Matrix3d::Identity();
-    for (int a = 1; a < nb; ++a) J.col(a - 1).head(d) = (mesh.node(cn[a]) - mesh.node(cn[0])).head(d);
+    for (int a = 1; a < nb; ++a)
+      J.col(a - 1).head(d) = (mesh.node(cn[a]) - mesh.node(cn[0])).head(d);
     const Eigen::MatrixXd Ji = Eigen::MatrixXd(J.topLeftCorner(d, d)).inverse();
     Vec3 gh = Vec3::Zero();
     for (int a = 1; a < nb; ++a)
@@ -216,8 +232,9 @@ KeErrors solve_mms(const KeManufactured& m, int n) {
 void convergence(int dim, bool axi, const std::vector<int>& ns, double l2_min) {
   const KeManufactured m = make_mms(dim, axi);
   std::vector<KeErrors> e;
-  std::printf("k-epsilon MMS %s%s\n   n  steps  |k|L2      |k|H1      |e|L2      |e|H1    bounded\n",
-              dim == 3 ? "3D" : "2D", axi ? " axisymmetric" : (dim == 2 ? " planar" : ""));
+  std::printf(
+      "k-epsilon MMS %s%s\n   n  steps  |k|L2      |k|H1      |e|L2      |e|H1    bounded\n",
+      dim == 3 ? "3D" : "2D", axi ? " axisymmetric" : (dim == 2 ? " planar" : ""));
   for (int n : ns) {
     e.push_back(solve_mms(m, n));
     const auto& x = e.back();
@@ -291,7 +308,8 @@ TEST_CASE("k-epsilon decaying homogeneous turbulence: closed form, first order i
     std::printf("decay %dD: closed form k(T) = %.6f, eps(T) = %.6f\n", dim, k_ex, e_ex);
     for (int nsteps : {20, 40, 80, 160}) {
       KEpsilon ke(mesh, o);
-      ke.set_state(std::vector<double>(mesh.n_nodes(), k0), std::vector<double>(mesh.n_nodes(), e0));
+      ke.set_state(std::vector<double>(mesh.n_nodes(), k0),
+                   std::vector<double>(mesh.n_nodes(), e0));
       const std::vector<Vec3> u(mesh.n_nodes(), Vec3::Zero());
       for (int s = 0; s < nsteps; ++s) {
         const KEpsilonReport r = ke.step(u, T / nsteps);
@@ -363,18 +381,104 @@ TEST_CASE("k-epsilon positivity under a discontinuous inflow", "[ke_positivity]"
       u[i] = Vec3(1.0 + 0.5 * x[1], 0.0, 0.0);  // sheared: production too
     }
     long bounded = 0;
-    double min_k = 1e300, min_e = 1e300;
-    for (int s = 0; s < 30; ++s) {
+    double min_k = 1e300, min_e = 1e300, change = 1.0;
+    int steps = 0;
+    for (; steps < 300 && change > 1e-10; ++steps) {
       const KEpsilonReport r = ke.step(u, 0.05);
       REQUIRE(r.converged);
       bounded += r.n_bounded_k + r.n_bounded_epsilon;
       min_k = std::min(min_k, r.min_k);
       min_e = std::min(min_e, r.min_epsilon);
+      change = std::max(r.change_k, r.change_epsilon);
       REQUIRE(r.min_k > 0);
       REQUIRE(r.min_epsilon > 0);
     }
-    std::printf("positivity %dD: min k %.3e, min eps %.3e, bounded node-steps %ld, max nu_T %.3e\n",
-                dim, min_k, min_e, bounded, *std::max_element(ke.nu_t().begin(), ke.nu_t().end()));
-    CHECK(bounded > 0);  // the SUPG undershoot was there and the bound handled it
+    std::printf(
+        "positivity %dD: min k %.3e, min eps %.3e, bounded node-steps %ld, max nu_T %.3e, "
+        "steady (change %.1e) after %d steps of 0.05\n",
+        dim, min_k, min_e, bounded, *std::max_element(ke.nu_t().begin(), ke.nu_t().end()), change,
+        steps);
+    CHECK(change <= 1e-10);  // the bound is continuous in phi_H: a fixed point exists
+    CHECK(bounded > 0);      // the SUPG undershoot was there and the bound handled it
+  }
+}
+
+namespace {
+
+/// The (x, r) half-plane [0, 60 d] × [0, 15 d] of a round jet (make_box_mesh, nx × nr cells),
+/// its left side split into the nozzle exit (r < d/2) and the nozzle plate; "bottom" is the
+/// axis, "top" and "right" the open far field.
+Mesh jet_mesh(double d, int nx, int nr) {
+  const Mesh box = sortflow::make_box_mesh(2, {nx, nr, 1}, Vec3(60 * d, 15 * d, 0));
+  std::map<std::string, std::vector<Index>> facets;
+  for (const auto& g : box.boundaries()) {
+    for (std::size_t f = 0; f < g.n_facets(); ++f) {
+      const Index a = g.facet_nodes[2 * f], b = g.facet_nodes[2 * f + 1];
+      std::string name = g.name == "bottom" ? "axis" : (g.name == "left" ? "plate" : "far");
+      if (g.name == "left" && std::max(box.node(a)[1], box.node(b)[1]) <= 0.5 * d + 1e-12)
+        name = "nozzle";
+      facets[name].push_back(a);
+      facets[name].push_back(b);
+    }
+  }
+  return Mesh(2, box.nodes(), box.cells(), facets);
+}
+
+}  // namespace
+
+TEST_CASE("k-epsilon on a frozen round-jet field: positive, timings", "[ke_jet]") {
+  // Air (ρ = 1.2, μ = 1.8e-5), d = 5 mm, U_e = 50 m/s (Re = 1.7e4); the frozen velocity is the
+  // measured self-similar round jet (Hussein et al. 1994: U_e/u_c = (x − x₀)/(5.8 d), Gaussian
+  // profile of half-width r½ = 0.094 (x − x₀), x₀ = −0.8 d), capped at U_e in the potential
+  // core, u_r = 0. Nozzle: I = 5 %, ℓ = 0.07 d, U = the exit's bulk speed.
+  using namespace sortflow::fluid;
+  const double d = 5e-3, Ue = 50.0, dt = 20 * d / Ue;
+  const Mesh mesh = jet_mesh(d, 240, 60);
+  auto uc = [&](double x) { return Ue * std::min(1.0, 5.8 * d / (x + 0.8 * d)); };
+  auto rhalf = [&](double x) { return std::max(0.5 * d, 0.094 * (x + 0.8 * d)); };
+  std::vector<Vec3> u(mesh.n_nodes());
+  for (std::size_t i = 0; i < u.size(); ++i) {
+    const Vec3& x = mesh.node(static_cast<Index>(i));
+    const double s = x[1] / rhalf(x[0]);
+    u[i] = Vec3(uc(x[0]) * std::exp(-std::log(2.0) * s * s), 0.0, 0.0);
+  }
+  for (bool pope : {false, true}) {
+    KEpsilonOptions o;
+    o.axisymmetric = true;
+    o.density = 1.2;
+    o.viscosity = 1.8e-5;
+    o.pope_correction = pope;
+    KEpsilonBoundary nozzle, plate, axis, far;
+    nozzle.group = "nozzle";
+    nozzle.kind = KEpsilonBoundaryKind::inflow;
+    nozzle.intensity = 0.05;
+    nozzle.length_scale = 0.07 * d;
+    plate.group = "plate";
+    plate.kind = KEpsilonBoundaryKind::wall;
+    axis.group = "axis";
+    axis.kind = KEpsilonBoundaryKind::symmetry;
+    far.group = "far";
+    far.kind = KEpsilonBoundaryKind::open;
+    o.boundaries = {nozzle, plate, axis, far};
+    KEpsilon ke(mesh, o);
+    const auto t0 = std::chrono::steady_clock::now();
+    long bounded = 0, its = 0;
+    const int n_steps = 60;
+    for (int s = 0; s < n_steps; ++s) {
+      const KEpsilonReport r = ke.step(u, dt);
+      REQUIRE(r.converged);
+      REQUIRE(r.min_k > 0);
+      REQUIRE(r.min_epsilon > 0);
+      bounded += r.n_bounded_k + r.n_bounded_epsilon;
+      its += r.ksp_iterations;
+    }
+    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf(
+        "jet %s: %d steps of 20 d/U_e, %.1f ms/step (%zu nodes, %s, %.0f iterations per "
+        "solve), bounded node-steps %ld, min k %.2e, max nu_T %.2e m^2/s\n",
+        pope ? "with Pope" : "no Pope  ", n_steps, 1e3 * sec / n_steps, mesh.n_nodes(),
+        ke.solver_description().c_str(), its / (4.0 * n_steps), bounded,
+        *std::min_element(ke.k().begin(), ke.k().end()),
+        *std::max_element(ke.nu_t().begin(), ke.nu_t().end()));
   }
 }

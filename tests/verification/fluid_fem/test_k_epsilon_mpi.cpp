@@ -79,9 +79,10 @@ void compare(const Mesh& mesh, bool axi, const char* label) {
   double dmax = 0;
   MPI_Allreduce(&diff, &dmax, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
   if (rank() == 0)
-    std::printf("%s: %d ranks vs 1 (%zu nodes): max |phi_P - phi_1| = %.2e (max |phi| = %.2e), "
-                "bounded %ld / %ld\n",
-                label, size, mesh.n_nodes(), dmax, scale, bp, b1);
+    std::printf(
+        "%s: %d ranks vs 1 (%zu nodes): max |phi_P - phi_1| = %.2e (max |phi| = %.2e), "
+        "bounded %ld / %ld\n",
+        label, size, mesh.n_nodes(), dmax, scale, bp, b1);
   CHECK(size == 2);
   CHECK(bp == 0);
   CHECK(b1 == 0);
