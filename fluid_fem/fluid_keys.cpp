@@ -213,12 +213,8 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
       c.fail("fluid.eddy_viscosity", "must be >= 0 (m^2/s)");
     // (an expression is checked at every node by the solver)
   }
-  if (turbulence == "k_epsilon") {
-    pb.turbulence = Turbulence::k_epsilon;
-    c.fail("fluid.turbulence",
-           "\"k_epsilon\" is not available yet (the k-epsilon transport is "
-           "being added); use \"none\" or \"uniform\"");
-  }
+  // k_epsilon: the runner drives the transport (turbulence_k_epsilon.h) and sets ν_T
+  if (turbulence == "k_epsilon") pb.turbulence = Turbulence::k_epsilon;
   for (const auto& name : c.children("boundary")) {
     const std::string k = "boundary." + name + ".";
     BoundaryCondition bc;
@@ -291,6 +287,14 @@ void set_initial_state(const Case& c, const Mesh& mesh, FluidSolver& fluid) {
     p[i] = p0(x[0], x[1], x[2], 0.0);
   }
   fluid.set_state(u, p);
+}
+
+void refuse_fluid_options(const Case& c, const std::string& runner, bool axisymmetric, bool k_epsilon) {
+  if (!axisymmetric && c.string("fluid.geometry") == "axisymmetric")
+    c.fail("fluid.geometry", "\"axisymmetric\" is for fluid cases: a " + runner + " case is planar");
+  if (!k_epsilon && c.string("fluid.turbulence") == "k_epsilon")
+    c.fail("fluid.turbulence", "\"k_epsilon\" is driven by the fluid runner only; a " + runner +
+                                   " case takes \"none\" or \"uniform\"");
 }
 
 }  // namespace sortflow::fluid

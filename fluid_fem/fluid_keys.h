@@ -32,6 +32,10 @@ void declare_fluid_keys(CaseSchema& schema);
 void check_fluid_boundaries(const Case& c, const Mesh& mesh);
 /// The FluidProblem of the case (scheme from time.scheme).
 FluidProblem fluid_problem_from_case(const Case& c, int dim);
+/// What a runner does not drive, refused with the key (InputError): geometry "axisymmetric"
+/// unless `axisymmetric`, turbulence "k_epsilon" unless `k_epsilon` (the transport is run by
+/// the fluid runner). `runner` names the case kind in the message.
+void refuse_fluid_options(const Case& c, const std::string& runner, bool axisymmetric, bool k_epsilon);
 /// Declare [[probes]]: x (m, required), name.
 void declare_probe_keys(CaseSchema& schema);
 /// The [[probes]] of the case.

@@ -64,20 +64,20 @@ void GrainFieldWriter::write(const nscd::GrainSystem& sys, double t) {
 
 FluidFieldWriter::FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh) : out_(dir, "fluid", mesh) {}
 
-void FluidFieldWriter::write(const fluid::FluidSolver& f, const std::vector<double>& porosity, double t) {
+void FluidFieldWriter::write(const fluid::FluidSolver& f, const std::vector<double>& porosity, double t,
+                             const std::vector<FieldView>& extra) {
   const std::vector<double> u = flatten(f.velocities());
   const std::vector<double> p = f.pressures();
-  if (f.problem().turbulence == fluid::Turbulence::none) {
-    out_.write(t, {{"velocity", 3, u.data()}, {"pressure", 1, p.data()}, {"porosity", 1, porosity.data()}});
-    return;
-  }
+  std::vector<FieldView> fields{{"velocity", 3, u.data()}, {"pressure", 1, p.data()}, {"porosity", 1, porosity.data()}};
   // RANS: the eddy viscosity too (zero until the closure has set it)
-  std::vector<double> nu_t = f.eddy_viscosity();
-  if (nu_t.empty()) nu_t.assign(p.size(), 0.0);
-  out_.write(t, {{"velocity", 3, u.data()},
-                 {"pressure", 1, p.data()},
-                 {"porosity", 1, porosity.data()},
-                 {"eddy_viscosity", 1, nu_t.data()}});
+  std::vector<double> nu_t;
+  if (f.problem().turbulence != fluid::Turbulence::none) {
+    nu_t = f.eddy_viscosity();
+    if (nu_t.empty()) nu_t.assign(p.size(), 0.0);
+    fields.push_back({"eddy_viscosity", 1, nu_t.data()});
+  }
+  fields.insert(fields.end(), extra.begin(), extra.end());
+  out_.write(t, fields);
 }
 
 ProbeWriter::ProbeWriter(const std::filesystem::path& dir, const Mesh& mesh, std::vector<fluid::Probe> probes,

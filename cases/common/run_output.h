@@ -45,8 +45,10 @@ class GrainFieldWriter {
 class FluidFieldWriter {
  public:
   FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh);
-  /// `porosity`: one value per node (the coupled runners' φ, the fluid's own otherwise).
-  void write(const fluid::FluidSolver& fluid, const std::vector<double>& porosity, double t);
+  /// `porosity`: one value per node (the coupled runners' φ, the fluid's own otherwise);
+  /// `extra`: more nodal fields (the k–ε model's k and ε), written after the fluid's own.
+  void write(const fluid::FluidSolver& fluid, const std::vector<double>& porosity, double t,
+             const std::vector<FieldView>& extra = {});
 
  private:
   XdmfFieldWriter out_;

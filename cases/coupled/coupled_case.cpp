@@ -98,6 +98,7 @@ std::vector<std::string> obstacle_groups(const Case& c, const Mesh& mesh) {
 void check_coupled(const Case& c) {
   const Mesh mesh = load_mesh(mesh_source_from_case(c, false));
   fluid::check_fluid_boundaries(c, mesh);
+  fluid::refuse_fluid_options(c, "coupled", false, false);
   if (!c.has("materials." + c.string("grains.material") + ".density"))
     c.fail("grains.material", "names no [materials.<name>] table");
   nscd::check_grain_scene(c, &mesh, mesh.dim(), scene_options(&c));

@@ -7,6 +7,7 @@
 
 #include "cases/common/run_output.h"
 #include "core/case_mesh.h"
+#include "core/input_error.h"
 #include "core/output.h"
 #include "core/parallel.h"
 #include "core/progress.h"
@@ -15,6 +16,7 @@
 #include "fluid_fem/fluid_solver.h"
 #include "fluid_fem/jet_keys.h"
 #include "fluid_fem/petsc_system.h"
+#include "fluid_fem/turbulence_keys.h"
 
 namespace sortflow::cases {
 
@@ -25,6 +27,7 @@ namespace {
 void declare_fluid_case(CaseSchema& s) {
   declare_fluid_keys(s);
   declare_jet_keys(s);
+  declare_k_epsilon_keys(s);
   s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step");
   s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
   s.add("time.scheme")
@@ -51,6 +54,8 @@ void check_fluid_case(const Case& c) {
   const std::optional<JetSettings> jet = jet_from_case(c);
   const Mesh mesh = load_mesh(fluid_mesh_source(c, jet, false));
   check_fluid_boundaries(c, mesh);
+  if (c.string("fluid.turbulence") == "k_epsilon")
+    read_k_epsilon_options(c, c.string("fluid.geometry") == "axisymmetric");
 }
 
 /// The outputs of a fluid run (written on rank 0 only).
@@ -70,8 +75,11 @@ class FluidOutputs {
                                  "mass_balance", "divergence_l2", "assembly_s", "solve_s"});
   }
 
-  void fields(const FluidSolver& fluid) {
-    if (root_) xdmf_->write(fluid, fluid.porosity(), fluid.time());
+  void fields(const FluidSolver& fluid, const KEpsilon* ke) {
+    if (!root_) return;
+    if (!ke) return xdmf_->write(fluid, fluid.porosity(), fluid.time());
+    xdmf_->write(fluid, fluid.porosity(), fluid.time(),
+                 {{"k", 1, ke->k().data()}, {"epsilon", 1, ke->epsilon().data()}});
   }
 
   /// Per-step diagnostics; boundary_fluxes/mass_balance/divergence are collective.
@@ -120,6 +128,40 @@ void announce(const Case& c, const Mesh& mesh, const FluidSolver& fluid) {
                                                      : "");
 }
 
+/// The k–ε closure of a fluid run (turbulence = "k_epsilon"): after each momentum step, k and
+/// ε advance over the same step with the new velocity (segregated, docs/MODEL.md §1.3) and
+/// the next momentum step sees their ν_T.
+class KEpsilonClosure {
+ public:
+  KEpsilonClosure(const Case& c, const Mesh& mesh, FluidSolver& fluid)
+      : settings_(read_k_epsilon_options(c, fluid.problem().geometry == FlowGeometry::axisymmetric)),
+        ke_(mesh, settings_.options) {
+    fluid.set_eddy_viscosity(ke_.nu_t());
+  }
+  /// Advance k, ε over the fluid's last step h; a linear solve that did not converge is a
+  /// run failure naming the step and time.
+  const KEpsilonReport& step(FluidSolver& fluid, double h, long step) {
+    report_ = ke_.step(fluid.velocities(), h, settings_.picard_iterations);
+    if (!report_.converged)
+      throw RunError("step " + std::to_string(step) + ", t = " + std::to_string(fluid.time()) +
+                     " s: the k-epsilon linear solves did not converge (" +
+                     std::to_string(report_.ksp_iterations) + " iterations)");
+    fluid.set_eddy_viscosity(ke_.nu_t());
+    return report_;
+  }
+  /// Steady: k and ε changed by less than turbulence.steady_tolerance over the last step.
+  bool steady() const {
+    return std::max(report_.change_k, report_.change_epsilon) <= settings_.steady_tolerance;
+  }
+  const KEpsilon& model() const { return ke_; }
+  const KEpsilonReport& report() const { return report_; }
+
+ private:
+  KEpsilonSettings settings_;
+  KEpsilon ke_;
+  KEpsilonReport report_;
+};
+
 int run_fluid(const Case& c, const RunContext& ctx) {
   ensure_petsc_initialized();
   const bool root = mpi_rank() == 0;
@@ -135,6 +177,9 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   if (jet && root) std::printf("%s", describe(jet->exit).c_str());
   FluidSolver fluid(mesh, std::move(problem));
   set_initial_state(c, mesh, fluid);
+  std::unique_ptr<KEpsilonClosure> ke;
+  if (fluid.problem().turbulence == Turbulence::k_epsilon) ke = std::make_unique<KEpsilonClosure>(c, mesh, fluid);
+  const KEpsilon* ke_model = ke ? &ke->model() : nullptr;
   FluidOutputs out(c, ctx.out_dir, mesh, fluid, root);
   const bool steady = c.string("time.scheme") == "steady";
   const double dt = c.real("time.dt"), tol = c.real("time.steady_tolerance");
@@ -146,7 +191,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   {
     auto _ = timers.scope("output");
     clock.due(0.0);
-    out.fields(fluid);
+    out.fields(fluid, ke_model);
   }
   long step = 0;
   while (fluid.time() < t_end - 1e-9 * dt) {
@@ -158,18 +203,26 @@ int run_fluid(const Case& c, const RunContext& ctx) {
       r = fluid.step(h);
     }
     ++step;
+    if (ke) {
+      auto _ = timers.scope("k-epsilon");
+      ke->step(fluid, h, step);
+    }
     {
       auto _ = timers.scope("diagnostics");
       out.step(fluid, step, h, r);
     }
     const double change = steady ? relative_change(fluid.velocities(), u_prev) : 0.0;
-    const bool done = steady && change <= tol;
+    const bool done = steady && change <= tol && (!ke || ke->steady());
     if (clock.due(fluid.time()) || done) {
       auto _ = timers.scope("output");
-      out.fields(fluid);
+      out.fields(fluid, ke_model);
     }
     std::vector<std::pair<std::string, double>> counters{{"newton", r.newton_iterations}, {"ksp", r.ksp_iterations}};
     if (steady) counters.push_back({"change", change});
+    if (ke) {
+      counters.push_back({"ke_ksp", ke->report().ksp_iterations});
+      counters.push_back({"dk", std::max(ke->report().change_k, ke->report().change_epsilon)});
+    }
     progress.update(step, fluid.time(), h, counters);
     if (done) break;
   }

@@ -123,6 +123,7 @@ void declare_jig(CaseSchema& s) {
 void check_jig(const Case& c) {
   const Mesh mesh = load_mesh(mesh_source_from_case(c, false));
   fluid::check_fluid_boundaries(c, mesh);
+  fluid::refuse_fluid_options(c, "jig", false, false);
   for (const char* k : {"jig.light", "jig.heavy"})
     if (!c.has("materials." + c.string(k) + ".density")) c.fail(k, "names no [materials.<name>] table");
   if (c.string("jig.light") == c.string("jig.heavy")) c.fail("jig.heavy", "must differ from jig.light");

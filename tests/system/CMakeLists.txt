@@ -19,6 +19,15 @@ add_test(NAME system_smoke_shapes_belt
          COMMAND $<TARGET_FILE:sortflow> run ${PROJECT_SOURCE_DIR}/cases/examples/shapes_belt.toml --smoke --quiet
                  --out ${CMAKE_CURRENT_BINARY_DIR}/smoke_shapes_belt)
 set_tests_properties(system_smoke_shapes_belt PROPERTIES LABELS system TIMEOUT 600)
+# fluid runner smoke runs: an axisymmetric pipe (uniform eddy viscosity), the round air jet
+# of one nozzle (exit from the supply pressure, k-epsilon)
+foreach(example pipe_axisymmetric nozzle_jet)
+  add_test(NAME system_smoke_${example}
+           COMMAND $<TARGET_FILE:sortflow> run ${PROJECT_SOURCE_DIR}/cases/examples/${example}.toml --smoke --quiet
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/smoke_${example})
+  set_tests_properties(system_smoke_${example} PROPERTIES LABELS system TIMEOUT 600
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endforeach()
 # coupled runner smoke runs (the real example case files, coarse mesh, 5 steps)
 foreach(example sedimentation fluidised_bed)
   add_test(NAME system_smoke_${example}
