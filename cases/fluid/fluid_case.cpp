@@ -1,6 +1,8 @@
 #include "cases/fluid/fluid_case.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -40,6 +42,14 @@ void declare_fluid_case(CaseSchema& s) {
       .positive()
       .def(1e-6)
       .doc("steady: stop when max|u^{n+1} - u^n| <= tol max|u|");
+  s.add("time.pseudo_growth")
+      .real()
+      .min(1.0)
+      .def(1.0)
+      .doc(
+          "steady: the pseudo-time step grows by this factor after each step that converged "
+          "in at most 4 Newton iterations without reduction, and halves per reduction (1: fixed)");
+  s.add("time.dt_max").real().positive().unit("s").doc("steady: the largest pseudo-time step (default: none)");
   declare_probe_keys(s);
 }
 
@@ -128,6 +138,15 @@ void announce(const Case& c, const Mesh& mesh, const FluidSolver& fluid) {
                                                      : "");
 }
 
+/// Steady runs with pseudo_growth > 1: the next pseudo-time step after one that took `r`.
+/// An easy step (no reduction, ≤ 4 Newton iterations) lets it grow by `growth` up to `dt_max`;
+/// a step that had to be split halves it per level of splitting.
+double next_pseudo_step(double dt, const StepReport& r, double growth, double dt_max) {
+  if (r.step_reductions > 0) return dt / std::pow(2.0, r.step_reductions);
+  if (r.newton_iterations <= 4) return std::min(dt * growth, dt_max);
+  return dt;
+}
+
 /// The k–ε closure of a fluid run (turbulence = "k_epsilon"): after each momentum step, k and
 /// ε advance over the same step with the new velocity (segregated, docs/MODEL.md §1.3) and
 /// the next momentum step sees their ν_T.
@@ -183,6 +202,9 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   FluidOutputs out(c, ctx.out_dir, mesh, fluid, root);
   const bool steady = c.string("time.scheme") == "steady";
   const double dt = c.real("time.dt"), tol = c.real("time.steady_tolerance");
+  const double growth = steady ? c.real("time.pseudo_growth") : 1.0;
+  const double dt_max = c.has("time.dt_max") ? c.real("time.dt_max") : std::numeric_limits<double>::infinity();
+  double dt_now = dt;
   double t_end = c.real("time.end");
   if (ctx.smoke) t_end = std::min(t_end, 5 * dt);
   if (root) announce(c, mesh, fluid);
@@ -195,7 +217,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   }
   long step = 0;
   while (fluid.time() < t_end - 1e-9 * dt) {
-    const double h = std::min(dt, t_end - fluid.time());
+    const double h = std::min(dt_now, t_end - fluid.time());
     const std::vector<Vec3> u_prev = steady ? fluid.velocities() : std::vector<Vec3>{};
     StepReport r;
     {
@@ -203,6 +225,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
       r = fluid.step(h);
     }
     ++step;
+    if (growth > 1.0) dt_now = next_pseudo_step(dt_now, r, growth, dt_max);
     if (ke) {
       auto _ = timers.scope("k-epsilon");
       ke->step(fluid, h, step);
