@@ -32,6 +32,32 @@
 // and the Coulomb law: check_friction), converged when it finds none. Budget:
 // max_pops_per_contact · n_rows pops, then budget_exhausted (the caller splits the step). A
 // row without impulse that stays open (P = 0, U_n >= u*) costs its relative velocity only.
+//
+// The check pass evaluates only the rows whose violation may exceed tol/h, from a drift bound
+// as on the sphere path: each body sums the velocity changes |dv| and |dw| of the pops below
+// the requeue threshold (and of every rolling torque); the relative velocity of row s then
+// changed by at most D_s = dv_a + |r_a| dw_a + dv_b + |r_b| dw_b since its violation was last
+// known (after its pop, or a check of it: D_s was then D_s0). What the violation does while
+// D_s - D_s0 stays below an allowance depends on the local solution found then (U_f the free
+// velocity in the contact frame, v0 the violation then):
+//   separating (P = 0 solves, U_f,n - u* = margin > 0): the solve still separates while
+//     D_s - D_s0 <= margin, so the violation stays v0;
+//   sticking (P in the cone, mu P_n - |P_t| = m > 0): the sticking solution moves by
+//     |W⁻¹ dU_f| <= |dU_f| / lambda_min(W) with lambda_min(W) >= 1/m_a + 1/m_b (W is that
+//     times 1 plus positive semidefinite terms), so it stays in the cone and pressing (and the
+//     solve does not separate) while D_s - D_s0 <= min(lambda m / (1 + mu), u* - U_f,n); the
+//     violation then is |v0 + W dP| <= v0 + (D_s - D_s0);
+//   sliding: evaluated as soon as D_s grows;
+//   the normal law alone (check_friction off, or a row with rolling resistance): the violation
+//     grows by at most |dU_n| <= D_s - D_s0.
+// A row is evaluated only when D_s exceeds D_s0 plus its allowance (shrunk by 1e-6 for the
+// rounding of the sums), so the check finds the same violators as a pass over every row
+// (GeneralProblem::full_check, the reference the tests compare it with) and pushes them in the
+// same (row) order: the same pops. In a settled pile almost no row is evaluated.
+//
+// The pops read the rows' W⁻¹ (GeneralRow::W_inv, set with W by set_block): the sticking
+// case is a product, not a factorisation. A row's block is set when a pop or a check first
+// needs it (GeneralRow::has_block false: an open row the row update did not expect to press).
 #pragma once
 
 #include <span>
@@ -39,41 +65,53 @@
 
 #include "contact_nscd/contact_detection.h"
 #include "contact_nscd/contact_problem.h"
+#include "contact_nscd/row_fifo.h"
 #include "core/types.h"
 
 namespace sortflow::nscd {
 
 /// A body of the general solve: velocities (in: free velocities, out: end of the solve),
-/// inverse mass (1/kg) and world inverse inertia (1/(kg m^2)) held over the sub-step.
-struct GeneralBody {
+/// inverse mass (1/kg) and world inverse inertia (1/(kg m^2)) held over the sub-step. (Two
+/// cache lines.)
+struct alignas(64) GeneralBody {
   Vec3 v = Vec3::Zero(), w = Vec3::Zero();
   double im = 0.0;
   Mat3 inv_inertia = Mat3::Zero();
 };
 
-/// One row of the general path.
-struct GeneralRow {
+/// One row of the general path. What every pop reads comes first: an open row's pop and the
+/// warm start read the first two cache lines only (an obstacle row's pop also the third, u_b);
+/// the contact frame, W and W⁻¹ (the block, the last four lines) are set by set_block, by the
+/// row update when the row may press and otherwise by the first pop or check that needs them
+/// (has_block).
+struct alignas(64) GeneralRow {
   Index a = -1, b = -1;  ///< bodies (grain indices; b < 0: obstacle)
-  int ka = 0, kb = 0;    ///< member indices in a and b (kb: unused for obstacles)
   ContactKind kind = ContactKind::grain;
-  Index prim = -1;                            ///< obstacle primitive
-  int group = -1;                             ///< obstacle group (b < 0)
-  Mat3 frame = Mat3::Identity();              ///< rows n, t1, t2 (world)
+  bool valid = true;       ///< false: the obstacle feature is not reported (inactive row)
+  bool has_block = false;  ///< frame, W and W_inv are set for this sub-step
+  bool rolling = false;    ///< mu_r_len > 0 (else M = 0)
+  double u_target = 0.0;   ///< u* (m/s)
+  double mu = 0.0;
+  Vec3 n = Vec3::UnitX();                     ///< unit normal from b to a
   Vec3 ra = Vec3::Zero(), rb = Vec3::Zero();  ///< levers from the centres to the point (m)
-  Vec3 point = Vec3::Zero();                  ///< contact point (m)
-  Mat3 W = Mat3::Identity();                  ///< Delassus block in the contact frame (1/kg)
-  Vec3 P = Vec3::Zero();    ///< impulse on a, world (N s): warm start in, solution out
-  Vec3 u_b = Vec3::Zero();  ///< obstacle point velocity (m/s)
-  double mu = 0.0, u_target = 0.0;
-  double gap = 0.0;   ///< at the start of the sub-step (m)
-  bool valid = true;  ///< false: the obstacle feature is not reported (inactive row)
-  // rolling resistance (mu_r_len = 0: none)
-  Vec3 M = Vec3::Zero();  ///< rolling torque impulse on a (N m s)
-  double mu_r_len = 0.0;  ///< mu_r R* (m)
+  Vec3 P = Vec3::Zero();  ///< impulse on a, world (N s): warm start in, solution out
+  // the third and fourth lines
+  Vec3 u_b = Vec3::Zero();    ///< obstacle point velocity (m/s)
+  double gap = 0.0;           ///< at the start of the sub-step (m)
+  Vec3 point = Vec3::Zero();  ///< contact point (m)
+  int ka = 0, kb = 0;         ///< member indices in a and b (kb: unused for obstacles)
+  Index prim = -1;            ///< obstacle primitive
+  int group = -1;             ///< obstacle group (b < 0)
   double r_star = 0.0;    ///< R* (m): a pop's rolling spin change times R* is its velocity change
+  double mu_r_len = 0.0;  ///< rolling resistance mu_r R* (m; 0: none)
+  Vec3 M = Vec3::Zero();  ///< rolling torque impulse on a (N m s)
+  // the block
+  alignas(64) Mat3 frame = Mat3::Identity();  ///< rows n, t1, t2 (world)
+  Mat3 W = Mat3::Identity();                  ///< Delassus block in the contact frame (1/kg)
+  Mat3 W_inv = Mat3::Identity();              ///< its inverse (kg)
   Eigen::Matrix2d inv_w_rr = Eigen::Matrix2d::Zero();  ///< (tangential block of I_a⁻¹+I_b⁻¹)⁻¹
 
-  Vec3 normal() const { return frame.row(0).transpose(); }
+  const Vec3& normal() const { return n; }
 };
 
 /// U of row c (world) with the bodies' current velocities.
@@ -92,21 +130,67 @@ inline Vec3 general_relative_velocity(const GeneralRow& c, const GeneralBody* bo
 /// The Delassus block W (world frame) of a row (see the header comment).
 Mat3 general_delassus(const GeneralBody& a, const GeneralBody* b, const Vec3& ra, const Vec3& rb);
 
+/// Row c's block: its frame contact_frame(c.n), W in that frame, F W Fᵀ = (1/m_a + 1/m_b) 1 +
+/// A I_a⁻¹ Aᵀ + B I_b⁻¹ Bᵀ with the rows of A the f_k × r_a (of B: f_k × r_b), and W_inv its
+/// inverse (from c.n, c.ra, c.rb and the bodies; b null for an obstacle); has_block set. The
+/// same block as F general_delassus Fᵀ to rounding.
+void set_block(GeneralRow& c, const GeneralBody& a, const GeneralBody* b);
+/// set_block with the row's bodies in `bodies`, unless c has its block already.
+inline void ensure_block(GeneralRow& c, const GeneralBody* bodies) {
+  if (!c.has_block) set_block(c, bodies[c.a], c.b >= 0 ? bodies + c.b : nullptr);
+}
+
 /// A right-handed contact frame with first row n (unit).
 Mat3 contact_frame(const Vec3& n);
 
 struct GeneralProblem {
   std::span<GeneralRow> rows;
   std::span<GeneralBody> bodies;
+  /// The rows of each body (CSR: rows of body i at body_rows[body_offsets[i] ..
+  /// body_offsets[i + 1] - 1], a row under a and b), as build_general_adjacency makes them;
+  /// empty: built by the solve.
+  std::span<const Index> body_offsets, body_rows;
   double h = 1e-3, tol = 1e-6;
   double max_pops_per_contact = 400;
   double requeue = 1.0;
   bool check_friction = true;
+  /// Every row evaluated by the check pass (no drift bound): the reference for tests.
+  bool full_check = false;
+};
+
+/// The rows of each of n_bodies bodies (see GeneralProblem::body_offsets), in row order.
+void build_general_adjacency(std::span<const GeneralRow> rows, Index n_bodies,
+                             std::vector<Index>& offsets, std::vector<Index>& body_rows);
+
+/// Per body: the summed |dv| (m/s) and |dw| (rad/s) of the pops counted by the check's bound.
+struct GeneralDrift {
+  double v = 0, w = 0;
+};
+
+/// Per row, what the check pass reads: its bodies, its levers' lengths (rounded up) and the
+/// drift bound D_s up to which its violation is known to stay within the tolerance (+inf: an
+/// inactive row, never checked).
+struct GeneralCheckRow {
+  Index a, b;
+  float lever_a, lever_b;
+  double skip_until;
+};
+
+/// The work arrays of solve_general_queue, kept between solves (no allocation per sub-step).
+struct GeneralWork {
+  RowFifo queue;
+  std::vector<char> queued;
+  std::vector<GeneralDrift> drift;
+  std::vector<GeneralCheckRow> check;
+  std::vector<Index> offsets, body_rows;  ///< the adjacency when the problem has none
 };
 
 /// The queue solve (see the header comment). Applies the rows' warm-start impulses first.
-/// SolveResult::sweeps counts the check passes; `inexact` (if not null) the local solves that
-/// fell back to the fixed point (LocalSolution3::exact false).
+/// SolveResult::sweeps counts the check passes, checked the rows they evaluated; `inexact` (if
+/// not null) the local solves that fell back to the fixed point (LocalSolution3::exact false).
+SolveResult solve_general_queue(const GeneralProblem& p, GeneralWork& work,
+                                long* inexact = nullptr);
+/// The same with work arrays of its own.
 SolveResult solve_general_queue(const GeneralProblem& p, long* inexact = nullptr);
 
 }  // namespace sortflow::nscd

@@ -72,14 +72,37 @@ class ClusterStepper {
 
  private:
   using Key = std::tuple<Index, int, Index, Index>;
+  /// update_rows' per-row constants: the impulses' rescaling h/h_prev, the held overlap
+  /// (slop tol, m).
+  struct RowUpdate {
+    double h, scale, slop;
+  };
   void substep(ClusterWorld& w, double h, double tol, int depth);
   /// The member array (members_, member_body_, member_index_) from the grains.
   void make_members(const Grains& g, const std::vector<ClusterShape>& shapes);
   void place_members(const Grains& g, const std::vector<ClusterShape>& shapes);
+  /// Obstacles to t, the members placed, detection rebuilt when the grains changed or the
+  /// Verlet rule asks.
+  void detect(ClusterWorld& w, double h);
   void rebuild(ClusterWorld& w);
+  /// rebuild: the row of candidate c without its geometry; false for two members of one body.
+  bool row_of(const Candidate& c, const Obstacles& obs, GeneralRow& row) const;
+  /// rebuild: the old row with the key of row r, or -1 (same_grains: among the old rows of its
+  /// body a, by bodies and members; otherwise a binary search in sorted_old_, by grain ids).
+  Index old_row_of(Index r, bool same_grains) const;
   void free_velocity(ClusterWorld& w, double h);
-  void update_rows(ClusterWorld& w, double h, double tol);
+  /// The rows' geometry, blocks (those that may press) and law terms for the sub-step of h;
+  /// with `save`, their impulses before (p_save_, m_save_: a split restores them).
+  void update_rows(ClusterWorld& w, double h, double tol, bool save);
+  /// update_rows: contact point, normal and frame, gap, levers, u_b and validity of row c;
+  /// returns the material of b.
+  int row_geometry(GeneralRow& c, const ClusterWorld& w, double h) const;
+  /// update_rows: the law's terms of a valid row c (mu, u*, rolling resistance) and its
+  /// rescaled warm start.
+  void set_law_terms(GeneralRow& c, const PairLaw& law, const Grains& g,
+                     const RowUpdate& u) const;
   Key key_of(const GeneralRow& r, const Grains& g) const;
+  SolveResult solve(const ClusterWorld& w, double h, double tol);
   void finish_and_integrate(ClusterWorld& w, double h);
   static double v_max(const Grains& g, double dt);
 
@@ -92,10 +115,15 @@ class ClusterStepper {
   double alert_ = 0.0;
   std::vector<Candidate> candidates_;
   std::vector<GeneralRow> rows_, old_rows_;
-  std::vector<Key> row_keys_;  ///< per row: (id a, member a, id b | -1 - kind, member b | prim)
+  std::vector<Key> row_keys_, old_keys_;  ///< per row: (id a, member a, id b | -1 - kind,
+                                          ///< member b | prim), at its build
+  std::vector<std::pair<Key, Index>> sorted_old_;  ///< old keys sorted (grains changed)
+  std::vector<Index> offsets_, body_rows_, old_offsets_, old_body_rows_;  ///< rows of a body
+  std::vector<Index> obstacle_rows_;  ///< rows with an obstacle, in row order
   std::vector<GeneralBody> bodies_;
   std::vector<FreeRotation> free_;
   std::vector<Vec3> p_save_, m_save_;  ///< rows' P, M before the sub-step (splitting)
+  GeneralWork work_;
 };
 
 }  // namespace sortflow::nscd

@@ -1,5 +1,6 @@
 #include "contact_nscd/general_local_solve.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -82,11 +83,68 @@ bool scan_sliding(const LocalProblem3& p, double theta0, int n_scan, LocalSoluti
   return false;
 }
 
+/// Whether slide s is a root of g (|g| at rounding level, not the jump across a pole of P_n)
+/// that is admissible; then out is its impulse.
+bool accept_root(const LocalProblem3& p, const Slide& r, LocalSolution3& out) {
+  if (!(admissible(r) && std::abs(r.g) <= 1e-9 * (r.ut.norm() + 1e-300) + 1e-14)) return false;
+  out.P = Vec3(r.pn, p.mu * r.pn * r.c.x(), p.mu * r.pn * r.c.y());
+  out.regime = LocalRegime::sliding;
+  return true;
+}
+
+/// g'(θ) at slide s = slide_at(p, θ) (s.ok): with dir' = (0, mu c'), c' = (-c_y, c_x),
+/// P_n' = -P_n (W dir')_n / (W dir)_n, U_t' = P_n' (W dir)_t + P_n (W dir')_t and
+/// g' = U_t' × c + U_t · c.
+double slide_slope(const LocalProblem3& p, const Slide& s) {
+  const Vec3 dir(1.0, p.mu * s.c.x(), p.mu * s.c.y());
+  const Vec3 wd = p.W * dir;
+  const Vec3 wdd = p.W * Vec3(0.0, -p.mu * s.c.y(), p.mu * s.c.x());
+  const double dpn = -s.pn * wdd.x() / wd.x();
+  const Vec2 dut(dpn * wd.y() + s.pn * wdd.y(), dpn * wd.z() + s.pn * wdd.z());
+  return dut.x() * s.c.y() - dut.y() * s.c.x() + s.ut.dot(s.c);
+}
+
+/// Newton's iteration on g from theta0 (steps at most kMaxStep, halved while P_n(θ) <= 0):
+/// true with out set when it reaches an admissible root within kNewtonIterations.
+bool newton_sliding(const LocalProblem3& p, double theta0, LocalSolution3& out) {
+  constexpr int kNewtonIterations = 30;
+  constexpr double kMaxStep = 0.5;  // rad
+  double theta = theta0;
+  Slide s = slide_at(p, theta);
+  if (!s.ok) return false;
+  bool found = false;
+  for (int it = 0; it < kNewtonIterations; ++it) {
+    if (accept_root(p, s, out)) {
+      // one more step from an accepted root takes θ to machine precision (as the scan's
+      // bisection does), kept if it is accepted too and no worse
+      if (s.g == 0.0) return true;
+      found = true;
+    }
+    const double dg = slide_slope(p, s);
+    if (!(std::abs(dg) > 0.0)) return found;
+    double step = std::clamp(-s.g / dg, -kMaxStep, kMaxStep);
+    Slide next = slide_at(p, theta + step);
+    for (int k = 0; k < 20 && !next.ok; ++k) next = slide_at(p, theta + (step *= 0.5));
+    if (found) {
+      LocalSolution3 polished;
+      if (next.ok && std::abs(next.g) <= std::abs(s.g) && accept_root(p, next, polished))
+        out = polished;
+      return true;
+    }
+    if (!next.ok) return false;
+    theta += step;
+    s = next;
+  }
+  return accept_root(p, s, out);
+}
+
 bool try_sliding(const LocalProblem3& p, LocalSolution3& out) {
-  // From the isotropic guess (friction opposing the free slip); finer scans find a root next
-  // to a pole of P_n(θ), where a coarse interval has one end that does not press the contact.
+  // From the isotropic guess (friction opposing the free slip): Newton's iteration first, then
+  // the scans; finer scans find a root next to a pole of P_n(θ), where a coarse interval has
+  // one end that does not press the contact.
   const Vec2 uft(p.u_free.y(), p.u_free.z());
   const double theta0 = uft.squaredNorm() > 0 ? std::atan2(-uft.y(), -uft.x()) : 0.0;
+  if (newton_sliding(p, theta0, out)) return true;
   for (int n = kScan; n <= 64 * kScan * 16; n *= 16)
     if (scan_sliding(p, theta0, n, out)) return true;
   return false;
@@ -96,9 +154,11 @@ bool try_sliding(const LocalProblem3& p, LocalSolution3& out) {
 
 LocalSolution3 solve_local_contact(const LocalProblem3& p) {
   LocalSolution3 out;
+  if (p.w_inv && separate_or_stick(p.u_free, p.u_target, p.mu, *p.w_inv, out)) return out;
   if (p.u_free.x() >= p.u_target) return out;  // separation
-  const Vec3 stick =
-      p.W.ldlt().solve(Vec3(p.u_target - p.u_free.x(), -p.u_free.y(), -p.u_free.z()));
+  const Vec3 rhs(p.u_target - p.u_free.x(), -p.u_free.y(), -p.u_free.z());
+  const Vec3 stick = p.w_inv ? Vec3(*p.w_inv * rhs) : Vec3(p.W.ldlt().solve(rhs));  // (w_inv: not
+                                                                                   // in the cone)
   const double lim = p.mu * stick.x();
   if (stick.x() >= 0.0 && stick.y() * stick.y() + stick.z() * stick.z() <= lim * lim) {
     out.P = stick;

@@ -14,10 +14,16 @@
 //                  U_n = u* gives P_n(θ) = (u* - U_f,n)/(W_nn + mu W_n· c(θ)), and θ solves
 //                  g(θ) = U_t(θ) × c(θ) = 0 with U_t(θ)·c(θ) <= 0 (the slip opposes the
 //                  friction force), U_t(θ) = U_f,t + P_n(θ) (W_tn + mu W_tt c(θ)).
-//                  g is scanned on kScan equal intervals of [0, 2π) from the isotropic guess
-//                  (the direction of -U_f,t) — 1,024 and 16,384 intervals when 64 find none, next
-//                  to a pole of P_n(θ) — and the first admissible sign change is refined by
-//                  bisection to machine precision (about 60 halvings).
+//                  Newton's iteration on g from the isotropic guess (the direction of -U_f,t;
+//                  analytic g', steps of at most 0.5 rad, one step more once a root is
+//                  accepted: θ to machine precision) gives the root in a few steps; if it
+//                  finds no admissible root in 30, g is scanned on kScan equal intervals of
+//                  [0, 2π) from the same guess — 1,024 and 16,384 intervals when 64 find none,
+//                  next to a pole of P_n(θ) — and the first admissible sign change is refined
+//                  by bisection to machine precision (about 60 halvings). (On 260,000 random
+//                  sliding problems, blocks of condition up to ~50, mu <= 1.2, both found the
+//                  same impulse to 1e-13 wherever Newton found one, 93-100 % of them; Newton
+//                  costs ~1/10 of the scan.)
 // For an isotropic block (a sphere: W = W_nn n nᵀ + W_tt (I − n nᵀ)) the answer is the
 // classical projection of QueueSolver's sphere path; the tests check both agree.
 // Reference: M. Jean, CMAME 177 (1999) (the local problem); P. Alart, A. Curnier, CMAME 92
@@ -34,6 +40,9 @@ struct LocalProblem3 {
   Vec3 u_free = Vec3::Zero();  ///< free relative velocity (m/s)
   double u_target = 0.0;       ///< u*, the normal velocity the law asks (m/s)
   double mu = 0.0;             ///< Coulomb coefficient (>= 0)
+  /// W⁻¹ when the caller has it (the sticking case is then a product), else null (solved by
+  /// LDLᵀ); the same answer to rounding.
+  const Mat3* w_inv = nullptr;
 };
 
 enum class LocalRegime { separating, sticking, sliding };
@@ -48,6 +57,26 @@ struct LocalSolution3 {
 
 /// The exact solution of the local problem (see above).
 LocalSolution3 solve_local_contact(const LocalProblem3& p);
+
+/// Cases 1 and 2 of solve_local_contact inline, from U_f, u*, mu and W⁻¹: true with out set when
+/// the contact separates or sticks (the answer of solve_local_contact with w_inv), false when
+/// it slides (then call solve_local_contact).
+inline bool separate_or_stick(const Vec3& u_free, double u_target, double mu, const Mat3& w_inv,
+                              LocalSolution3& out) {
+  if (u_free.x() >= u_target) {  // separation
+    out = LocalSolution3{};
+    return true;
+  }
+  const Vec3 stick = w_inv * Vec3(u_target - u_free.x(), -u_free.y(), -u_free.z());
+  const double lim = mu * stick.x();
+  if (stick.x() >= 0.0 && stick.y() * stick.y() + stick.z() * stick.z() <= lim * lim) {
+    out.P = stick;
+    out.regime = LocalRegime::sticking;
+    out.exact = true;
+    return true;
+  }
+  return false;
+}
 
 /// The violation of the local laws at impulse P (m/s): the largest of the normal
 /// complementarity error, the friction-cone excess (times the tangential stiffness) and the

@@ -96,13 +96,17 @@ double GrainSystem::v_max(double dt) const {
   return vm;
 }
 
+int substep_count(double dt, double v_max, double r_min, const NscdSettings& s) {
+  const int n = std::max(s.n_min, 1);
+  if (r_min <= 0) return n;
+  const double k = std::ceil(s.sub_step_factor * v_max * dt / r_min);
+  return std::max(n, static_cast<int>(std::min(k, 1e6)));
+}
+
 int GrainSystem::n_substeps_for(double dt) const {
   if (has_clusters()) return ClusterStepper::n_substeps_for(dt, grains_, shapes_, settings_);
-  double r_min = grains_.min_radius();
-  int n = std::max(settings_.n_min, 1);
-  if (r_min <= 0) return n;
-  double k = std::ceil(settings_.sub_step_factor * v_max(dt) * dt / r_min);
-  return std::max(n, static_cast<int>(std::min(k, 1e6)));
+  const double r_min = grains_.min_radius();
+  return substep_count(dt, r_min > 0 ? v_max(dt) : 0.0, r_min, settings_);
 }
 
 void GrainSystem::prepare() {

@@ -147,8 +147,15 @@ inline int region_count(const NscdSettings& s, int threads) {
   return s.n_regions > 0 ? s.n_regions : threads;
 }
 
-/// Per-step diagnostics (accumulated over the sub-steps of the last step()).
+/// The sub-steps of a step of dt (s): n_sub = max(n_min, ceil(sub_step_factor v_max dt /
+/// r_min)), at most 1e6; n_min (at least 1) when r_min <= 0. v_max (m/s): the fastest grain
+/// point (GrainSystem: |v| + |F| dt / m; the general path adds |w| R); r_min (m): the smallest
+/// grain (member) radius. Both paths of GrainSystem::step use it.
+int substep_count(double dt, double v_max, double r_min, const NscdSettings& s);
+
 class ClusterStepper;
+
+/// Per-step diagnostics (accumulated over the sub-steps of the last step()).
 
 struct StepDiagnostics {
   Index n_grains = 0;

@@ -10,3 +10,5 @@ sortflow_test(test_rigid_rotation LABEL unit SOURCES test_rigid_rotation.cpp
   DEPS sortflow_contact_nscd)
 sortflow_test(test_cluster_shape LABEL unit SOURCES test_cluster_shape.cpp
   DEPS sortflow_contact_nscd)
+sortflow_test(test_cluster_queue LABEL unit SOURCES test_cluster_queue.cpp
+  DEPS sortflow_contact_nscd)
