@@ -28,8 +28,13 @@
 // --shape cylinder (issue 17): the pile of rigid clusters instead, cylinders of d = 10 mm spheres
 // (lengths 2, 2.5, 3 d of 3, 4, 5 spheres, cycled; random orientations, seeded) on a lattice of
 // spacing 1.05 x 3 d, through GrainSystem's general path; then the sphere pile of the same grain
-// count in the same run, and a line COMPARE with both figures (ns per contact update, settled
-// wall time per simulated second) side by side.
+// count in the same box in the same run, the two settled piles side by side (ns per contact
+// update, its CPU time, settled wall time per simulated second, their ratios) and one line
+//   RESULT contact_pile_cylinders grains=… ns_per_contact_update=… sphere_ns_per_contact_update=…
+//          ratio=… cpu_ns_per_contact_update=… sphere_cpu_ns_per_contact_update=… cpu_ratio=…
+//          wall_s_per_sim_s=… sphere_wall_s_per_sim_s=… pops_per_contact=… sphere_pops_per_contact=…
+// (10,000 cylinders: --grains 10000 --base 1.05, a pile ~10 lattice layers deep as 1,000 in the
+// 0.33-m box).
 #include <omp.h>
 
 #include <algorithm>
@@ -272,9 +277,9 @@ void print_banner(const GrainSystem& sys, const PileOptions& o, double dt) {
       s.check_friction ? "" : ", friction not checked");
 }
 
-/// The tables of the two phases, the in-run baseline and the RESULT line.
+/// The tables of the two phases, the in-run baseline and (with `result`) the RESULT line.
 void print_results(const GrainSystem& sys, const Phase& a, const Phase& b,
-                   const std::vector<double>& local_ns) {
+                   const std::vector<double>& local_ns, bool result) {
   std::printf("\n%-10s %7s %9s %10s %9s %9s %9s %10s %10s %10s %10s %6s %8s %10s\n", "phase",
               "steps", "wall_s", "wall/sim", "cpu/sim", "contacts", "rows", "pops/row", "ns/pop",
               "cpu_ns/pop", "ns/pop_all", "warn", "rebuild", "max_pen");
@@ -291,6 +296,7 @@ void print_results(const GrainSystem& sys, const Phase& a, const Phase& b,
       "%zu sweeps spread over the phase: %.1f ns per row; a contact update (the solve per pop) "
       "costs %.2fx that\n",
       local_ns.size(), ns_local, ratio);
+  if (!result) return;
   std::printf(
       "\nRESULT contact_pile grains=%d contacts=%ld steps=%ld ns_per_contact_update=%.1f "
       "cpu_ns_per_contact_update=%.1f wall_s_per_sim_s=%.3f cpu_s_per_sim_s=%.3f "
@@ -299,15 +305,41 @@ void print_results(const GrainSystem& sys, const Phase& a, const Phase& b,
       b.wall / b.sim, b.cpu / b.sim, b.pops_per_row(), ns_local, ratio);
 }
 
-/// Settle and time one pile; prints its tables and RESULT line and returns the timed phase.
-Phase run_pile(GrainSystem& sys, const PileOptions& o, double dt) {
+/// Settle and time one pile; prints its tables (and with `result` its RESULT line) and returns
+/// the timed phase.
+Phase run_pile(GrainSystem& sys, const PileOptions& o, double dt, bool result = true) {
   print_banner(sys, o, dt);
   Phase a = run(sys, dt, o.settle, o.verbose);
   std::vector<double> local_ns;  // the in-run baseline, 20 sweeps spread over the timed phase
   const long n_timed = std::lround(o.timed / dt);
   Phase b = run(sys, dt, o.timed, o.verbose, std::max(1L, n_timed / 20), &local_ns);
-  print_results(sys, a, b, local_ns);
+  print_results(sys, a, b, local_ns, result);
   return b;
+}
+
+/// --shape cylinder: the two settled piles side by side and the RESULT line (ns per contact
+/// update: the solve's wall time per pop; its CPU time per pop beside it, less sensitive to
+/// other jobs; settled wall time per simulated second).
+void print_comparison(const Phase& c, const Phase& s, long n_cyl, long n_sph) {
+  auto ns = [](const Phase& p) { return 1e9 * p.t_solve / std::max(1L, p.pops); };
+  auto cpu_ns = [](const Phase& p) { return 1e9 * p.cpu_solve / std::max(1L, p.pops); };
+  const double ratio = ns(s) > 0 ? ns(c) / ns(s) : 0.0;
+  const double cpu_ratio = cpu_ns(s) > 0 ? cpu_ns(c) / cpu_ns(s) : 0.0;
+  std::printf("\n%-10s %7s %9s %9s %10s %10s %10s %10s\n", "settled", "grains", "contacts",
+              "rows", "pops/row", "ns/update", "cpu_ns/upd", "wall/sim");
+  std::printf("%-10s %7ld %9ld %9ld %10.2f %10.1f %10.1f %10.3f\n", "cylinders", n_cyl,
+              c.contacts, c.rows, c.pops_per_row(), ns(c), cpu_ns(c), c.wall / c.sim);
+  std::printf("%-10s %7ld %9ld %9ld %10.2f %10.1f %10.1f %10.3f\n", "spheres", n_sph,
+              s.contacts, s.rows, s.pops_per_row(), ns(s), cpu_ns(s), s.wall / s.sim);
+  std::printf("%-10s %7s %9s %9s %10s %10.2f %10.2f %10.2f\n", "ratio", "", "", "", "", ratio,
+              cpu_ratio, s.wall > 0 ? c.wall / s.wall : 0.0);
+  std::printf(
+      "\nRESULT contact_pile_cylinders grains=%ld ns_per_contact_update=%.1f "
+      "sphere_ns_per_contact_update=%.1f ratio=%.2f cpu_ns_per_contact_update=%.1f "
+      "sphere_cpu_ns_per_contact_update=%.1f cpu_ratio=%.2f wall_s_per_sim_s=%.3f "
+      "sphere_wall_s_per_sim_s=%.3f pops_per_contact=%.2f sphere_pops_per_contact=%.2f\n",
+      n_cyl, ns(c), ns(s), ratio, cpu_ns(c), cpu_ns(s), cpu_ratio, c.wall / c.sim, s.wall / s.sim,
+      c.pops_per_row(), s.pops_per_row());
 }
 
 }  // namespace
@@ -319,24 +351,22 @@ int main(int argc, char** argv) {
   const double dt = 1e-3;
   if (o.shape == "cylinder") {
     Phase c, s;
+    long n_cyl = 0, n_sph = 0;
     {
       GrainSystem sys(3, o.s);
       fill_cylinders(sys, o);
+      n_cyl = sys.grains().size();
       std::printf("cylinders (general path, overlap mode %s):\n", sys.overlap_mode_used().c_str());
-      c = run_pile(sys, o, dt);
+      c = run_pile(sys, o, dt, false);
     }
     {
       GrainSystem sys(3, o.s);
       fill_pile(sys, o);
-      std::printf("\nspheres, the same grain count:\n");
-      s = run_pile(sys, o, dt);
+      n_sph = sys.grains().size();
+      std::printf("\nspheres, the same grain count in the same box:\n");
+      s = run_pile(sys, o, dt, false);
     }
-    const double ns_c = 1e9 * c.t_solve / std::max(1L, c.pops);
-    const double ns_s = 1e9 * s.t_solve / std::max(1L, s.pops);
-    std::printf(
-        "\nCOMPARE ns_per_contact_update cylinders=%.1f spheres=%.1f ratio=%.2f  "
-        "settled wall_s_per_sim_s cylinders=%.3f spheres=%.3f\n",
-        ns_c, ns_s, ns_s > 0 ? ns_c / ns_s : 0.0, c.wall / c.sim, s.wall / s.sim);
+    print_comparison(c, s, n_cyl, n_sph);
     return 0;
   }
   if (o.shape != "sphere") {
