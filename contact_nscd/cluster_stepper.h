@@ -27,7 +27,9 @@
 // "velocity" on this path: the position corrector exists for spheres; see
 // GrainSystem::overlap_mode_used). NscdSettings::solver, sort_by_cell, relax, queue_order,
 // n_regions, min_rows_parallel do not apply (one serial FIFO queue, rows in detection order).
-// 3D only.
+// Detection, the row update, free velocities and integration run in OpenMP loops from 2,048
+// rows or bodies (n_threads), as on the sphere path: per row or body, so the answer does not
+// depend on the thread count. 3D only.
 #pragma once
 
 #include <tuple>
