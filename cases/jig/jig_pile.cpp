@@ -57,12 +57,10 @@ void draw_grains(const PileSpec& spec, std::vector<double>& radius, std::vector<
   }
 }
 
-Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)>& progress) {
-  std::vector<double> radius;
-  std::vector<int> species, shape;
-  draw_grains(spec, radius, species, shape);
-  const std::size_t n = radius.size();
-  // Order of the lattice sites from the bottom: inverse = light first, mixed = shuffled.
+namespace {
+
+/// Order of the lattice sites from the bottom: inverse = light first, mixed = shuffled.
+std::vector<std::size_t> site_order(const PileSpec& spec, std::size_t n) {
   std::vector<std::size_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = i;
   if (spec.configuration == "mixed") {
@@ -71,7 +69,13 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
   } else if (spec.configuration != "inverse") {
     throw std::invalid_argument("pile configuration must be inverse or mixed, got " + spec.configuration);
   }
-  // The sites' spacing: 1.06 the largest diameter (a cluster's: its bounding sphere's).
+  return order;
+}
+
+/// The loose lattice the grains start from: spacing 1.06 the largest diameter (a cluster's:
+/// its bounding sphere's), at least n sites.
+nscd::FilledGrains lattice_sites(const PileSpec& spec, const std::vector<double>& radius, const std::vector<int>& shape) {
+  const std::size_t n = radius.size();
   double d_site = spec.d_max;
   for (std::size_t i = 0; i < n; ++i)
     if (shape[i] >= 0) d_site = std::max(d_site, 2 * radius[i]);
@@ -86,13 +90,12 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
   fill.seed = spec.seed;
   nscd::FilledGrains sites = nscd::lattice_fill(fill);
   if (sites.x.size() < n) throw std::runtime_error("pile: the lattice holds fewer grains than the mixture");
+  return sites;
+}
 
-  nscd::NscdSettings settings;
-  settings.tol = spec.tol;
-  settings.slop = spec.slop;  // 0.5 and 0.2: the pile comes to rest (NscdSettings)
-  settings.requeue = spec.requeue;
-  if (n < 4000) settings.n_threads = 1;  // small piles: OpenMP regions cost more than they save
-  nscd::GrainSystem sys(3, settings);
+/// The deposition's contact problem: dry, inelastic, one friction for grains and walls, in
+/// the open-topped tank; the spec's shapes registered.
+void setup_deposition(const PileSpec& spec, nscd::GrainSystem& sys) {
   const int m_light = sys.laws().add_material({"light", spec.rho_light});
   const int m_heavy = sys.laws().add_material({"heavy", spec.rho_heavy});
   const int m_wall = sys.laws().add_material({"wall", 1.0});
@@ -102,6 +105,48 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
   const int g = sys.obstacles().add_group("tank", m_wall);
   sys.obstacles().add_box_container(Vec3(0, 0, 0), Vec3(spec.width_x, 1e3, spec.width_z), {"-x", "+x", "-y", "-z", "+z"}, g);
   for (const auto& s : spec.shapes) sys.add_shape(s);
+}
+
+/// Steps under gravity until at rest (RMS speed below spec.rest_speed after 0.2 s) or
+/// spec.max_time.
+void settle(const PileSpec& spec, nscd::GrainSystem& sys, const std::function<void(double, double)>& progress) {
+  const Vec3 gravity(0, -9.81, 0);
+  double t = 0, vrms = 1e9;
+  while (t < spec.max_time) {
+    auto& gr = sys.grains();
+    for (Index i = 0; i < gr.size(); ++i) {
+      gr.force[i] = gr.mass[i] * gravity;
+      gr.torque[i] = Vec3::Zero();
+    }
+    sys.step(spec.dt);
+    t += spec.dt;
+    // At rest on the RMS speed: a few rattlers (grains caged loosely in the packing, top
+    // grains rolling into a hollow) keep the largest speed at 1-5 cm/s for seconds in a pile
+    // of 20,000 while the bulk has long stopped.
+    double v2 = 0;
+    for (Index i = 0; i < gr.size(); ++i) v2 += gr.v[i].squaredNorm();
+    vrms = std::sqrt(v2 / std::max<Index>(1, gr.size()));
+    if (progress) progress(t, vrms);
+    if (t > 0.2 && vrms < spec.rest_speed) break;
+  }
+}
+
+}  // namespace
+
+Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)>& progress) {
+  std::vector<double> radius;
+  std::vector<int> species, shape;
+  draw_grains(spec, radius, species, shape);
+  const std::size_t n = radius.size();
+  const std::vector<std::size_t> order = site_order(spec, n);
+  const nscd::FilledGrains sites = lattice_sites(spec, radius, shape);
+  nscd::NscdSettings settings;
+  settings.tol = spec.tol;
+  settings.slop = spec.slop;  // 0.5 and 0.2: the pile comes to rest (NscdSettings)
+  settings.requeue = spec.requeue;
+  if (n < 4000) settings.n_threads = 1;  // small piles: OpenMP regions cost more than they save
+  nscd::GrainSystem sys(3, settings);
+  setup_deposition(spec, sys);
   // clusters at uniformly random orientations, drawn in the order of the sites (seeded)
   std::mt19937_64 turn(spec.seed * 15485863 + 29);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -115,27 +160,7 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
       sys.add_cluster(sites.x[k], nscd::uniform_rotation(u1, u2, u3), shape[i], rho, species[i]);
     }
   }
-  const Vec3 gravity(0, -9.81, 0);
-  double t = 0, vrms = 1e9;
-  long step = 0;
-  while (t < spec.max_time) {
-    auto& gr = sys.grains();
-    for (Index i = 0; i < gr.size(); ++i) {
-      gr.force[i] = gr.mass[i] * gravity;
-      gr.torque[i] = Vec3::Zero();
-    }
-    sys.step(spec.dt);
-    t += spec.dt;
-    ++step;
-    // At rest on the RMS speed: a few rattlers (grains caged loosely in the packing, top
-    // grains rolling into a hollow) keep the largest speed at 1-5 cm/s for seconds in a pile
-    // of 20,000 while the bulk has long stopped.
-    double v2 = 0;
-    for (Index i = 0; i < gr.size(); ++i) v2 += gr.v[i].squaredNorm();
-    vrms = std::sqrt(v2 / std::max<Index>(1, gr.size()));
-    if (progress) progress(t, vrms);
-    if (t > 0.2 && vrms < spec.rest_speed) break;
-  }
+  settle(spec, sys, progress);
   Pile pile;
   const auto& gr = sys.grains();
   for (Index i = 0; i < gr.size(); ++i) {
