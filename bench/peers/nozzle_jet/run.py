@@ -29,9 +29,9 @@ J(x) = 2 pi int (u^2 + p) r dr over the whole section, over J_e = U_e^2 pi d^2/4
 the volume flux Q(x)/Q_e (entrainment); iterations and wall time to the steady field. Then
 one `RESULT nozzle_jet ...` line.
 
-sortflow side: `--sortflow` (see run_sortflow below) is the place for
-`sortflow run cases/examples/nozzle_jet.toml`; it needs the k-epsilon closure and the
-axisymmetric formulation (issue 18), not yet on main.
+sortflow side: `--sortflow` runs `sortflow run cases/examples/nozzle_jet.toml` (build/sortflow)
+on the same rank counts and prints its axis velocities, whether it reached its steady
+tolerance, and its wall time (see run_sortflow).
 
 Usage (after scripts/install-peers):
 
@@ -282,18 +282,39 @@ def analyse(case):
 
 
 def run_sortflow(args):
-    """=== sortflow side (placeholder) ===========================================================
-
-    Once the axisymmetric formulation and the k-epsilon closure of issue 18 are on main, this
-    runs `sortflow run cases/examples/nozzle_jet.toml --out <work>/sortflow` on 1 and 2 ranks
-    (mpirun -np 2 sortflow run ...), reads the axis probes (probes.csv, x = 10, 30, 50 d) and the
-    axis/section profiles of fluid.h5, and prints the same rows as analyse(), with the wall time
-    to its steady state (time.steady_tolerance of the case file).
-    """
-    toml = REPO / "cases/examples/nozzle_jet.toml"
-    print(f"sortflow: not run: needs [fluid] geometry = \"axisymmetric\" and turbulence = "
-          f"\"k_epsilon\" (issue 18) on main; the case is drafted in {toml.relative_to(REPO)}")
-    return None
+    """The sortflow side: `sortflow run cases/examples/nozzle_jet.toml` (steady k-epsilon on the
+    axisymmetric mesh, pseudo-time steps growing by 1.2) on each rank count, the axis probes
+    of its last step (probes.csv: x = 10, 30, 50 d) and the wall time. Whether it reached its
+    steady tolerance is printed: if it did not (the run ends at time.end), its velocities are
+    indicative only. Returns {ranks: {"stations", "steady", "steps", "wall"}}."""
+    exe = REPO / "build/sortflow"
+    if not exe.exists():
+        print(f"sortflow: not run: {exe} not built (make test or scripts/configure + cmake --build)")
+        return {}
+    out = {}
+    for n in args.ranks:
+        work = args.work / f"sortflow_np{n}"
+        cmd = ([] if n == 1 else ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(n)]) + [
+            str(exe), "run", str(REPO / "cases/examples/nozzle_jet.toml"), "--quiet", "--out", str(work),
+            "--set", "time.pseudo_growth=1.2", "--set", f"time.end={args.sortflow_end}",
+            "--set", "output.interval=1e9"]
+        print(f"sortflow: {n} rank(s) in {work} ...", flush=True)
+        t0 = time.time()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        wall = time.time() - t0
+        rows = (work / "probes.csv").read_text().splitlines()
+        head, last = rows[0].split(","), [float(v) for v in rows[-1].split(",")]
+        stations = [last[head.index(f"x{s:g}d_ux")] / U_E for s in STATIONS]
+        steps = len((work / "solver.csv").read_text().splitlines()) - 1
+        out[n] = {"stations": stations, "steady": last[0] < args.sortflow_end * (1 - 1e-9),
+                  "steps": steps, "wall": wall}
+    print(f"{'':34s}" + "".join(f"{f'sortflow {n} rank':>18s}" for n in out))
+    for i, s in enumerate(STATIONS):
+        print(f"{f'u_c/U_e at x = {s:g} d':34s}" + "".join(f"{r['stations'][i]:>18.4f}" for r in out.values()))
+    print(f"{'steady (time.steady_tolerance)':34s}" + "".join(f"{('yes' if r['steady'] else 'NOT'):>18s}" for r in out.values()))
+    print(f"{'pseudo-time steps':34s}" + "".join(f"{r['steps']:>18d}" for r in out.values()))
+    print(f"{'wall time (s)':34s}" + "".join(f"{r['wall']:>18.1f}" for r in out.values()))
+    return out
 
 
 def main():
@@ -302,6 +323,8 @@ def main():
     ap.add_argument("--work", type=Path, default=REPO / "build/peers/nozzle_jet")
     ap.add_argument("--post-only", action="store_true", help="analyse finished runs only")
     ap.add_argument("--sortflow", action="store_true", help="also run the sortflow side")
+    ap.add_argument("--sortflow-end", type=float, default=1.0,
+                    help="pseudo-time limit of the sortflow run, s (it stops earlier when steady)")
     args = ap.parse_args()
     if not args.post_only and shutil.which("simpleFoam") is None:
         sys.exit("run.py: simpleFoam not found: run scripts/install-peers first")
@@ -345,8 +368,7 @@ def main():
     row("wall time to steady (s)", "{:.1f}", lambda r: r["steady_clock"])
     row("wall | CPU of the whole run (s)", "{}", lambda r: f"{r['wall']:.1f} | {r['cpu']:.1f}")
 
-    if args.sortflow:
-        run_sortflow(args)
+    sortflow = run_sortflow(args) if args.sortflow else {}
 
     parts = []
     for n, r in results.items():
@@ -355,6 +377,10 @@ def main():
                   f"of{n}_x0={r['x0']:.2f}", f"of{n}_core95={r['core95']:.2f}",
                   f"of{n}_J50={r['flux'][5][3]:.3f}", f"of{n}_iters={r['steady_iteration']}",
                   f"of{n}_wall={r['steady_clock']:.1f}"]
+    for n, r in sortflow.items():
+        parts += [f"sf{n}_uc10={r['stations'][0]:.4f}", f"sf{n}_uc30={r['stations'][1]:.4f}",
+                  f"sf{n}_uc50={r['stations'][2]:.4f}", f"sf{n}_steady={int(r['steady'])}",
+                  f"sf{n}_wall={r['wall']:.1f}"]
     print("RESULT nozzle_jet " + " ".join(parts))
 
 
