@@ -72,7 +72,10 @@ struct PetscSystem::Handles {
   }
 };
 
-void PetscSystem::insert_options(const std::string& text) {
+void insert_petsc_options(const std::string& text, const std::string& prefix) {
+  const auto is_option_name = [](const std::string& t) {
+    return t.size() > 1 && t[0] == '-' && !std::isdigit(static_cast<unsigned char>(t[1])) && t[1] != '.';
+  };
   std::istringstream in(text);
   std::vector<std::string> tokens;
   for (std::string t; in >> t;) tokens.push_back(t);
@@ -84,24 +87,20 @@ void PetscSystem::insert_options(const std::string& text) {
       if (name == argv[i]) return true;
     return false;
   };
+  const std::string dash_prefix = "-" + prefix;
   for (std::size_t i = 0; i < tokens.size(); ++i) {
     std::string name = tokens[i];
-    if (name.size() < 2 || name[0] != '-' || std::isdigit(static_cast<unsigned char>(name[1])) ||
-        name[1] == '.')
-      throw std::invalid_argument("PETSc option expected, got '" + name + "'");
-    if (name.rfind("-fluid_", 0) != 0) name = "-fluid_" + name.substr(1);
+    if (!is_option_name(name)) throw std::invalid_argument("PETSc option expected, got '" + name + "'");
+    if (name.rfind(dash_prefix, 0) != 0) name = dash_prefix + name.substr(1);
     std::string value;
-    if (i + 1 < tokens.size()) {
-      const std::string& nx = tokens[i + 1];
-      const bool is_option = nx.size() > 1 && nx[0] == '-' &&
-                             !std::isdigit(static_cast<unsigned char>(nx[1])) && nx[1] != '.';
-      if (!is_option) value = tokens[++i];
-    }
+    if (i + 1 < tokens.size() && !is_option_name(tokens[i + 1])) value = tokens[++i];
     if (on_command_line(name)) continue;
     check(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()),
           "PetscOptionsSetValue");
   }
 }
+
+void PetscSystem::insert_options(const std::string& text) { insert_petsc_options(text, "fluid_"); }
 
 PetscSystem::PetscSystem(MPI_Comm comm, Index n_nodes, int block_size,
                          const std::vector<Index>& adj_offsets, const std::vector<Index>& adj,

@@ -60,6 +60,11 @@ struct LinearSolveResult {
   double seconds = 0.0;
 };
 
+/// Insert "-ksp_type gmres -pc_type asm ..." into PETSc's options database with `prefix`
+/// (e.g. "fluid_") added where missing; options also given on the command line are skipped
+/// (they take precedence). std::invalid_argument for a token that is not an option name.
+void insert_petsc_options(const std::string& text, const std::string& prefix);
+
 class PetscSystem {
  public:
   /// `adj_offsets`, `adj`: the node graph in CSR form, sorted rows, diagonal included.
@@ -70,8 +75,7 @@ class PetscSystem {
   PetscSystem(const PetscSystem&) = delete;
   PetscSystem& operator=(const PetscSystem&) = delete;
 
-  /// Insert "-ksp_type gmres -pc_type asm ..." with the `fluid_` prefix added where missing;
-  /// options also present on the command line are skipped. Call before the first solve.
+  /// insert_petsc_options(text, "fluid_"). Call before the first solve.
   static void insert_options(const std::string& text);
 
   int rank() const { return rank_; }

@@ -8,17 +8,14 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "fluid_fem/petsc_system.h"
+
 namespace sortflow::fluid {
 
 namespace {
 
 void check(PetscErrorCode ierr, const char* what) {
   if (ierr) throw std::runtime_error(std::string("PETSc error in ") + what);
-}
-
-bool is_option_name(const std::string& t) {
-  return t.size() > 1 && t[0] == '-' && !std::isdigit(static_cast<unsigned char>(t[1])) &&
-         t[1] != '.';
 }
 
 }  // namespace
@@ -48,27 +45,7 @@ struct ScalarSystem::Handles {
   }
 };
 
-void ScalarSystem::insert_options(const std::string& text) {
-  std::istringstream in(text);
-  std::vector<std::string> tokens;
-  for (std::string t; in >> t;) tokens.push_back(t);
-  int argc = 0;
-  char** argv = nullptr;
-  PetscGetArgs(&argc, &argv);
-  for (std::size_t i = 0; i < tokens.size(); ++i) {
-    std::string name = tokens[i];
-    if (!is_option_name(name))
-      throw std::invalid_argument("PETSc option expected, got '" + name + "'");
-    if (name.rfind("-turbulence_", 0) != 0) name = "-turbulence_" + name.substr(1);
-    std::string value;
-    if (i + 1 < tokens.size() && !is_option_name(tokens[i + 1])) value = tokens[++i];
-    bool on_command_line = false;
-    for (int a = 1; a < argc; ++a) on_command_line = on_command_line || name == argv[a];
-    if (on_command_line) continue;
-    check(PetscOptionsSetValue(nullptr, name.c_str(), value.empty() ? nullptr : value.c_str()),
-          "PetscOptionsSetValue");
-  }
-}
+void ScalarSystem::insert_options(const std::string& text) { insert_petsc_options(text, "turbulence_"); }
 
 ScalarSystem::ScalarSystem(MPI_Comm comm, Index n_nodes, const std::vector<Index>& adj_offsets,
                            const std::vector<Index>& adj)
