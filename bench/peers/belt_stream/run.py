@@ -287,25 +287,19 @@ def run_liggghts(case, m, end, ranks, work):
 
 
 def run_sortflow(case_path, end, threads, work):
-    exe = REPO / "build" / "sortflow"
+    """sortflow on the same stream; like the LIGGGHTS side it writes no time series (one output
+    at the end: output.interval = end), so both time the transport alone."""
+    exe = Path(os.environ.get("SORTFLOW", REPO / "build" / "sortflow"))
     out = work / ("sortflow_t%d" % threads)
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
-    cmd = [str(exe), "run", str(case_path), "--output", str(out), "--force", "--set", "time.end=%g" % end]
+    cmd = [str(exe), "run", str(case_path), "--out", str(out), "--set", "time.end=%g" % end,
+           "--set", "output.interval=%g" % end, "--set", "nscd.threads=%d" % threads]
     t0 = time.monotonic()
-    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
+    p = subprocess.run(cmd, check=True, env=env, capture_output=True, text=True)
     wall = time.monotonic() - t0
-    res = {"wall": wall, "fed": 0, "grain_steps": float("nan"), "dt": float("nan")}
-    mass = out / "mass_balance.csv"
-    if mass.exists():
-        import csv
-        rows = list(csv.DictReader(l for l in open(mass) if not l.startswith("#")))
-        if rows:
-            res["fed"] = int(float(rows[-1].get("fed_count", rows[-1].get("fed", 0))))
-            if "in_machine" in rows[-1] and len(rows) > 1:
-                t = [float(r["time"]) for r in rows]
-                n = [float(r["in_machine"]) for r in rows]
-                res["grain_seconds"] = sum(0.5 * (n[i] + n[i + 1]) * (t[i + 1] - t[i]) for i in range(len(t) - 1))
-    return res
+    fed = re.search(r"fed (\d+) grains", p.stdout)
+    loop = re.search(r"^\(wall\)\s+([0-9.]+)", p.stdout, re.M)
+    return {"wall": wall, "loop": float(loop.group(1)) if loop else float("nan"), "fed": int(fed.group(1)) if fed else 0}
 
 
 def main():
@@ -322,23 +316,29 @@ def main():
     work = Path(a.work)
     print("belt stream: %s, %.3g s simulated, feed %.3g g/s over [%.3g, %.3g] s"
           % (a.case, end, m.rate * 1e3, m.t_start, m.t_end))
-    print("%-10s %6s %12s %12s %10s %14s %12s" % ("code", "cores", "wall (s)", "s per sim s", "fed", "steps or dt",
-                                                  "real-time x"))
+    print("wall: the whole process (start-up included); loop: the time loop alone (LIGGGHTS's Loop time,")
+    print("sortflow's phase table total); s per sim s and the real-time factor from the loop")
+    print("%-10s %6s %10s %10s %12s %10s %14s %12s" % ("code", "cores", "wall (s)", "loop (s)", "s per sim s", "fed",
+                                                       "step", "real-time x"))
     result = {}
     for ranks in a.ranks:
         lig = run_liggghts(case, m, end, ranks, work / ("liggghts_np%d" % ranks))
-        print("%-10s %6d %12.2f %12.2f %10d %14s %12.3g" % ("LIGGGHTS", ranks, lig["wall"], lig["wall"] / end,
-                                                              lig["fed"], "dt %.3g" % lig["dt"], end / lig["wall"]))
+        print("%-10s %6d %10.2f %10.2f %12.2f %10d %14s %12.3g" % ("LIGGGHTS", ranks, lig["wall"], lig["loop"],
+              lig["loop"] / end, lig["fed"], "dt %.3g" % lig["dt"], end / lig["loop"]))
         result["liggghts_np%d_s" % ranks] = lig["wall"]
+        result["liggghts_np%d_loop_s" % ranks] = lig["loop"]
         result["liggghts_np%d_atom_steps_per_s" % ranks] = lig["atom_steps"] / lig["loop"]
         if a.liggghts_only:
             continue
         sf = run_sortflow(Path(a.case).resolve(), end, ranks, work)
-        print("%-10s %6d %12.2f %12.2f %10d %14s %12.3g" % ("sortflow", ranks, sf["wall"], sf["wall"] / end,
-                                                              sf["fed"], "-", end / sf["wall"]))
+        print("%-10s %6d %10.2f %10.2f %12.2f %10d %14s %12.3g" % ("sortflow", ranks, sf["wall"], sf["loop"],
+              sf["loop"] / end, sf["fed"], "case time.dt", end / sf["loop"]))
         result["sortflow_t%d_s" % ranks] = sf["wall"]
+        result["sortflow_t%d_loop_s" % ranks] = sf["loop"]
         result["ratio_%d" % ranks] = lig["wall"] / sf["wall"]
-        print("%-10s %6d  LIGGGHTS / sortflow wall time: %.2fx" % ("ratio", ranks, lig["wall"] / sf["wall"]))
+        result["loop_ratio_%d" % ranks] = lig["loop"] / sf["loop"]
+        print("%-10s %6d  LIGGGHTS / sortflow: wall %.2fx, loop %.2fx" % ("ratio", ranks, lig["wall"] / sf["wall"],
+                                                                         lig["loop"] / sf["loop"]))
     print("RESULT belt_stream end=%g %s" % (end, " ".join("%s=%.4g" % kv for kv in result.items())))
 
 
