@@ -2,6 +2,8 @@
 
 #include <hdf5.h>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -31,6 +33,7 @@ class H5Reader {
   ~H5Reader() {
     if (file_ >= 0) H5Fclose(file_);
   }
+  hid_t file() const { return file_; }
   bool exists(const std::string& name) const {
     return H5Lexists(file_, name.c_str(), H5P_DEFAULT) > 0;
   }
@@ -75,7 +78,83 @@ std::string step_group(int i) {
   return buf;
 }
 
+constexpr const char* kJetScalars[] = {"exit_diameter", "nozzle_diameter", "exit_velocity", "density",
+                                       "viscosity"};
+
+double* jet_scalar(JetFrame& f, int i) {
+  double* v[] = {&f.exit_diameter, &f.nozzle_diameter, &f.exit_velocity, &f.density, &f.viscosity};
+  return v[i];
+}
+
+void write_attribute(hid_t group, const char* name, const double* v, hsize_t n) {
+  hid_t space = H5Screate_simple(1, &n, nullptr);
+  hid_t a = H5Acreate2(group, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t st = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_DOUBLE, v);
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(space);
+  if (st < 0) throw RunError(std::string("jet frame: cannot write the attribute /jet ") + name);
+}
+
+/// Attribute `name` of /jet: exactly n doubles, else InputError naming it.
+void read_attribute(hid_t group, const std::filesystem::path& p, const char* name, double* v, hsize_t n) {
+  const auto fail = [&](const std::string& what) {
+    throw InputError("one-way field: attribute /jet " + std::string(name) + " of " + p.string() + " " + what);
+  };
+  if (H5Aexists(group, name) <= 0) fail("missing");
+  hid_t a = H5Aopen(group, name, H5P_DEFAULT);
+  hid_t space = H5Aget_space(a);
+  const hssize_t count = H5Sget_simple_extent_npoints(space);
+  H5Sclose(space);
+  const herr_t st = count == static_cast<hssize_t>(n) ? H5Aread(a, H5T_NATIVE_DOUBLE, v) : -1;
+  H5Aclose(a);
+  if (count != static_cast<hssize_t>(n)) fail("must hold " + std::to_string(n) + " value(s)");
+  if (st < 0) fail("cannot be read as numbers");
+}
+
 }  // namespace
+
+void write_jet_frame(const std::filesystem::path& h5, const JetFrame& f) {
+  hid_t file = H5Fopen(h5.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (file < 0) throw RunError("jet frame: cannot open " + h5.string() + " for writing");
+  if (H5Lexists(file, "/jet", H5P_DEFAULT) > 0) H5Ldelete(file, "/jet", H5P_DEFAULT);
+  hid_t g = H5Gcreate2(file, "/jet", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  try {
+    if (g < 0) throw RunError("jet frame: cannot create /jet in " + h5.string());
+    const double axisymmetric = f.axisymmetric ? 1.0 : 0.0;
+    write_attribute(g, "axisymmetric", &axisymmetric, 1);
+    write_attribute(g, "origin", f.origin.data(), 3);
+    write_attribute(g, "axis", f.axis.data(), 3);
+    JetFrame copy = f;
+    for (int i = 0; i < 5; ++i) write_attribute(g, kJetScalars[i], jet_scalar(copy, i), 1);
+  } catch (...) {
+    if (g >= 0) H5Gclose(g);
+    H5Fclose(file);
+    throw;
+  }
+  H5Gclose(g);
+  H5Fclose(file);
+}
+
+std::optional<JetFrame> read_jet_frame(const std::filesystem::path& h5) {
+  H5Reader in(h5);
+  if (!in.exists("/jet")) return std::nullopt;
+  hid_t g = H5Gopen2(in.file(), "/jet", H5P_DEFAULT);
+  if (g < 0) in.fail("/jet", "cannot be opened as a group");
+  JetFrame f;
+  try {
+    double axisymmetric = 0.0;
+    read_attribute(g, h5, "axisymmetric", &axisymmetric, 1);
+    f.axisymmetric = axisymmetric != 0.0;
+    read_attribute(g, h5, "origin", f.origin.data(), 3);
+    read_attribute(g, h5, "axis", f.axis.data(), 3);
+    for (int i = 0; i < 5; ++i) read_attribute(g, h5, kJetScalars[i], jet_scalar(f, i), 1);
+  } catch (...) {
+    H5Gclose(g);
+    throw;
+  }
+  H5Gclose(g);
+  return f;
+}
 
 OneWayField::OneWayField(Mesh mesh, std::vector<Vec3> velocity)
     : mesh_(std::make_unique<Mesh>(std::move(mesh))), velocity_(std::move(velocity)) {
@@ -126,8 +205,30 @@ OneWayField OneWayField::load(const std::filesystem::path& h5, int step,
     nodes[i] = Vec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
     vel[i] = Vec3(u[3 * i], u[3 * i + 1], u[3 * i + 2]);
   }
-  return OneWayField(Mesh(static_cast<int>(nv) - 1, std::move(nodes), std::move(topo), {}),
-                     std::move(vel));
+  OneWayField field(Mesh(static_cast<int>(nv) - 1, std::move(nodes), std::move(topo), {}), std::move(vel));
+  if (auto frame = read_jet_frame(h5)) {
+    try {
+      field.set_jet_frame(*frame);
+    } catch (const std::invalid_argument& e) {
+      throw InputError("one-way field: the /jet frame of " + h5.string() + " does not fit its mesh: " + e.what());
+    }
+  }
+  return field;
+}
+
+void OneWayField::set_jet_frame(JetFrame f) {
+  for (const Copy& c : copies_)
+    if (c.jet) throw std::invalid_argument("OneWayField::set_jet_frame: the field already has jet copies");
+  if (f.axisymmetric) {
+    if (mesh_->dim() != 2) throw std::invalid_argument("an axisymmetric jet frame needs a 2D (x-r) mesh");
+    if (f.axis != Vec3::UnitX() || f.origin.y() != 0.0 || f.origin.z() != 0.0)
+      throw std::invalid_argument("an axisymmetric jet frame has the axis +x and its origin on it (y = z = 0)");
+  } else {
+    if (mesh_->dim() != 3) throw std::invalid_argument("a 3D jet frame needs a 3D mesh");
+    if (!(f.axis.norm() > 0.0)) throw std::invalid_argument("the jet frame's axis is zero");
+    f.axis.normalize();
+  }
+  frame_ = f;
 }
 
 int OneWayField::add_copy(const Vec3& offset, std::vector<Interval> schedule) {
@@ -148,7 +249,57 @@ int OneWayField::add_switched_copy(const Vec3& offset, bool on) {
   return push_copy(std::move(c));
 }
 
+int OneWayField::add_jet_copy(const Vec3& origin, const Vec3& axis, std::vector<Interval> schedule,
+                              bool switched_only, bool on) {
+  if (!frame_) throw std::logic_error("OneWayField: a jet copy needs the field's jet frame (set_jet_frame)");
+  if (!(axis.norm() > 0.0) || !origin.allFinite() || !axis.allFinite())
+    throw std::invalid_argument("OneWayField: a jet copy needs a finite origin and a non-zero axis");
+  for (const auto& iv : schedule)
+    if (!(iv.on <= iv.off))
+      throw std::invalid_argument("OneWayField: schedule interval with t_on > t_off");
+  Copy c;
+  c.jet = true;
+  c.offset = origin;
+  c.axis = axis.normalized();
+  if (!frame_->axisymmetric)
+    c.rotation = Eigen::Quaterniond::FromTwoVectors(frame_->axis, c.axis).toRotationMatrix();
+  c.always = !switched_only && schedule.empty();
+  c.switched = on;
+  c.schedule = std::move(schedule);
+  set_world_box(c);
+  return push_copy(std::move(c));
+}
+
+// The world box of a jet copy, widened by a slack of 1e-9 of its size and position against
+// the rounding of the map (relative 1e-15), so a point outside it maps outside B.
+void OneWayField::set_world_box(Copy& c) const {
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  if (frame_->axisymmetric) {
+    const Vec3 p0 = c.offset + (box_lo_.x() - frame_->origin.x()) * c.axis;
+    const Vec3 p1 = c.offset + (box_hi_.x() - frame_->origin.x()) * c.axis;
+    for (int k = 0; k < 3; ++k) {
+      const double reach = box_hi_.y() * std::sqrt(std::max(0.0, 1.0 - c.axis[k] * c.axis[k]));
+      lo[k] = std::min(p0[k], p1[k]) - reach;
+      hi[k] = std::max(p0[k], p1[k]) + reach;
+    }
+  } else {
+    for (int corner = 0; corner < 8; ++corner) {
+      Vec3 q;
+      for (int k = 0; k < 3; ++k) q[k] = (corner >> k) & 1 ? box_hi_[k] : box_lo_[k];
+      const Vec3 w = c.offset + c.rotation * (q - frame_->origin);
+      lo = lo.cwiseMin(w);
+      hi = hi.cwiseMax(w);
+    }
+  }
+  const double slack = 1e-9 * ((hi - lo).maxCoeff() + c.offset.lpNorm<Eigen::Infinity>() +
+                               frame_->origin.lpNorm<Eigen::Infinity>());
+  c.world_lo = lo - Vec3::Constant(slack);
+  c.world_hi = hi + Vec3::Constant(slack);
+}
+
 int OneWayField::push_copy(Copy c) {
+  if (explicit_copies_ && copies_.front().jet != c.jet)
+    throw std::logic_error("OneWayField: a field's copies are all translations or all jets");
   if (!explicit_copies_) copies_.clear();
   explicit_copies_ = true;
   copies_.push_back(std::move(c));
@@ -176,7 +327,8 @@ bool OneWayField::active(int copy, double t) const {
 // its world box, o_k + B widened by a rounding slack, is listed in the bin of every x with
 // fl(x − o_k) ∈ B.
 void OneWayField::index_copies() {
-  const int d = mesh_->dim(), n = n_copies();
+  const bool jets = copies_.front().jet;
+  const int d = jets ? 3 : mesh_->dim(), n = n_copies();
   CopyBins b;
   double spread = -1.0;
   for (int k = 0; k < d; ++k) {
@@ -192,15 +344,23 @@ void OneWayField::index_copies() {
   }
   const int a = b.axis;
   std::vector<double> end_lo(n), end_hi(n);
+  double width = box_hi_[a] - box_lo_[a];
+  if (jets) width = 0.0;
   for (int k = 0; k < n; ++k) {
-    const double o = copies_[k].offset[a];
+    const Copy& c = copies_[k];
+    if (c.jet) {
+      end_lo[k] = c.world_lo[a];
+      end_hi[k] = c.world_hi[a];
+      width = std::max(width, end_hi[k] - end_lo[k]);
+      continue;
+    }
+    const double o = c.offset[a];
     const double slack = 1e-12 * (std::abs(o) + std::abs(box_lo_[a]) + std::abs(box_hi_[a]));
     end_lo[k] = o + box_lo_[a] - slack;
     end_hi[k] = o + box_hi_[a] + slack;
   }
   b.lo = *std::min_element(end_lo.begin(), end_lo.end());
   const double span = *std::max_element(end_hi.begin(), end_hi.end()) - b.lo;
-  const double width = box_hi_[a] - box_lo_[a];
   const double target = std::min(std::ceil(span / width), 4.0 * n);  // bins about one box wide
   b.inv_width = span > 0.0 && target >= 1.0 ? target / span : 0.0;
   b.n_bins = static_cast<int>(std::floor(span * b.inv_width)) + 1;
@@ -219,7 +379,9 @@ void OneWayField::index_copies() {
 }
 
 bool OneWayField::in_box(int copy, const Vec3& x) const {
-  const Vec3& o = copies_[copy].offset;
+  const Copy& c = copies_[copy];
+  if (c.jet) return (x.array() >= c.world_lo.array()).all() && (x.array() <= c.world_hi.array()).all();
+  const Vec3& o = c.offset;
   for (int k = 0; k < mesh_->dim(); ++k) {
     const double y = x[k] - o[k];  // the coordinate the locator sees
     if (!(y >= box_lo_[k] && y <= box_hi_[k])) return false;
@@ -227,13 +389,27 @@ bool OneWayField::in_box(int copy, const Vec3& x) const {
   return true;
 }
 
+Vec3 OneWayField::field_point(const Copy& c, const Vec3& x, Vec3& e_r) const {
+  const Vec3 d = x - c.offset;
+  if (!frame_->axisymmetric) return frame_->origin + c.rotation.transpose() * d;
+  const double s = d.dot(c.axis);
+  const Vec3 radial = d - s * c.axis;
+  const double rho = radial.norm();
+  e_r = rho > 0.0 ? Vec3(radial / rho) : Vec3::Zero();
+  return frame_->origin + Vec3(s, rho, 0.0);
+}
+
 Vec3 OneWayField::interpolate(int copy, const Vec3& x) const {
-  const PointLocation loc = locator_->locate(x - copies_[copy].offset);
+  const Copy& k = copies_[copy];
+  Vec3 e_r = Vec3::Zero();
+  const PointLocation loc = locator_->locate(k.jet ? field_point(k, x, e_r) : Vec3(x - k.offset));
   if (!loc.found()) return Vec3::Zero();
   const Index* c = mesh_->cell(loc.cell);
   Vec3 u = Vec3::Zero();
   for (int a = 0; a <= mesh_->dim(); ++a) u += loc.bary[a] * velocity_[c[a]];
-  return u;
+  if (!k.jet) return u;
+  if (!frame_->axisymmetric) return k.rotation * u;
+  return u.x() * k.axis + u.y() * e_r;
 }
 
 Vec3 OneWayField::sample_copy(int copy, const Vec3& x) const {

@@ -26,13 +26,33 @@
 // and 0 (fluid at rest) where no active copy contains x. Without add_copy() or
 // add_switched_copy() the field is one copy at offset 0, always on.
 //
+// Jet copies (issue 18 item 4): a field exported by a fluid run with a [jet]
+// (cases/fluid/jet_export.h) carries its nozzle's frame (JetFrame: the exit centre o_f and the
+// unit axis a_f in the field's coordinates, whether the field is axisymmetric or 3D, the exit
+// d and U the fluid imposed, the air ρ and μ), stored as attributes of the group /jet of the
+// HDF5 file. A jet copy k places that nozzle at o_k with the unit axis a_k in 3D (add_copy(o,
+// a, schedule), add_switched_copy(o, a, on); the same schedules, switches and overlap rule):
+//   axisymmetric field (2D mesh in the x–r half-plane, x the axis, y = r ≥ 0, a_f = +x, o_f on
+//   the axis): a point x maps to
+//       s = (x − o_k)·a_k,  ρ = |(x − o_k) − s a_k|,  field point o_f + (s, ρ, 0),
+//   and the field's (u_x, u_y) = (u_s, u_r) back to u = u_s a_k + u_r e_r, e_r = ((x − o_k) −
+//   s a_k)/ρ (on the axis, ρ = 0: u = u_s a_k; the swirl component u_z is dropped);
+//   3D field: R_k, the smallest rotation taking a_f to a_k (about a_f × a_k; the roll about
+//   the axis is left as exported), maps x to o_f + R_kᵀ(x − o_k) and u back to R_k u.
+// |u| is unchanged by either map, so the larger-magnitude rule compares the same norms. A
+// field's copies are all translations or all jets (mixing them throws std::logic_error); jet
+// copies need the frame (from load() or set_jet_frame()).
+//
 // Location of a point in the copies near it only: the field mesh's box, widened by
 // m = 1e-6 × its largest extent, is each copy's box B (shifted by o_k); the point locator
 // attributes a point to a cell only within its tolerance 1e-10 (barycentric) of the mesh, well
 // inside m, so a copy whose box does not hold x cannot contain it. A bin index of the copies
 // along the bar's axis (the axis of largest spread of the offsets, bins about one box wide)
 // lists the copies whose box may hold x; each is tested (x − o_k ∈ B; x, y only in 2D, as the
-// locator) before the locator is called. A point then costs O(copies near it), and the
+// locator) before the locator is called. A jet copy's box is the world box of its region (the
+// cylinder s ∈ B_x − o_f,x, ρ ≤ B_y,hi of an axisymmetric field; the rotated corners of B for
+// a 3D one), widened by a rounding slack, so a point outside it maps outside B; its bins are
+// along the world axis (of three) of largest spread of the origins. A point then costs O(copies near it), and the
 // sample is bit for bit the one of locating x in every active copy in index order.
 //
 // OneWayCoupling: advances a GrainSystem in a OneWayField. Per grain p, over a step Δt at
@@ -52,6 +72,7 @@
 #include <array>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -69,6 +90,25 @@ struct Interval {
   double on = 0.0, off = 0.0;
 };
 
+/// A jet field's nozzle, in the field's own coordinates (see the header comment).
+struct JetFrame {
+  bool axisymmetric = true;     ///< a 2D x–r field (x the axis, y = r); false: a 3D field
+  Vec3 origin = Vec3::Zero();   ///< o_f, the centre of the exit the fluid imposed, m
+  Vec3 axis = Vec3::UnitX();    ///< a_f, the unit jet direction
+  double exit_diameter = 0.0;   ///< d of the imposed exit (the notional nozzle's d_eq), m
+  double nozzle_diameter = 0.0; ///< d_e, the real nozzle's exit diameter, m
+  double exit_velocity = 0.0;   ///< U of the imposed exit (U_eq), m/s
+  double density = 0.0;         ///< the air's ρ, kg/m³
+  double viscosity = 0.0;       ///< the air's μ, Pa s
+};
+
+/// Write `frame` as the attributes of the group /jet of an existing HDF5 file (replacing a
+/// previous /jet); throws RunError if the file cannot be written.
+void write_jet_frame(const std::filesystem::path& h5, const JetFrame& frame);
+/// The frame in /jet of an HDF5 file, or none if it has no /jet; throws InputError naming the
+/// file and the attribute if one is missing or malformed.
+std::optional<JetFrame> read_jet_frame(const std::filesystem::path& h5);
+
 class OneWayField {
  public:
   /// A field from nodal values (velocity: n_nodes vectors, m/s).
@@ -77,6 +117,13 @@ class OneWayField {
   /// naming the file and the dataset if it cannot be read.
   static OneWayField load(const std::filesystem::path& h5, int step = -1,
                           const std::string& dataset = "velocity");
+  /// load() also reads the file's /jet frame (read_jet_frame) when it has one.
+
+  /// Give the field its nozzle's frame (before any jet copy; std::invalid_argument if it does
+  /// not fit the mesh: axisymmetric needs a 2D mesh, a_f = +x and o_f on the axis, y = 0; 3D a
+  /// 3D mesh and a non-zero axis, normalised here).
+  void set_jet_frame(JetFrame frame);
+  const std::optional<JetFrame>& jet_frame() const { return frame_; }
 
   OneWayField(OneWayField&&) noexcept;
   OneWayField& operator=(OneWayField&&) = delete;
@@ -88,12 +135,28 @@ class OneWayField {
   /// Add a copy translated by `offset` (m) that only the caller switches (switch_copy);
   /// `on`: its initial state. Returns its index.
   int add_switched_copy(const Vec3& offset, bool on = false);
+  /// Add a jet copy: the nozzle at `origin` (m) blowing along `axis` (any non-zero length),
+  /// on during the intervals of `schedule` (empty: always on); returns its index. Needs the
+  /// jet frame (std::logic_error), a non-zero axis (std::invalid_argument).
+  template <class Axis>
+  int add_copy(const Vec3& origin, const Eigen::MatrixBase<Axis>& axis, std::vector<Interval> schedule = {}) {
+    return add_jet_copy(origin, Vec3(axis), std::move(schedule), false, false);
+  }
+  /// Add a jet copy that only the caller switches (switch_copy); `on`: its initial state.
+  template <class Axis>
+  int add_switched_copy(const Vec3& origin, const Eigen::MatrixBase<Axis>& axis, bool on = false) {
+    return add_jet_copy(origin, Vec3(axis), {}, true, on);
+  }
   /// The caller's switch of a copy, set between steps: active(copy, t) = on OR scheduled.
   /// Throws std::out_of_range for a copy index outside [0, n_copies()).
   void switch_copy(int copy, bool on);
   bool switched_on(int copy) const { return copies_.at(copy).switched; }
   int n_copies() const { return static_cast<int>(copies_.size()); }
+  /// A translation copy's offset, a jet copy's nozzle origin (m).
   const Vec3& offset(int copy) const { return copies_.at(copy).offset; }
+  bool is_jet(int copy) const { return copies_.at(copy).jet; }
+  /// A jet copy's unit axis.
+  const Vec3& axis(int copy) const { return copies_.at(copy).axis; }
   /// Whether a copy is on at time t (s): switched on, or scheduled at t.
   bool active(int copy, double t) const;
   /// The velocity at x and time t (the overlap rule above).
@@ -110,6 +173,10 @@ class OneWayField {
     std::vector<Interval> schedule;
     bool always = false;    ///< scheduled at all times (add_copy with an empty schedule)
     bool switched = false;  ///< the caller's switch
+    bool jet = false;       ///< a jet copy: offset is the origin o_k
+    Vec3 axis = Vec3::UnitX();       ///< a_k (jet copies)
+    Mat3 rotation = Mat3::Identity(); ///< R_k (jet copies of a 3D field)
+    Vec3 world_lo, world_hi;          ///< the world box (jet copies)
   };
   /// The copies whose box may hold a point, by bins along one axis (CSR, copies in
   /// increasing index order in each bin).
@@ -119,6 +186,11 @@ class OneWayField {
     int n_bins = 1;
     std::vector<int> offsets{0, 0}, copies;
   };
+  int add_jet_copy(const Vec3& origin, const Vec3& axis, std::vector<Interval> schedule, bool switched_only,
+                   bool on);
+  void set_world_box(Copy& c) const;
+  /// The field point of jet copy k for a world point x, and e_r (axisymmetric; zero on the axis).
+  Vec3 field_point(const Copy& c, const Vec3& x, Vec3& e_r) const;
   int push_copy(Copy c);
   void index_copies();
   bool in_box(int copy, const Vec3& x) const;
@@ -130,6 +202,7 @@ class OneWayField {
   std::unique_ptr<PointLocator> locator_;
   std::vector<Copy> copies_;
   bool explicit_copies_ = false;
+  std::optional<JetFrame> frame_;
   Vec3 box_lo_, box_hi_;  ///< the mesh's box widened by m: the box of a copy at offset 0
   CopyBins bins_;
 };

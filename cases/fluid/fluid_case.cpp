@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "cases/common/run_output.h"
+#include "cases/fluid/jet_export.h"
 #include "core/case_mesh.h"
 #include "core/input_error.h"
 #include "core/output.h"
@@ -51,6 +52,7 @@ void declare_fluid_case(CaseSchema& s) {
           "in at most 4 Newton iterations without reduction, and halves per reduction (1: fixed)");
   s.add("time.dt_max").real().positive().unit("s").doc("steady: the largest pseudo-time step (default: none)");
   declare_probe_keys(s);
+  declare_jet_export_keys(s);
 }
 
 /// The case's mesh source, with the jet's equivalent exit diameter when it has a [jet].
@@ -256,6 +258,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
     std::printf("fluid: %ld steps, %ld assemblies (%.3f s), mass balance %.3e\n", step, fluid.n_assemblies(),
                 fluid.assembly_seconds(), mass);
   }
+  if (jet && root && c.boolean("output.jet_field")) export_jet_field(ctx.out_dir, mesh, fluid, *jet, ke_model);
   return 0;
 }
 

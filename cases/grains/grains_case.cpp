@@ -20,6 +20,7 @@
 #include "core/output.h"
 #include "core/progress.h"
 #include "core/runner.h"
+#include "coupling/coupling_keys.h"
 
 namespace sortflow::cases {
 
@@ -44,6 +45,7 @@ void declare_grains(CaseSchema& s) {
   declare_nscd_keys(s, "nscd.", NscdKeyDefaults::dry());
   s.add("output.grains").boolean().def_bool(true).doc("write grains.xdmf");
   s.add("output.contacts").boolean().def_bool(false).doc("write contacts.csv (the contact network)");
+  coupling::declare_one_way_keys(s);  // grains in a given air field (the sorter's jets)
 }
 
 void check_grains(const Case& c) {
@@ -54,6 +56,7 @@ void check_grains(const Case& c) {
   if (c.children("obstacles").empty() && c.children("fill").empty())
     c.fail("fill", "a grains case needs [fill.<name>] tables (and usually [obstacles.<name>])");
   check_grain_scene(c, mesh ? &*mesh : nullptr, dim, scene_options());
+  coupling::one_way_field_from_case(c, dim);
 }
 
 NscdSettings nscd_settings(const Case& c) { return read_nscd_keys(c, "nscd.", true); }
@@ -184,10 +187,12 @@ int run_grains(const Case& c, const RunContext& ctx) {
   }
   warn_start_placement(sys);
   const Vec3 gravity = vec3(c.reals("grains.gravity"));
+  const std::unique_ptr<coupling::OneWayRun> one_way = coupling::one_way_from_case(c, sys, gravity);
   const double dt = c.real("time.dt");
   long n_steps = static_cast<long>(std::llround(c.real("time.end") / dt));
   if (ctx.smoke) n_steps = std::min(n_steps, 250L);
   announce(sys, dt, n_steps);
+  if (one_way) std::printf("  %s\n", describe(*one_way, c).c_str());
   GrainOutputs out(c, ctx, sys);
   OutputClock clock(c.real("output.interval"));
   Progress progress(n_steps * dt, log_every(c, ctx), ctx.quiet);
@@ -199,10 +204,11 @@ int run_grains(const Case& c, const RunContext& ctx) {
   long warnings = 0;
   GrainStats stats;
   for (long step = 1; step <= n_steps; ++step) {
-    apply_gravity(sys.grains(), gravity);
+    if (!one_way) apply_gravity(sys.grains(), gravity);
     {
       auto _ = timers.scope("nscd step");
-      sys.step(dt);
+      if (one_way) one_way->coupling.step(dt);  // drag, gravity and buoyancy, then the NSCD step
+      else sys.step(dt);
     }
     const double t = step * dt;
     const StepDiagnostics& d = sys.diagnostics();

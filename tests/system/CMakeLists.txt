@@ -57,3 +57,9 @@ foreach(example pile belt)
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/smoke_grains_${example} ${example})
   set_tests_properties(system_grains_${example} PROPERTIES LABELS system TIMEOUT 600)
 endforeach()
+# the dry sorter-like smoke case (issue 18): a coarse nozzle_jet field exported with its nozzle
+# frame, grains falling across it deflected within a factor of the straight-path impulse
+add_test(NAME system_jet_deflection COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_jet_deflection.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/jet_deflection)
+set_tests_properties(system_jet_deflection PROPERTIES LABELS system TIMEOUT 600
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

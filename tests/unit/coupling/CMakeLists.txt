@@ -4,3 +4,4 @@ sortflow_test(test_one_way_field LABEL unit SOURCES test_one_way_field.cpp DEPS 
 sortflow_test(test_implicit_drag LABEL unit SOURCES test_implicit_drag.cpp DEPS sortflow_coupling)
 sortflow_test(test_drag_paths LABEL unit SOURCES test_drag_paths.cpp DEPS sortflow_coupling)
 sortflow_test(test_one_way_copies LABEL unit SOURCES test_one_way_copies.cpp DEPS sortflow_coupling)
+sortflow_test(test_one_way_jets LABEL unit SOURCES test_one_way_jets.cpp DEPS sortflow_coupling)
