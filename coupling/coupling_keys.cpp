@@ -43,7 +43,7 @@ std::string copy_key(std::size_t i, const std::string& k) { return "one_way.copi
 std::vector<Interval> copy_schedule(const Case& c, std::size_t i) {
   const std::vector<double> on = c.has(copy_key(i, "on")) ? c.reals(copy_key(i, "on")) : std::vector<double>{};
   const std::vector<double> off = c.has(copy_key(i, "off")) ? c.reals(copy_key(i, "off")) : std::vector<double>{};
-  if (on.size() != off.size()) c.fail(copy_key(i, on.size() < off.size() ? "off" : "on"), "must have as many values as on/off");
+  if (on.size() != off.size()) c.fail(copy_key(i, "off"), "must have one value per on time (" + std::to_string(on.size()) + ")");
   std::vector<Interval> s;
   for (std::size_t k = 0; k < on.size(); ++k) {
     if (!(on[k] <= off[k])) c.fail(copy_key(i, "off"), "each off must be at least its on");
