@@ -43,7 +43,8 @@ std::string copy_key(std::size_t i, const std::string& k) { return "one_way.copi
 std::vector<Interval> copy_schedule(const Case& c, std::size_t i) {
   const std::vector<double> on = c.has(copy_key(i, "on")) ? c.reals(copy_key(i, "on")) : std::vector<double>{};
   const std::vector<double> off = c.has(copy_key(i, "off")) ? c.reals(copy_key(i, "off")) : std::vector<double>{};
-  if (on.size() != off.size()) c.fail(copy_key(i, "off"), "must have one value per on time (" + std::to_string(on.size()) + ")");
+  if (on.size() != off.size())
+    c.fail(copy_key(i, "off"), "must have one value per on time (" + std::to_string(on.size()) + ")");
   std::vector<Interval> s;
   for (std::size_t k = 0; k < on.size(); ++k) {
     if (!(on[k] <= off[k])) c.fail(copy_key(i, "off"), "each off must be at least its on");
@@ -53,6 +54,8 @@ std::vector<Interval> copy_schedule(const Case& c, std::size_t i) {
 }
 
 void add_case_copy(const Case& c, std::size_t i, int dim, OneWayField& f) {
+  if (!c.has(copy_key(i, "origin")))
+    c.fail("one_way.copies." + std::to_string(i), "needs an origin (the nozzle exit centre or the offset, m)");
   const Vec3 origin = nscd::vec3(c.reals(copy_key(i, "origin")));
   std::vector<Interval> schedule = copy_schedule(c, i);
   if (!c.has(copy_key(i, "axis"))) {
@@ -68,7 +71,8 @@ void add_case_copy(const Case& c, std::size_t i, int dim, OneWayField& f) {
   if (!f.jet_frame()) c.fail(copy_key(i, "axis"), "needs a jet field (a file with a /jet frame, jet_field.h5)");
   if (dim != 3) c.fail(copy_key(i, "axis"), "jet copies need 3D grains");
   if (!(axis.norm() > 0.0)) c.fail(copy_key(i, "axis"), "must not be zero");
-  if (i > 0 && !c.has(copy_key(0, "axis"))) c.fail(copy_key(i, "axis"), "copies are all jets (with axis) or all translations");
+  if (i > 0 && !c.has(copy_key(0, "axis")))
+    c.fail(copy_key(i, "axis"), "copies are all jets (with axis) or all translations");
   f.add_copy(origin, axis, std::move(schedule));
 }
 
@@ -84,8 +88,9 @@ void declare_one_way_keys(CaseSchema& s) {
   s.add("one_way.density").real().positive().unit("kg/m^3").doc("air density (default: the field's, else 1.225)");
   s.add("one_way.viscosity").real().positive().unit("Pa s").doc("air viscosity (default: the field's, else 1.79e-5)");
   s.add("one_way.buoyancy").boolean().doc("add -rho V g (default true)");
-  s.add("one_way.copies.*.origin").reals().lengths({2, 3}).required().unit("m").doc(
-      "a jet copy's nozzle exit centre (with axis), else a translation offset");
+  // origin is required, checked when read (a required key would create an empty [one_way.copies])
+  s.add("one_way.copies.*.origin").reals().lengths({2, 3}).unit("m").doc(
+      "a jet copy's nozzle exit centre (with axis), else a translation offset (required)");
   s.add("one_way.copies.*.axis").reals().lengths({2, 3}).doc("a jet copy's direction (needs the field's /jet frame)");
   s.add("one_way.copies.*.on").reals().unit("s").doc("the copy's on times (with off; none: always on)");
   s.add("one_way.copies.*.off").reals().unit("s").doc("the copy's off times, one per on time");

@@ -78,8 +78,8 @@ std::string step_group(int i) {
   return buf;
 }
 
-constexpr const char* kJetScalars[] = {"exit_diameter", "nozzle_diameter", "exit_velocity", "density",
-                                       "viscosity"};
+constexpr const char* kJetScalars[] = {"exit_diameter", "nozzle_diameter", "exit_velocity",
+                                       "density", "viscosity"};
 
 double* jet_scalar(JetFrame& f, int i) {
   double* v[] = {&f.exit_diameter, &f.nozzle_diameter, &f.exit_velocity, &f.density, &f.viscosity};
@@ -96,9 +96,11 @@ void write_attribute(hid_t group, const char* name, const double* v, hsize_t n) 
 }
 
 /// Attribute `name` of /jet: exactly n doubles, else InputError naming it.
-void read_attribute(hid_t group, const std::filesystem::path& p, const char* name, double* v, hsize_t n) {
+void read_attribute(hid_t group, const std::filesystem::path& p, const char* name, double* v,
+                    hsize_t n) {
   const auto fail = [&](const std::string& what) {
-    throw InputError("one-way field: attribute /jet " + std::string(name) + " of " + p.string() + " " + what);
+    throw InputError("one-way field: attribute /jet " + std::string(name) + " of " + p.string() +
+                     " " + what);
   };
   if (H5Aexists(group, name) <= 0) fail("missing");
   hid_t a = H5Aopen(group, name, H5P_DEFAULT);
@@ -205,12 +207,14 @@ OneWayField OneWayField::load(const std::filesystem::path& h5, int step,
     nodes[i] = Vec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
     vel[i] = Vec3(u[3 * i], u[3 * i + 1], u[3 * i + 2]);
   }
-  OneWayField field(Mesh(static_cast<int>(nv) - 1, std::move(nodes), std::move(topo), {}), std::move(vel));
+  OneWayField field(Mesh(static_cast<int>(nv) - 1, std::move(nodes), std::move(topo), {}),
+                    std::move(vel));
   if (auto frame = read_jet_frame(h5)) {
     try {
       field.set_jet_frame(*frame);
     } catch (const std::invalid_argument& e) {
-      throw InputError("one-way field: the /jet frame of " + h5.string() + " does not fit its mesh: " + e.what());
+      throw InputError("one-way field: the /jet frame of " + h5.string() +
+                       " does not fit its mesh: " + e.what());
     }
   }
   return field;
@@ -218,11 +222,14 @@ OneWayField OneWayField::load(const std::filesystem::path& h5, int step,
 
 void OneWayField::set_jet_frame(JetFrame f) {
   for (const Copy& c : copies_)
-    if (c.jet) throw std::invalid_argument("OneWayField::set_jet_frame: the field already has jet copies");
+    if (c.jet)
+      throw std::invalid_argument("OneWayField::set_jet_frame: the field already has jet copies");
   if (f.axisymmetric) {
-    if (mesh_->dim() != 2) throw std::invalid_argument("an axisymmetric jet frame needs a 2D (x-r) mesh");
+    if (mesh_->dim() != 2)
+      throw std::invalid_argument("an axisymmetric jet frame needs a 2D (x-r) mesh");
     if (f.axis != Vec3::UnitX() || f.origin.y() != 0.0 || f.origin.z() != 0.0)
-      throw std::invalid_argument("an axisymmetric jet frame has the axis +x and its origin on it (y = z = 0)");
+      throw std::invalid_argument(
+          "an axisymmetric jet frame has the axis +x and its origin on it (y = z = 0)");
   } else {
     if (mesh_->dim() != 3) throw std::invalid_argument("a 3D jet frame needs a 3D mesh");
     if (!(f.axis.norm() > 0.0)) throw std::invalid_argument("the jet frame's axis is zero");
@@ -251,9 +258,11 @@ int OneWayField::add_switched_copy(const Vec3& offset, bool on) {
 
 int OneWayField::add_jet_copy(const Vec3& origin, const Vec3& axis, std::vector<Interval> schedule,
                               bool switched_only, bool on) {
-  if (!frame_) throw std::logic_error("OneWayField: a jet copy needs the field's jet frame (set_jet_frame)");
+  if (!frame_)
+    throw std::logic_error("OneWayField: a jet copy needs the field's jet frame (set_jet_frame)");
   if (!(axis.norm() > 0.0) || !origin.allFinite() || !axis.allFinite())
-    throw std::invalid_argument("OneWayField: a jet copy needs a finite origin and a non-zero axis");
+    throw std::invalid_argument(
+        "OneWayField: a jet copy needs a finite origin and a non-zero axis");
   for (const auto& iv : schedule)
     if (!(iv.on <= iv.off))
       throw std::invalid_argument("OneWayField: schedule interval with t_on > t_off");
@@ -380,7 +389,8 @@ void OneWayField::index_copies() {
 
 bool OneWayField::in_box(int copy, const Vec3& x) const {
   const Copy& c = copies_[copy];
-  if (c.jet) return (x.array() >= c.world_lo.array()).all() && (x.array() <= c.world_hi.array()).all();
+  if (c.jet)
+    return (x.array() >= c.world_lo.array()).all() && (x.array() <= c.world_hi.array()).all();
   const Vec3& o = c.offset;
   for (int k = 0; k < mesh_->dim(); ++k) {
     const double y = x[k] - o[k];  // the coordinate the locator sees

@@ -52,8 +52,9 @@
 // locator) before the locator is called. A jet copy's box is the world box of its region (the
 // cylinder s ∈ B_x − o_f,x, ρ ≤ B_y,hi of an axisymmetric field; the rotated corners of B for
 // a 3D one), widened by a rounding slack, so a point outside it maps outside B; its bins are
-// along the world axis (of three) of largest spread of the origins. A point then costs O(copies near it), and the
-// sample is bit for bit the one of locating x in every active copy in index order.
+// along the world axis (of three) of largest spread of the origins. A point then costs O(copies
+// near it), and the sample is bit for bit the one of locating x in every active copy in index
+// order.
 //
 // OneWayCoupling: advances a GrainSystem in a OneWayField. Per grain p, over a step Δt at
 // time t (the field sampled at t + Δt, the end of the step):
@@ -92,14 +93,14 @@ struct Interval {
 
 /// A jet field's nozzle, in the field's own coordinates (see the header comment).
 struct JetFrame {
-  bool axisymmetric = true;     ///< a 2D x–r field (x the axis, y = r); false: a 3D field
-  Vec3 origin = Vec3::Zero();   ///< o_f, the centre of the exit the fluid imposed, m
-  Vec3 axis = Vec3::UnitX();    ///< a_f, the unit jet direction
-  double exit_diameter = 0.0;   ///< d of the imposed exit (the notional nozzle's d_eq), m
-  double nozzle_diameter = 0.0; ///< d_e, the real nozzle's exit diameter, m
-  double exit_velocity = 0.0;   ///< U of the imposed exit (U_eq), m/s
-  double density = 0.0;         ///< the air's ρ, kg/m³
-  double viscosity = 0.0;       ///< the air's μ, Pa s
+  bool axisymmetric = true;      ///< a 2D x–r field (x the axis, y = r); false: a 3D field
+  Vec3 origin = Vec3::Zero();    ///< o_f, the centre of the exit the fluid imposed, m
+  Vec3 axis = Vec3::UnitX();     ///< a_f, the unit jet direction
+  double exit_diameter = 0.0;    ///< d of the imposed exit (the notional nozzle's d_eq), m
+  double nozzle_diameter = 0.0;  ///< d_e, the real nozzle's exit diameter, m
+  double exit_velocity = 0.0;    ///< U of the imposed exit (U_eq), m/s
+  double density = 0.0;          ///< the air's ρ, kg/m³
+  double viscosity = 0.0;        ///< the air's μ, Pa s
 };
 
 /// Write `frame` as the attributes of the group /jet of an existing HDF5 file (replacing a
@@ -139,7 +140,8 @@ class OneWayField {
   /// on during the intervals of `schedule` (empty: always on); returns its index. Needs the
   /// jet frame (std::logic_error), a non-zero axis (std::invalid_argument).
   template <class Axis>
-  int add_copy(const Vec3& origin, const Eigen::MatrixBase<Axis>& axis, std::vector<Interval> schedule = {}) {
+  int add_copy(const Vec3& origin, const Eigen::MatrixBase<Axis>& axis,
+               std::vector<Interval> schedule = {}) {
     return add_jet_copy(origin, Vec3(axis), std::move(schedule), false, false);
   }
   /// Add a jet copy that only the caller switches (switch_copy); `on`: its initial state.
@@ -174,9 +176,9 @@ class OneWayField {
     bool always = false;    ///< scheduled at all times (add_copy with an empty schedule)
     bool switched = false;  ///< the caller's switch
     bool jet = false;       ///< a jet copy: offset is the origin o_k
-    Vec3 axis = Vec3::UnitX();       ///< a_k (jet copies)
-    Mat3 rotation = Mat3::Identity(); ///< R_k (jet copies of a 3D field)
-    Vec3 world_lo, world_hi;          ///< the world box (jet copies)
+    Vec3 axis = Vec3::UnitX();         ///< a_k (jet copies)
+    Mat3 rotation = Mat3::Identity();  ///< R_k (jet copies of a 3D field)
+    Vec3 world_lo, world_hi;           ///< the world box (jet copies)
   };
   /// The copies whose box may hold a point, by bins along one axis (CSR, copies in
   /// increasing index order in each bin).
@@ -186,8 +188,8 @@ class OneWayField {
     int n_bins = 1;
     std::vector<int> offsets{0, 0}, copies;
   };
-  int add_jet_copy(const Vec3& origin, const Vec3& axis, std::vector<Interval> schedule, bool switched_only,
-                   bool on);
+  int add_jet_copy(const Vec3& origin, const Vec3& axis, std::vector<Interval> schedule,
+                   bool switched_only, bool on);
   void set_world_box(Copy& c) const;
   /// The field point of jet copy k for a world point x, and e_r (axisymmetric; zero on the axis).
   Vec3 field_point(const Copy& c, const Vec3& x, Vec3& e_r) const;

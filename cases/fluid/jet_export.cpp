@@ -10,11 +10,16 @@
 namespace sortflow::cases {
 
 void declare_jet_export_keys(CaseSchema& s) {
-  s.add("output.jet_field").boolean().def_bool(true).doc(
-      "runs with a [jet]: write jet_field.h5, the field and its nozzle frame for the one-way coupling");
+  s.add("output.jet_field")
+      .boolean()
+      .def_bool(true)
+      .doc(
+          "runs with a [jet]: write jet_field.h5, the field and its nozzle frame for the one-way "
+          "coupling");
 }
 
-coupling::JetFrame jet_frame(const Mesh& mesh, const fluid::FluidProblem& problem, const fluid::JetSettings& jet) {
+coupling::JetFrame jet_frame(const Mesh& mesh, const fluid::FluidProblem& problem,
+                             const fluid::JetSettings& jet) {
   const BoundaryGroup* exit = mesh.boundary(jet.exit_group);
   if (!exit || exit->facet_measure.empty())
     throw RunError("jet field: the exit group '" + jet.exit_group + "' has no facets");
@@ -47,8 +52,9 @@ coupling::JetFrame jet_frame(const Mesh& mesh, const fluid::FluidProblem& proble
   return frame;
 }
 
-void export_jet_field(const std::filesystem::path& dir, const Mesh& mesh, const fluid::FluidSolver& fluid,
-                      const fluid::JetSettings& jet, const fluid::KEpsilon* ke) {
+void export_jet_field(const std::filesystem::path& dir, const Mesh& mesh,
+                      const fluid::FluidSolver& fluid, const fluid::JetSettings& jet,
+                      const fluid::KEpsilon* ke) {
   if (fluid.problem().geometry != fluid::FlowGeometry::axisymmetric && mesh.dim() != 3) {
     std::printf("jet field: a planar 2D jet is not a nozzle of the valve bar: no jet_field.h5\n");
     return;
@@ -70,10 +76,12 @@ void export_jet_field(const std::filesystem::path& dir, const Mesh& mesh, const 
     out.write(fluid.time(), fields);
   }
   coupling::write_jet_frame(dir / "jet_field.h5", frame);
-  std::printf("jet field: %s (%s), nozzle exit at (%.6g, %.6g, %.6g) m, axis (%.4g, %.4g, %.4g), d %.6g m, U %.6g m/s\n",
-              (dir / "jet_field.h5").string().c_str(), frame.axisymmetric ? "axisymmetric x-r" : "3D",
-              frame.origin.x(), frame.origin.y(), frame.origin.z(), frame.axis.x(), frame.axis.y(), frame.axis.z(),
-              frame.exit_diameter, frame.exit_velocity);
+  std::printf(
+      "jet field: %s (%s), nozzle exit at (%.6g, %.6g, %.6g) m, axis (%.4g, %.4g, %.4g), d %.6g m, "
+      "U %.6g m/s\n",
+      (dir / "jet_field.h5").string().c_str(), frame.axisymmetric ? "axisymmetric x-r" : "3D",
+      frame.origin.x(), frame.origin.y(), frame.origin.z(), frame.axis.x(), frame.axis.y(),
+      frame.axis.z(), frame.exit_diameter, frame.exit_velocity);
 }
 
 }  // namespace sortflow::cases

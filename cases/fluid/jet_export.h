@@ -40,11 +40,13 @@ void declare_jet_export_keys(CaseSchema& s);
 /// The nozzle frame of a jet run on `mesh` (exit group of `jet`), with the exit, the air
 /// and the geometry of `problem`. Throws RunError if the exit group has no facets, or an
 /// axisymmetric exit is not normal to the axis.
-coupling::JetFrame jet_frame(const Mesh& mesh, const fluid::FluidProblem& problem, const fluid::JetSettings& jet);
+coupling::JetFrame jet_frame(const Mesh& mesh, const fluid::FluidProblem& problem,
+                             const fluid::JetSettings& jet);
 
 /// Write <dir>/jet_field.h5 + .xdmf (the header comment) from the fluid's current state;
 /// `ke`: the k–ε model if the run has one. Rank 0 only (the fluid's fields are gathered).
-void export_jet_field(const std::filesystem::path& dir, const Mesh& mesh, const fluid::FluidSolver& fluid,
-                      const fluid::JetSettings& jet, const fluid::KEpsilon* ke);
+void export_jet_field(const std::filesystem::path& dir, const Mesh& mesh,
+                      const fluid::FluidSolver& fluid, const fluid::JetSettings& jet,
+                      const fluid::KEpsilon* ke);
 
 }  // namespace sortflow::cases

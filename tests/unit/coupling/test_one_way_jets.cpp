@@ -17,6 +17,7 @@
 //    mesh) throws.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -24,7 +25,6 @@
 #include <filesystem>
 #include <random>
 #include <stdexcept>
-#include <unistd.h>
 
 #include <hdf5.h>
 
@@ -54,7 +54,9 @@ OneWayField axisymmetric_field(F u, std::array<int, 3> n = {20, 10, 0}) {
 }
 
 // Linear in (s, r) with u_r = 0 on the axis, as a jet's radial velocity.
-Vec3 linear_sr(double s, double r) { return Vec3(2.0 - 0.5 * s + 0.3 * r, 0.7 * r, 0.0); }
+Vec3 linear_sr(double s, double r) {
+  return Vec3(2.0 - 0.5 * s + 0.3 * r, 0.7 * r, 0.0);
+}
 
 /// A unit vector normal to a.
 Vec3 normal_to(const Vec3& a) {
@@ -70,7 +72,8 @@ bool same_bits(const Vec3& a, const Vec3& b) {
 
 }  // namespace
 
-TEST_CASE("an axisymmetric jet copy maps a point to (s, r) and the velocity to u_s a + u_r e_r", "[one_way][jet]") {
+TEST_CASE("an axisymmetric jet copy maps a point to (s, r) and the velocity to u_s a + u_r e_r",
+          "[one_way][jet]") {
   OneWayField f = axisymmetric_field(linear_sr);
   const Vec3 o(1.0, 2.0, 3.0), a = Vec3(1.0, -2.0, 0.5).normalized();
   const int k = f.add_copy(o, Vec3(2.0, -4.0, 1.0));  // any length: normalised
@@ -98,15 +101,17 @@ TEST_CASE("an axisymmetric jet copy maps a point to (s, r) and the velocity to u
   }
   SECTION("outside the field: zero") {
     const Vec3 e = normal_to(a);
-    CHECK(f.sample(o - 0.2 * a, 0.0).norm() == 0.0);           // behind the domain (s < −0.1)
-    CHECK(f.sample(o + 0.95 * a, 0.0).norm() == 0.0);          // past its end (s > 0.9)
+    CHECK(f.sample(o - 0.2 * a, 0.0).norm() == 0.0);             // behind the domain (s < −0.1)
+    CHECK(f.sample(o + 0.95 * a, 0.0).norm() == 0.0);            // past its end (s > 0.9)
     CHECK(f.sample(o + 0.5 * a + 0.51 * e, 0.0).norm() == 0.0);  // beyond its radius 0.5
     CHECK(f.sample(o + 0.5 * a + 0.49 * e, 0.0).norm() > 1.0);
   }
 }
 
 // Linear in the field's coordinates p: exact in P1.
-Vec3 linear_3d(const Vec3& p) { return Vec3(1.0 + 0.5 * p.x() - 0.2 * p.y(), 0.3 * p.z() - 0.1, 0.4 * p.x() + p.y()); }
+Vec3 linear_3d(const Vec3& p) {
+  return Vec3(1.0 + 0.5 * p.x() - 0.2 * p.y(), 0.3 * p.z() - 0.1, 0.4 * p.x() + p.y());
+}
 
 /// The 3D field [0, 1] × [0, 0.6]² of `u`, its nozzle at (0, 0.3, 0.3) blowing along +x.
 template <class F>
@@ -135,7 +140,8 @@ TEST_CASE("a 3D jet copy rotates the field's axis onto the copy's", "[one_way][j
     std::mt19937 rng(7);
     std::uniform_real_distribution<double> u01(0.0, 1.0);
     for (int i = 0; i < 50; ++i) {
-      const Vec3 p(0.02 + 0.96 * u01(rng), 0.02 + 0.56 * u01(rng), 0.02 + 0.56 * u01(rng));  // inside the box
+      const Vec3 p(0.02 + 0.96 * u01(rng), 0.02 + 0.56 * u01(rng),
+                   0.02 + 0.56 * u01(rng));  // inside the box
       const Vec3 x = o + R * (p - o_f);
       CHECK((f.sample(x, 0.0) - R * linear_3d(p)).norm() < 1e-12);
     }
@@ -143,7 +149,8 @@ TEST_CASE("a 3D jet copy rotates the field's axis onto the copy's", "[one_way][j
   }
 }
 
-TEST_CASE("a revolved axisymmetric jet matches the same jet on a 3D mesh placed by rotation", "[one_way][jet]") {
+TEST_CASE("a revolved axisymmetric jet matches the same jet on a 3D mesh placed by rotation",
+          "[one_way][jet]") {
   const double U = 10.0, w = 0.25;  // a Gaussian jet of width w decaying along s
   auto jet = [&](double s, double r) {
     const double g = std::exp(-r * r / (w * w));
@@ -156,14 +163,15 @@ TEST_CASE("a revolved axisymmetric jet matches the same jet on a 3D mesh placed 
     return Vec3(u.x() * Vec3::UnitX() + (r > 0 ? Vec3(u.y() * d / r) : Vec3::Zero()));
   };
   OneWayField revolved = axisymmetric_field(jet, {100, 50, 0});  // squares of 0.01
-  OneWayField solid = field_3d(jet_3d, {20, 24, 24});             // cells 0.05 × 0.025 × 0.025
+  OneWayField solid = field_3d(jet_3d, {20, 24, 24});            // cells 0.05 × 0.025 × 0.025
   const Vec3 o(0.4, -0.2, 1.0), a = Vec3(0.0, -1.0, 1.0).normalized();
   revolved.add_copy(o, a);
   solid.add_copy(o, a);
   // Both are P1 interpolants of one smooth field: |u − I u| ≤ ½ h² M with h the longest cell
   // edge (2D: 0.01 √2; 3D: √(0.05² + 2·0.025²)) and M the largest second derivative of u,
   // ≤ 2.5 U/w² (the Gaussian's 2/w² at the axis, u_r's ≤ 0.3/w², 10 % for the s terms).
-  const double M = 2.5 * U / (w * w), h2 = 0.01 * std::sqrt(2.0), h3 = std::sqrt(0.05 * 0.05 + 2 * 0.025 * 0.025);
+  const double M = 2.5 * U / (w * w), h2 = 0.01 * std::sqrt(2.0),
+               h3 = std::sqrt(0.05 * 0.05 + 2 * 0.025 * 0.025);
   const double tol = 0.5 * (h2 * h2 + h3 * h3) * M;
   const Vec3 e1 = normal_to(a), e2 = a.cross(e1);
   std::mt19937 rng(3);
@@ -178,10 +186,12 @@ TEST_CASE("a revolved axisymmetric jet matches the same jet on a 3D mesh placed 
     CHECK((ur - us).norm() < tol);
     CHECK(std::abs(ur.dot(a.cross(e_r))) < 1e-12 * U);  // no swirl in the revolved field
   }
-  std::printf("revolved vs 3D jet: max |difference| %.3e m/s (bound %.3e, U = %.1f)\n", worst, tol, U);
+  std::printf("revolved vs 3D jet: max |difference| %.3e m/s (bound %.3e, U = %.1f)\n", worst, tol,
+              U);
 }
 
-TEST_CASE("a bar of jet copies samples what every active copy in index order gives", "[one_way][jet]") {
+TEST_CASE("a bar of jet copies samples what every active copy in index order gives",
+          "[one_way][jet]") {
   OneWayField f = axisymmetric_field(linear_sr);
   const Vec3 a(0.0, -1.0, 0.0);  // blowing down, nozzles along z every 0.3 (radius 0.5: overlaps)
   for (int k = 0; k < 12; ++k) {
@@ -189,7 +199,9 @@ TEST_CASE("a bar of jet copies samples what every active copy in index order giv
     if (k % 4 == 3)
       f.add_switched_copy(o, a, k % 8 == 3);
     else
-      f.add_copy(o, a, k % 4 == 0 ? std::vector<Interval>{} : std::vector<Interval>{{0.1 * (k % 4), 0.1 * (k % 4) + 0.15}});
+      f.add_copy(o, a,
+                 k % 4 == 0 ? std::vector<Interval>{}
+                            : std::vector<Interval>{{0.1 * (k % 4), 0.1 * (k % 4) + 0.15}});
   }
   REQUIRE(f.n_copies() == 12);
   // The map written out for one copy, against sample_copy (rounding only: a linear field).
@@ -224,18 +236,21 @@ TEST_CASE("a bar of jet copies samples what every active copy in index order giv
     INFO("x = (" << x.x() << ", " << x.y() << ", " << x.z() << "), t = " << t);
     CHECK(same_bits(f.sample(x, t), best));
   }
-  std::printf("bar of 12 jets: %d of 4000 points in a jet, %d in overlapping jets\n", n_hit, n_overlap);
+  std::printf("bar of 12 jets: %d of 4000 points in a jet, %d in overlapping jets\n", n_hit,
+              n_overlap);
   // The always-on copies 3 and 4 alone overlap in a lens of 0.49 of the 6.72 (x, z) area
   // and over 1.0 of the 1.3 in y: ~230 of 4000 points (±15), more with the scheduled ones.
   CHECK(n_overlap > 150);
 }
 
 TEST_CASE("a jet field's frame is written to and read back from its HDF5 file", "[one_way][jet]") {
-  const auto dir = std::filesystem::temp_directory_path() / ("sortflow_jet_frame_" + std::to_string(getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("sortflow_jet_frame_" + std::to_string(getpid()));
   Mesh m = make_box_mesh(2, {6, 4, 0}, Vec3(1.0, 0.5, 0.0));
   std::vector<double> u(3 * m.n_nodes());
   for (std::size_t i = 0; i < m.n_nodes(); ++i) {
-    const Vec3 v = linear_sr(m.node(static_cast<Index>(i)).x() - 0.1, m.node(static_cast<Index>(i)).y());
+    const Vec3 v =
+        linear_sr(m.node(static_cast<Index>(i)).x() - 0.1, m.node(static_cast<Index>(i)).y());
     for (int k = 0; k < 3; ++k) u[3 * i + k] = v[k];
   }
   {
@@ -272,8 +287,8 @@ TEST_CASE("a jet field's frame is written to and read back from its HDF5 file", 
   REQUIRE(f.jet_frame());
   const Vec3 o(0.0, 1.0, 0.0), a(0.0, 0.0, 1.0);
   f.add_copy(o, a);
-  CHECK((f.sample(o + 0.4 * a + 0.2 * Vec3::UnitX(), 0.0) - (linear_sr(0.4, 0.2).x() * a +
-                                                            linear_sr(0.4, 0.2).y() * Vec3::UnitX()))
+  CHECK((f.sample(o + 0.4 * a + 0.2 * Vec3::UnitX(), 0.0) -
+         (linear_sr(0.4, 0.2).x() * a + linear_sr(0.4, 0.2).y() * Vec3::UnitX()))
             .norm() < 1e-12);
   CHECK_THROWS_AS(f.add_copy(o), std::logic_error);  // all jets or all translations
   // A malformed frame: origin with two values.
