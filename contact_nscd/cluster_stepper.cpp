@@ -130,9 +130,7 @@ bool ClusterStepper::row_of(const Candidate& c, const Obstacles& obs, GeneralRow
     return row.b != row.a;  // not two members of one body
   }
   row.b = -1;
-  row.group = c.kind == ContactKind::plane      ? obs.planes()[c.prim].group
-              : c.kind == ContactKind::triangle ? obs.triangles()[c.prim].group
-                                                : obs.segments()[c.prim].group;
+  row.group = obs.group_of(c.kind, c.prim);
   return true;
 }
 
@@ -285,23 +283,11 @@ int ClusterStepper::row_geometry(GeneralRow& c, const ClusterWorld& w, double h)
     c.u_b.setZero();
     c.r_star = rad_a * rad_b / (rad_a + rad_b);
   } else {
-    if (c.kind == ContactKind::plane) {
-      const Plane& pl = obs.planes()[c.prim];
-      n = pl.n;
-      c.gap = (xa - pl.p).dot(pl.n) - rad_a;
-      c.point = xa - (c.gap + rad_a) * n;
-    } else {
-      const ClosestPoint cp = c.kind == ContactKind::triangle ? obs.closest_on_triangle(c.prim, xa)
-                                                              : obs.closest_on_segment(c.prim, xa);
-      c.point = cp.q;
-      const Vec3 dx = xa - cp.q;
-      const double dist = dx.norm();
-      c.valid = cp.valid;
-      const Vec3 n_in = c.kind == ContactKind::triangle ? obs.triangles()[c.prim].n_in
-                                                        : obs.segments()[c.prim].n_in;
-      n = dist > 1e-12 * rad_a ? Vec3(dx / dist) : n_in;
-      c.gap = dist - rad_a;
-    }
+    const ObstacleContact oc = obs.contact(c.kind, c.prim, xa, rad_a);
+    n = oc.n;
+    c.gap = oc.gap;
+    c.point = oc.q;
+    c.valid = oc.valid;
     c.u_b = obs.point_velocity(c.group, c.point, n, h);
     c.r_star = rad_a;
   }

@@ -22,7 +22,7 @@ bool ContactDetection::needs_rebuild(const Grains& g, const Obstacles& obs, doub
   if (n_builds_ == 0) return true;
   double d = max_displacement(g);
   double d_obs = obs.max_displacement_since(t_build_);
-  return 2 * d + 4 * v_max * h + d_obs >= alert;
+  return 2 * d + 4 * v_max * h + d_obs + obs.max_finite_speed(obs.time(), h) * h >= alert;
 }
 
 void ContactDetection::build(Grains& g, const Obstacles& obs, double alert, bool sort_by_cell,
@@ -201,6 +201,13 @@ void ContactDetection::find_mesh_contacts(const Grains& g, const Obstacles& obs,
       ClosestPoint cp = obs.closest_on_segment(s, g.x[i]);
       if ((g.x[i] - cp.q).norm() - g.radius[i] < alert)
         out.push_back({i, -1, s, ContactKind::segment});
+    });
+  }
+  for (Index k = 0; k < static_cast<Index>(obs.finites().size()); ++k) {
+    const auto [blo, bhi] = obs.finite_bounds(k);
+    for_grains_in_box(blo.array() - pad, bhi.array() + pad, dim, [&](Index i) {
+      if (obs.closest_on_finite(k, g.x[i]).dist - g.radius[i] < alert)
+        out.push_back({i, -1, k, ContactKind::finite});
     });
   }
 }

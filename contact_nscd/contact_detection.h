@@ -5,12 +5,13 @@
 // (counting sort, cells in x-fastest order) and, if `sort_by_cell`, permuted in memory so
 // that neighbours in space are neighbours in the arrays. Candidates are the pairs whose gap
 // |x_i - x_j| - r_i - r_j < alert (half stencil: each pair once), and the grain-obstacle
-// pairs whose gap to a plane, triangle or segment is < alert.
+// pairs whose gap to a plane, triangle, segment or finite primitive is < alert.
 //
 // Verlet rule: the candidate list stays valid while no pair not in it can close during the
-// next sub-step, i.e. while 2 D + 4 v_max h + D_obs < alert, with D the largest grain
-// displacement since the build and D_obs the obstacles' largest displacement; otherwise
-// `needs_rebuild` is true.
+// next sub-step, i.e. while 2 D + 4 v_max h + D_obs + V_fin h < alert, with D the largest
+// grain displacement since the build, D_obs the obstacles' largest displacement since the
+// build and V_fin the finite primitives' largest speed (their motion during the coming
+// sub-step: a lifted gate or a moving plate is not missed); otherwise `needs_rebuild` is true.
 //
 // Parameters: alert (m, > 0; default 0.25 r_min in GrainSystem), sort_by_cell (default true).
 #pragma once
@@ -23,8 +24,6 @@
 #include "contact_nscd/obstacles.h"
 
 namespace sortflow::nscd {
-
-enum class ContactKind : std::uint8_t { grain = 0, plane = 1, triangle = 2, segment = 3 };
 
 struct Candidate {
   Index a, b;  ///< grains (b = -1 for an obstacle)
@@ -59,7 +58,8 @@ class ContactDetection {
   /// Every grain against every plane.
   void find_plane_contacts(const Grains& grains, const Obstacles& obs, double alert,
                            std::vector<Candidate>& out) const;
-  /// Triangles and segments: the grains of the cells their inflated bounding box overlaps.
+  /// Triangles, segments and finite primitives: the grains of the cells their inflated
+  /// bounding box overlaps.
   void find_mesh_contacts(const Grains& grains, const Obstacles& obs, double alert,
                           std::vector<Candidate>& out) const;
   /// fn(i) for every grain i of the cells the box [blo, bhi] overlaps.

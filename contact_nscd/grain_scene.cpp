@@ -112,6 +112,27 @@ DriverKind translation_driver() {
   return d;
 }
 
+DriverKind rotation_driver() {
+  DriverKind d;
+  d.doc = "a turning surface, the geometry stays (head pulley): angular_velocity, axis_point";
+  d.declare = [](CaseSchema& s, const std::string& p) {
+    s.add(p + "angular_velocity").reals().lengths({3}).unit("rad/s").doc(
+        "rotation: angular velocity vector (surface velocity omega x (q - axis_point))");
+    s.add(p + "axis_point").reals().lengths({3}).unit("m").doc(
+        "rotation: a point of the rotation axis (default: a cylinder's centre)");
+  };
+  d.check = [](const Case& c, const std::string& p) {
+    require(c, p + "angular_velocity", "for driver = 'rotation'");
+    if (!c.has(p + "axis_point") && c.string(p + "kind") != "cylinder")
+      c.fail(p + "driver", "is 'rotation': axis_point is required unless kind = 'cylinder'");
+  };
+  d.make = [](const Case& c, const std::string& p) -> std::unique_ptr<KinematicDriver> {
+    const Vec3 centre = vec3(c.reals(p + (c.has(p + "axis_point") ? "axis_point" : "centre")));
+    return std::make_unique<RotationDriver>(vec3(c.reals(p + "angular_velocity")), centre);
+  };
+  return d;
+}
+
 // ---- scene pieces -----------------------------------------------------------------------
 
 void declare_materials_and_laws(CaseSchema& s) {
@@ -126,7 +147,8 @@ void declare_materials_and_laws(CaseSchema& s) {
 }
 
 void declare_obstacles(CaseSchema& s) {
-  s.add("obstacles.*.kind").string().choices({"mesh", "plane", "box"}).required().doc("obstacle primitive(s)");
+  s.add("obstacles.*.kind").string().choices({"mesh", "plane", "box", "plate", "wall", "cylinder"}).required().doc(
+      "obstacle primitive(s): plate (two-sided rectangle), wall (one-sided rectangle), cylinder (finite, solid)");
   s.add("obstacles.*.material").string().required().doc("material ([materials.<name>])");
   s.add("obstacles.*.groups").strings().def("[]").doc("kind = mesh: mesh boundary groups");
   s.add("obstacles.*.point").reals().lengths({2, 3}).unit("m").doc("kind = plane: a point of the plane");
@@ -135,6 +157,17 @@ void declare_obstacles(CaseSchema& s) {
   s.add("obstacles.*.hi").reals().lengths({2, 3}).unit("m").doc("kind = box: upper corner");
   s.add("obstacles.*.faces").strings().def("[\"-x\", \"+x\", \"-y\", \"+y\", \"-z\", \"+z\"]").doc(
       "kind = box: the inner walls built");
+  s.add("obstacles.*.corner").reals().lengths({3}).unit("m").doc("kind = plate | wall: a corner of the rectangle");
+  s.add("obstacles.*.edge1").reals().lengths({3}).unit("m").doc("kind = plate | wall: edge vector from the corner");
+  s.add("obstacles.*.edge2").reals().lengths({3}).unit("m").doc(
+      "kind = plate | wall: second edge vector, orthogonal to edge1 (a wall pushes to the side of edge1 x edge2)");
+  s.add("obstacles.*.half_thickness").real().non_negative().def(0.0).unit("m").doc(
+      "kind = plate: half-thickness (rounded rim)");
+  s.add("obstacles.*.centre").reals().lengths({3}).unit("m").doc("kind = cylinder: centre of the axis");
+  s.add("obstacles.*.axis").reals().lengths({3}).doc("kind = cylinder: axis direction");
+  s.add("obstacles.*.radius").real().positive().unit("m").doc("kind = cylinder: radius");
+  s.add("obstacles.*.length").real().positive().unit("m").doc("kind = cylinder: length along the axis");
+  s.add("obstacles.*.caps").boolean().def_bool(true).doc("kind = cylinder: the end disks push grains");
   s.add("obstacles.*.driver").string().choices(kinematic_drivers().names()).def_str("none").doc("kinematic driver");
   for (const auto& name : kinematic_drivers().names()) {
     const DriverKind& d = kinematic_drivers().get(name);
@@ -227,6 +260,24 @@ void check_box_obstacle(const Case& c, const std::string& p, int dim) {
       c.fail(p + "faces", "names '" + f + "'; faces are -x +x -y +y" + (dim == 3 ? " -z +z" : ""));
 }
 
+void check_finite_obstacle(const Case& c, const std::string& p, const std::string& kind, int dim) {
+  if (dim != 3) c.fail(p + "kind", "is '" + kind + "': plates, walls and cylinders are 3D obstacles");
+  const std::string why = "for kind = '" + kind + "'";
+  if (kind == "cylinder") {
+    for (const char* k : {"centre", "axis", "radius", "length"}) require(c, p + k, why);
+    require_nonzero(c, p + "axis");
+    return;
+  }
+  for (const char* k : {"corner", "edge1", "edge2"}) require(c, p + k, why);
+  require_nonzero(c, p + "edge1");
+  require_nonzero(c, p + "edge2");
+  const Vec3 e1 = vec3(c.reals(p + "edge1")), e2 = vec3(c.reals(p + "edge2"));
+  if (std::abs(e1.dot(e2)) > 1e-9 * e1.norm() * e2.norm())
+    c.fail(p + "edge2", "must be orthogonal to edge1 (a rectangle)");
+  if (kind == "wall" && c.given(p + "half_thickness"))
+    c.fail(p + "half_thickness", "is for kind = 'plate' (a wall has no thickness)");
+}
+
 void check_obstacles(const Case& c, const Mesh* mesh, int dim, const std::vector<std::string>& known) {
   for (const auto& name : c.children("obstacles")) {
     const std::string p = "obstacles." + name + ".";
@@ -238,8 +289,10 @@ void check_obstacles(const Case& c, const Mesh* mesh, int dim, const std::vector
       require(c, p + "point", "for kind = 'plane'");
       require(c, p + "normal", "for kind = 'plane'");
       require_nonzero(c, p + "normal");
-    } else {
+    } else if (kind == "box") {
       check_box_obstacle(c, p, dim);
+    } else {
+      check_finite_obstacle(c, p, kind, dim);
     }
     const DriverKind& d = kinematic_drivers().get(c.string(p + "driver"));
     if (d.check) d.check(c, p);
@@ -317,6 +370,7 @@ Registry<DriverKind>& kinematic_drivers() {
     reg.add("belt", belt_driver());
     reg.add("oscillation", oscillation_driver());
     reg.add("translation", translation_driver());
+    reg.add("rotation", rotation_driver());
     return reg;
   }();
   return r;
@@ -386,8 +440,17 @@ void add_obstacles(const Case& c, const Mesh* mesh, GrainSystem& sys) {
       for (const auto& bg : c.strings(p + "groups")) obs.add_boundary(*mesh, *mesh->boundary(bg), g);
     } else if (kind == "plane") {
       obs.add_plane(vec3(c.reals(p + "point")), vec3(c.reals(p + "normal")).normalized(), g);
-    } else {
+    } else if (kind == "box") {
       obs.add_box_container(vec3(c.reals(p + "lo")), vec3(c.reals(p + "hi")), c.strings(p + "faces"), g);
+    } else if (kind == "cylinder") {
+      obs.add_cylinder(vec3(c.reals(p + "centre")), vec3(c.reals(p + "axis")), c.real(p + "length"),
+                       c.real(p + "radius"), c.boolean(p + "caps"), g);
+    } else {
+      const Vec3 o = vec3(c.reals(p + "corner")), e1 = vec3(c.reals(p + "edge1")), e2 = vec3(c.reals(p + "edge2"));
+      if (kind == "plate")
+        obs.add_plate(o, e1, e2, c.real(p + "half_thickness"), g);
+      else
+        obs.add_wall(o, e1, e2, g);
     }
   }
 }

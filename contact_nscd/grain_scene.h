@@ -7,9 +7,13 @@
 //   [contact.<name>]   law (a name of contact_laws(), required), materials = [a, b] (the
 //                      pair; omitted: the law of every pair not set), e, mu, mu_r (the law's
 //                      parameters; the law's defaults when omitted)
-//   [obstacles.<name>] kind = mesh | plane | box, material (required);
+//   [obstacles.<name>] kind = mesh | plane | box | plate | wall | cylinder, material (required);
 //                      mesh: groups (mesh boundary groups); plane: point, normal;
 //                      box: lo, hi, faces (the inner walls, default all);
+//                      plate (two-sided rectangle), wall (one-sided, pushing to the side of
+//                      edge1 x edge2): corner, edge1, edge2 (m, orthogonal, non-zero),
+//                      plate half_thickness (m, 0); cylinder (finite, solid): centre, axis,
+//                      radius, length (m, > 0), caps (true: the end disks push); 3D only;
 //                      driver (a name of kinematic_drivers(), "none") and the driver's keys
 //   [shapes.<name>], materials' shape / shapes / shape_fractions: rigid clusters
 //                      (shape_keys.h; runners with SceneOptions::clusters)
@@ -32,6 +36,8 @@
 //                 corners plate_origin, + plate_edge1, + plate_edge2, + both (edge vectors,
 //                 m), interpolated bilinearly over the plate and clamped outside it
 //   translation   velocity (m/s), t_start, t_end (s, 0 and 1e300): a lifted container
+//   rotation      angular_velocity (rad/s), axis_point (m; default a cylinder's centre): a
+//                 turning surface, the geometry stays (a head pulley)
 // (kinematic_driver.h has the motions' maths.)
 #pragma once
 
@@ -62,7 +68,7 @@ struct DriverKind {
   std::function<std::unique_ptr<KinematicDriver>(const Case&, const std::string& prefix)> make;
 };
 
-/// The registry: "none", "belt", "oscillation", "translation".
+/// The registry: "none", "belt", "oscillation", "translation", "rotation".
 Registry<DriverKind>& kinematic_drivers();
 
 /// Which parts of the scene a runner reads.

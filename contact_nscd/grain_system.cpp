@@ -29,6 +29,7 @@ std::uint64_t pair_key(Index id_a, Index id_b) {
   return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(id_a)) << 32) |
          static_cast<std::uint32_t>(id_b);
 }
+// kinds 1-3 in bits 29-30; finite (4) sets bit 31 alone, as no obstacle has kind 0 (grain)
 std::uint64_t obstacle_key(Index id_a, ContactKind kind, Index prim) {
   return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(id_a)) << 32) | (1u << 31) |
          (static_cast<std::uint32_t>(kind) << 29) | static_cast<std::uint32_t>(prim);
@@ -265,9 +266,7 @@ void GrainSystem::make_rows(bool same_grains) {
       ref.key = pair_key(grains_.id[c.a], grains_.id[c.b]);
     } else {
       ref.key = obstacle_key(grains_.id[c.a], c.kind, c.prim);
-      ref.group = c.kind == ContactKind::plane      ? obstacles_.planes()[c.prim].group
-                  : c.kind == ContactKind::triangle ? obstacles_.triangles()[c.prim].group
-                                                    : obstacles_.segments()[c.prim].group;
+      ref.group = obstacles_.group_of(c.kind, c.prim);
     }
     const Index found = old_row_of(ref.key, grains_.id[c.a], same_grains, sorted_old);
     if (found >= 0) {
@@ -430,26 +429,11 @@ GrainSystem::RowGeometry GrainSystem::obstacle_geometry(ContactRow& c, RowRef& r
                                                         double h) const {
   const Grains& g = grains_;
   const Index a = c.a;
-  double gap;
-  Vec3 q;  // the obstacle point
-  if (ref.kind == ContactKind::plane) {
-    const Plane& p = obstacles_.planes()[ref.prim];
-    c.n = p.n;
-    gap = (g.x[a] - p.p).dot(p.n) - g.radius[a];
-    q = g.x[a] - (gap + g.radius[a]) * p.n;
-  } else {
-    ClosestPoint cp = ref.kind == ContactKind::triangle
-                          ? obstacles_.closest_on_triangle(ref.prim, g.x[a])
-                          : obstacles_.closest_on_segment(ref.prim, g.x[a]);
-    q = cp.q;
-    Vec3 d = g.x[a] - q;
-    double dist = d.norm();
-    ref.valid = cp.valid;
-    const Vec3 n_in = ref.kind == ContactKind::triangle ? obstacles_.triangles()[ref.prim].n_in
-                                                        : obstacles_.segments()[ref.prim].n_in;
-    c.n = dist > 1e-12 * g.radius[a] ? Vec3(d / dist) : n_in;
-    gap = dist - g.radius[a];
-  }
+  const ObstacleContact oc = obstacles_.contact(ref.kind, ref.prim, g.x[a], g.radius[a]);
+  const double gap = oc.gap;
+  const Vec3 q = oc.q;  // the obstacle point
+  c.n = oc.n;
+  ref.valid = oc.valid;
   c.ra = g.radius[a] + gap;  // to the obstacle point q
   c.rb = 0.0;
   c.u_b = obstacles_.point_velocity(ref.group, q, c.n, h);

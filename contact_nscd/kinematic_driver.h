@@ -17,6 +17,9 @@
 //                          amplitudes A00, A10, A01, A11 at (0,0), (L1,0), (0,L2), (L1,L2))
 //                                                                            ("oscillation")
 //   TranslationDriver      d = V (clamp(t, t0, t1) - t0),  V (m/s), t0 <= t1 (s) ("translation")
+//   RotationDriver         v_s = omega x (p0 - c),  omega (rad/s, any), c (m) a point of the
+//                          axis: a turning surface whose geometry stays (a head pulley)
+//                                                                            ("rotation")
 #pragma once
 
 #include <array>
@@ -74,6 +77,15 @@ class TranslationDriver : public KinematicDriver {
  private:
   Vec3 v_;
   double t0_, t1_;
+};
+
+class RotationDriver : public KinematicDriver {
+ public:
+  RotationDriver(const Vec3& omega, const Vec3& centre) : w_(omega), c_(centre) {}
+  Vec3 surface_velocity(const Vec3& p0, double) const override { return w_.cross(p0 - c_); }
+
+ private:
+  Vec3 w_, c_;
 };
 
 }  // namespace sortflow::nscd

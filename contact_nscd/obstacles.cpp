@@ -225,6 +225,12 @@ double Obstacles::max_displacement_since(double t_ref) const {
       m = std::max(
           m, (drv->displacement(vertex0_[k], t_) - drv->displacement(vertex0_[k], t_ref)).norm());
   }
+  for (Index k = 0; k < static_cast<Index>(finites_.size()); ++k) {
+    const auto& drv = groups_[finites_[k].group].driver;
+    if (!drv || !drv->moves_geometry()) continue;
+    for (const Vec3& p : finite_samples(k))
+      m = std::max(m, (drv->displacement(p, t_) - drv->displacement(p, t_ref)).norm());
+  }
   return m;
 }
 
@@ -241,6 +247,8 @@ double Obstacles::max_speed(double t, double h) const {
   for (const auto& p : planes_) m = std::max(m, speed(p.group, p.p0));
   for (std::size_t k = 0; k < vertex_.size(); ++k)
     m = std::max(m, speed(vertex_group_[k], vertex0_[k]));
+  for (Index k = 0; k < static_cast<Index>(finites_.size()); ++k)
+    for (const Vec3& p : finite_samples(k)) m = std::max(m, speed(finites_[k].group, p));
   return m;
 }
 
@@ -289,6 +297,215 @@ ClosestPoint Obstacles::closest_on_segment(Index k, const Vec3& p) const {
   if (u >= 1) return {b, s.use_vertex[1] || on_normal(p, b, s.n_in)};
   Vec3 q = a + u * ab;
   return {q, (p - q).dot(s.n_in) > 0.0};
+}
+
+// ---- finite primitives ------------------------------------------------------------------
+
+void Obstacles::add_rectangle(FiniteKind kind, const Vec3& corner, const Vec3& edge1,
+                              const Vec3& edge2, double half_thickness, int group) {
+  const double l1 = edge1.norm(), l2 = edge2.norm();
+  if (dim_ != 3) throw std::invalid_argument("plates and walls are 3D obstacles");
+  if (!(l1 > 0) || !(l2 > 0)) throw std::invalid_argument("a plate or wall edge is zero");
+  if (std::abs(edge1.dot(edge2)) > 1e-9 * l1 * l2)
+    throw std::invalid_argument("a plate or wall needs orthogonal edges (a rectangle)");
+  if (!(half_thickness >= 0)) throw std::invalid_argument("plate half-thickness must be >= 0");
+  Finite f;
+  f.kind = kind;
+  f.o = corner;
+  f.e1 = edge1 / l1;
+  f.e2 = edge2 / l2;
+  f.n = f.e1.cross(f.e2).normalized();
+  f.l1 = l1;
+  f.l2 = l2;
+  f.half_thickness = half_thickness;
+  f.group = group;
+  finites_.push_back(f);
+}
+
+void Obstacles::add_plate(const Vec3& corner, const Vec3& edge1, const Vec3& edge2,
+                          double half_thickness, int group) {
+  add_rectangle(FiniteKind::plate, corner, edge1, edge2, half_thickness, group);
+}
+
+void Obstacles::add_wall(const Vec3& corner, const Vec3& edge1, const Vec3& edge2, int group) {
+  add_rectangle(FiniteKind::wall, corner, edge1, edge2, 0.0, group);
+}
+
+void Obstacles::add_cylinder(const Vec3& centre, const Vec3& axis, double length, double radius,
+                             bool caps, int group) {
+  if (dim_ != 3) throw std::invalid_argument("cylinders are 3D obstacles");
+  if (!(axis.norm() > 0)) throw std::invalid_argument("cylinder axis is zero");
+  if (!(length > 0) || !(radius > 0))
+    throw std::invalid_argument("cylinder length and radius must be > 0");
+  Finite f;
+  f.kind = FiniteKind::cylinder;
+  f.o = centre;
+  f.e1 = axis.normalized();
+  f.e2 = f.e1.unitOrthogonal();
+  f.n = f.e1.cross(f.e2);
+  f.l1 = length;
+  f.l2 = radius;
+  f.caps = caps;
+  f.group = group;
+  finites_.push_back(f);
+}
+
+namespace {
+
+ObstacleContact rectangle_contact(const Finite& f, const Vec3& x) {
+  const Vec3 d = x - f.o;
+  const double s = d.dot(f.e1), u = d.dot(f.e2), w = d.dot(f.n);
+  const double cs = std::clamp(s, 0.0, f.l1), cu = std::clamp(u, 0.0, f.l2);
+  const Vec3 m = f.o + cs * f.e1 + cu * f.e2;
+  const bool two_sided = f.kind == FiniteKind::plate;
+  ObstacleContact c;
+  if (cs == s && cu == u) {  // over the face
+    c.n = two_sided && w < 0 ? Vec3(-f.n) : f.n;
+    c.dist = (two_sided ? std::abs(w) : w) - f.half_thickness;
+    c.valid = two_sided || w > 0;
+  } else {  // over the rim: an edge or a corner
+    const Vec3 r = x - m;
+    const double len = r.norm();
+    c.n = len > 0 ? Vec3(r / len) : (w < 0 && two_sided ? Vec3(-f.n) : f.n);
+    c.dist = len - f.half_thickness;
+    c.valid = two_sided || w >= 0;
+  }
+  c.q = m + f.half_thickness * c.n;
+  return c;
+}
+
+ObstacleContact cylinder_contact(const Finite& f, const Vec3& x) {
+  const Vec3 d = x - f.o;
+  const double s = d.dot(f.e1), hl = 0.5 * f.l1, R = f.l2;
+  const Vec3 radial = d - s * f.e1;
+  const double rho = radial.norm();
+  const Vec3 er = rho > 0 ? Vec3(radial / rho) : f.e2;
+  const double sg = s < 0 ? -1.0 : 1.0;
+  const Vec3 end = f.o + sg * hl * f.e1;
+  ObstacleContact c;
+  c.valid = true;
+  const bool inside = std::abs(s) <= hl && rho <= R;
+  const bool to_cap = f.caps && (inside ? hl - std::abs(s) < R - rho : rho <= R);
+  if (to_cap) {
+    c.n = sg * f.e1;
+    c.dist = std::abs(s) - hl;
+    c.q = end + radial;
+  } else if (std::abs(s) <= hl) {  // the side
+    c.n = er;
+    c.dist = rho - R;
+    c.q = f.o + s * f.e1 + R * er;
+  } else {  // the rim circle
+    c.q = end + R * er;
+    const Vec3 r = x - c.q;
+    const double len = r.norm();
+    c.n = len > 0 ? Vec3(r / len) : Vec3(sg * f.e1);
+    c.dist = len;
+  }
+  return c;
+}
+
+}  // namespace
+
+ObstacleContact Obstacles::rest_contact(const Finite& f, const Vec3& x) {
+  return f.kind == FiniteKind::cylinder ? cylinder_contact(f, x) : rectangle_contact(f, x);
+}
+
+Vec3 Obstacles::displacement(int g, const Vec3& p0) const {
+  const auto& drv = groups_[g].driver;
+  return drv && drv->moves_geometry() ? drv->displacement(p0, t_) : Vec3::Zero();
+}
+
+ObstacleContact Obstacles::closest_on_finite(Index k, const Vec3& x) const {
+  const Finite& f = finites_[k];
+  const auto& drv = groups_[f.group].driver;
+  if (!drv || !drv->moves_geometry()) return rest_contact(f, x);
+  // the displacement of the nearest point: from the primitive's reference point, then once
+  // more from the nearest point's rest position (the same for a uniform displacement)
+  const Vec3 d0 = drv->displacement(f.o, t_);
+  ObstacleContact c = rest_contact(f, x - d0);
+  const Vec3 d1 = drv->displacement(c.q, t_);
+  if (d1 != d0) c = rest_contact(f, x - d1);
+  c.q += d1;
+  return c;
+}
+
+ObstacleContact Obstacles::contact(ContactKind kind, Index prim, const Vec3& x, double r) const {
+  ObstacleContact c;
+  if (kind == ContactKind::finite) {
+    c = closest_on_finite(prim, x);
+    c.gap = c.dist - r;
+    return c;
+  }
+  if (kind == ContactKind::plane) {  // the expressions of the rows before finite primitives
+    const Plane& p = planes_[prim];
+    c.n = p.n;
+    c.gap = (x - p.p).dot(p.n) - r;
+    c.dist = c.gap + r;
+    c.q = x - (c.gap + r) * p.n;
+    c.valid = true;
+    return c;
+  }
+  const ClosestPoint cp =
+      kind == ContactKind::triangle ? closest_on_triangle(prim, x) : closest_on_segment(prim, x);
+  c.q = cp.q;
+  const Vec3 d = x - cp.q;
+  c.dist = d.norm();
+  c.valid = cp.valid;
+  const Vec3& n_in =
+      kind == ContactKind::triangle ? triangles_[prim].n_in : segments_[prim].n_in;
+  c.n = c.dist > 1e-12 * r ? Vec3(d / c.dist) : n_in;
+  c.gap = c.dist - r;
+  return c;
+}
+
+int Obstacles::group_of(ContactKind kind, Index prim) const {
+  switch (kind) {
+    case ContactKind::plane: return planes_[prim].group;
+    case ContactKind::triangle: return triangles_[prim].group;
+    case ContactKind::segment: return segments_[prim].group;
+    case ContactKind::finite: return finites_[prim].group;
+    default: return -1;
+  }
+}
+
+std::vector<Vec3> Obstacles::finite_samples(Index k) const {
+  const Finite& f = finites_[k];
+  if (f.kind != FiniteKind::cylinder)
+    return {f.o, f.o + f.l1 * f.e1, f.o + f.l2 * f.e2, f.o + f.l1 * f.e1 + f.l2 * f.e2};
+  std::vector<Vec3> pts;
+  const Vec3 e3 = f.e1.cross(f.e2);
+  for (double sg : {-1.0, 1.0}) {
+    const Vec3 end = f.o + sg * 0.5 * f.l1 * f.e1;
+    pts.push_back(end);
+    for (int j = 0; j < 8; ++j) {
+      const double phi = j * 0.25 * 3.14159265358979323846;
+      pts.push_back(end + f.l2 * (std::cos(phi) * f.e2 + std::sin(phi) * e3));
+    }
+  }
+  return pts;
+}
+
+std::pair<Vec3, Vec3> Obstacles::finite_bounds(Index k) const {
+  const Finite& f = finites_[k];
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  for (const Vec3& p : finite_samples(k)) {
+    const Vec3 x = p + displacement(f.group, p);
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  const double pad = f.kind == FiniteKind::cylinder ? f.l2 : f.half_thickness;
+  return {lo.array() - pad, hi.array() + pad};
+}
+
+double Obstacles::max_finite_speed(double t, double h) const {
+  double m = 0.0;
+  for (Index k = 0; k < static_cast<Index>(finites_.size()); ++k) {
+    const auto& drv = groups_[finites_[k].group].driver;
+    if (!drv || !drv->moves_geometry()) continue;
+    for (const Vec3& p : finite_samples(k))
+      m = std::max(m, (drv->displacement(p, t + h) - drv->displacement(p, t)).norm() / h);
+  }
+  return m;
 }
 
 }  // namespace sortflow::nscd

@@ -43,6 +43,15 @@ class SphereGrid {
   std::unordered_map<std::uint64_t, std::vector<Index>> cells_;
 };
 
+/// A centre behind a one-sided wall (rest placement), within its footprint and closer to it
+/// than its larger side: where a wall placed the wrong way round holds its grains.
+bool behind_wall(const Finite& f, const Vec3& x) {
+  if (f.kind != FiniteKind::wall) return false;
+  const Vec3 d = x - f.o;
+  const double s = d.dot(f.e1), u = d.dot(f.e2), w = d.dot(f.n);
+  return s >= 0 && s <= f.l1 && u >= 0 && u <= f.l2 && w <= 0 && w >= -std::max(f.l1, f.l2);
+}
+
 struct GroupTally {
   std::vector<char> overlapping, behind;  // per grain
   double deepest = 0.0;
@@ -98,6 +107,16 @@ std::vector<StartPlacement> start_placement(const GrainSystem& sys, double depth
                   [&](const Vec3& p) { return ob.closest_on_segment(static_cast<Index>(k), p); });
     }
   }
+  for (Index k = 0; k < static_cast<Index>(ob.finites().size()); ++k) {
+    const Finite& f = ob.finites()[k];
+    for (std::size_t s = 0; s < x.size(); ++s) {
+      const ObstacleContact c = ob.closest_on_finite(k, x[s]);
+      if (c.valid)
+        overlap(f.group, static_cast<Index>(s), c.dist - r[s]);
+      else if (behind_wall(f, x[s] - ob.displacement(f.group, f.o)))
+        tally[f.group].behind[body[s]] = 1;
+    }
+  }
   std::vector<StartPlacement> out;
   for (int g = 0; g < ob.n_groups(); ++g) {
     StartPlacement p;
@@ -120,8 +139,8 @@ std::vector<std::string> describe(const std::vector<StartPlacement>& placement) 
     os << "obstacle \"" << p.group << "\": ";
     if (p.behind > 0)
       os << p.behind
-         << " grain(s) start behind a plane (on its outer side): the first step pushes them "
-         << "through it" << (p.overlapping > 0 ? "; " : "");
+         << " grain(s) start behind a plane or one-sided wall (on its outer side): the "
+         << "first step pushes them through it (a wall: when they reach it)" << (p.overlapping > 0 ? "; " : "");
     if (p.overlapping > 0)
       os << p.overlapping << " grain(s) start overlapping it (deepest " << p.deepest * 1e3
          << " mm): the first step pushes them out";

@@ -4,7 +4,8 @@
 // A grain (any member sphere of it) that starts overlapping an obstacle by more than the
 // contact tolerance is pushed out in the first step with the velocity that takes; a grain whose
 // centre starts behind a plane (on its outer side: a box face placed with the grains behind
-// it) is pushed THROUGH it, silently. Both are valid input, but seldom what the user meant:
+// it) is pushed THROUGH it, silently; so is one behind a one-sided wall (within its footprint,
+// closer than the wall's larger side) once it reaches the wall. Both are valid input, but seldom what the user meant:
 // runners print a warning before they compute (cases/common/run_output.h).
 #pragma once
 
@@ -19,12 +20,12 @@ namespace sortflow::nscd {
 struct StartPlacement {
   std::string group;     ///< obstacle group name
   long overlapping = 0;  ///< grains overlapping a primitive of the group by more than `depth`
-  long behind = 0;       ///< grains whose centre is behind a plane of the group
+  long behind = 0;       ///< grains whose centre is behind a plane or wall of the group
   double deepest = 0.0;  ///< largest overlap among them (m)
 };
 
 /// The groups with at least one grain overlapping (by more than depth, m) or behind. Planes
-/// are checked exactly; triangles and segments through a cell grid of the member spheres
+/// and finite primitives are checked exactly; triangles and segments through a cell grid of the member spheres
 /// (closest-point distance, as the contact detection measures it).
 std::vector<StartPlacement> start_placement(const GrainSystem& sys, double depth);
 

@@ -10,6 +10,7 @@
 
 #include <omp.h>
 
+#include "cases/common/obstacle_writer.h"
 #include "cases/common/run_output.h"
 #include "contact_nscd/grain_scene.h"
 #include "contact_nscd/grain_system.h"
@@ -43,6 +44,8 @@ void declare_grains(CaseSchema& s) {
   s.add("time.end").real().positive().def(1.0).unit("s").doc("end time");
   declare_nscd_keys(s, "nscd.", NscdKeyDefaults::dry());
   s.add("output.grains").boolean().def_bool(true).doc("write grains.xdmf");
+  s.add("output.obstacles").boolean().def_bool(true).doc(
+      "write obstacles.xdmf (mesh triangles, plates, walls, cylinders where their drivers moved them)");
   s.add("output.contacts").boolean().def_bool(false).doc("write contacts.csv (the contact network)");
 }
 
@@ -102,6 +105,8 @@ class GrainOutputs {
  public:
   GrainOutputs(const Case& c, const RunContext& ctx, const GrainSystem& sys) : dim_(sys.dim()) {
     if (c.boolean("output.grains")) grains_ = std::make_unique<GrainFieldWriter>(ctx.out_dir);
+    if (c.boolean("output.obstacles") && !obstacle_surface(sys.obstacles(), 0.0).triangles.empty())
+      obstacles_ = std::make_unique<ObstacleSurfaceWriter>(ctx.out_dir);
     if (c.boolean("output.contacts"))
       contacts_ = std::make_unique<CsvWriter>(
           ctx.out_dir / "contacts.csv",
@@ -116,6 +121,7 @@ class GrainOutputs {
 
   void fields(const GrainSystem& sys, double t) {
     if (grains_) grains_->write(sys, t);
+    if (obstacles_) obstacles_->write(sys.obstacles(), t);
     if (contacts_)
       for (const ContactRecord& rec : sys.contact_network())
         contacts_->row({t, double(rec.id_a), double(rec.id_b), double(rec.group), rec.point.x(), rec.point.y(),
@@ -141,6 +147,7 @@ class GrainOutputs {
  private:
   int dim_;
   std::unique_ptr<GrainFieldWriter> grains_;
+  std::unique_ptr<ObstacleSurfaceWriter> obstacles_;
   std::unique_ptr<CsvWriter> contacts_;
   std::unique_ptr<CsvWriter> csv_;
 };

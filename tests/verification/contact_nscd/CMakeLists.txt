@@ -14,3 +14,5 @@ sortflow_test(test_cluster_mesh_obstacles LABEL verification SOURCES test_cluste
   DEPS sortflow_contact_nscd)
 sortflow_test(test_cluster_repose LABEL verification SOURCES test_cluster_repose.cpp
   DEPS sortflow_contact_nscd TIMEOUT 900)
+sortflow_test(test_finite_obstacles LABEL verification SOURCES test_finite_obstacles.cpp
+  DEPS sortflow_contact_nscd)

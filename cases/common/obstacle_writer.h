@@ -1,0 +1,46 @@
+// The obstacle surfaces for ParaView: <dir>/obstacles.h5 + obstacles.xdmf, one triangulated
+// surface per output time, placed where the drivers have moved it (a lifted gate, a
+// vibrating feeder; belts and turning pulleys stay where they are).
+//
+//   mesh triangles   as they are (their vertices moved by their group's driver);
+//   plates, walls    their rectangle as two triangles (a plate's half-thickness not drawn);
+//   cylinders        the side as 2 x 32 triangles, with caps a fan of 32 on each end;
+//   planes           not drawn (they are infinite), nor 2D segments.
+// Per vertex: `group`, the obstacle group's index (the order of [obstacles.*] in the case).
+// Any runner with a GrainSystem can write it (the grains runner does, every output.interval).
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <vector>
+
+#include "contact_nscd/obstacles.h"
+
+namespace sortflow::cases {
+
+/// The obstacles' surface as triangles at time t: three corners per triangle and the group
+/// of each triangle.
+struct ObstacleSurface {
+  std::vector<std::array<Vec3, 3>> triangles;
+  std::vector<int> group;
+};
+ObstacleSurface obstacle_surface(const nscd::Obstacles& obs, double t);
+
+class ObstacleSurfaceWriter {
+ public:
+  explicit ObstacleSurfaceWriter(const std::filesystem::path& dir);
+  ~ObstacleSurfaceWriter();
+  ObstacleSurfaceWriter(const ObstacleSurfaceWriter&) = delete;
+  ObstacleSurfaceWriter& operator=(const ObstacleSurfaceWriter&) = delete;
+  /// Append the surfaces at time t (nothing is written when there are none to draw).
+  void write(const nscd::Obstacles& obs, double t);
+  std::filesystem::path xdmf_path() const { return xdmf_; }
+
+ private:
+  void write_xdmf() const;
+  std::filesystem::path h5_, xdmf_;
+  long h5file_ = -1;
+  std::vector<std::pair<double, std::size_t>> steps_;  ///< time, number of triangles
+};
+
+}  // namespace sortflow::cases
