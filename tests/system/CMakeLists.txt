@@ -57,3 +57,9 @@ foreach(example pile belt)
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/smoke_grains_${example} ${example})
   set_tests_properties(system_grains_${example} PROPERTIES LABELS system TIMEOUT 600)
 endforeach()
+# granular column collapse released by lifting a finite gate (cases/examples/gate_column.toml):
+# two aspect ratios, the run-out reported against the literature's scaling
+add_test(NAME system_gate_column
+         COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_gate_column.py $<TARGET_FILE:sortflow>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/gate_column)
+set_tests_properties(system_gate_column PROPERTIES LABELS system TIMEOUT 900)

@@ -13,3 +13,5 @@ sortflow_test(test_cluster_shape LABEL unit SOURCES test_cluster_shape.cpp
   DEPS sortflow_contact_nscd)
 sortflow_test(test_cluster_queue LABEL unit SOURCES test_cluster_queue.cpp
   DEPS sortflow_contact_nscd)
+sortflow_test(test_finite_obstacle_input LABEL unit SOURCES test_finite_obstacle_input.cpp
+  DEPS sortflow_contact_nscd)
