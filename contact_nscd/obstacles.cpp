@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <stdexcept>
 
 namespace sortflow::nscd {
@@ -478,7 +479,7 @@ std::vector<Vec3> Obstacles::finite_samples(Index k) const {
     const Vec3 end = f.o + sg * 0.5 * f.l1 * f.e1;
     pts.push_back(end);
     for (int j = 0; j < 8; ++j) {
-      const double phi = j * 0.25 * 3.14159265358979323846;
+      const double phi = j * 0.25 * std::numbers::pi;
       pts.push_back(end + f.l2 * (std::cos(phi) * f.e2 + std::sin(phi) * e3));
     }
   }
