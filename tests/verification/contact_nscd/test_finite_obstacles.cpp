@@ -18,6 +18,8 @@
 //      x_f with velocity v_f + g h/2 (the step velocity lags by half a step): once free, every
 //      position to 1e-6 of the distance flown (it is round-off, ~1e-12); it leaves with v_x = V
 //      to 1e-3 (the rim contact at v² / r = 62 g barely holds it) and no lateral velocity.
+//      The same over a head pulley (R = 5 cm turning at V/R, V² / (R + r) = 0.46 g): it rides
+//      over the pulley (leaves > 0.1 rad past the top), then the parabola to 1e-6.
 //  (d) a block resting on a plate oscillating along z at f = 10 Hz with corner amplitudes
 //      (0.2, 1.0, 0.5, 0.8) mm (throw number A ω² / g <= 0.40: it stays in contact) moves with
 //      the bilinear amplitude at its position: z - r = A(x, y) sin(2π f t) to 1e-9 m at every
@@ -194,6 +196,39 @@ TEST_CASE("a sphere leaving the belt's head end flies on the ballistic parabola"
   CHECK(worst < 1e-6);
 }
 
+TEST_CASE("a sphere carried over the head pulley flies on the ballistic parabola",
+          "[verification][finite][belt]") {
+  // the belt's top ends at x = 0 on a pulley of R = 5 cm turning with it (ω R = V): at
+  // V² / (R + r) = 0.46 g the sphere rides over the pulley before it leaves
+  const double V = 0.5, R = 0.05;
+  Scene s(0.4);
+  belt_plate(s, V, 0.0);
+  const int gp = s.group("pulley", std::make_unique<RotationDriver>(Vec3(0, V / R, 0), Vec3(0, 0, -R)));
+  s.sys->obstacles().add_cylinder(Vec3(0, 0, -R), Vec3::UnitY(), 0.1, R, true, gp);
+  s.sys->grains().add(Vec3(-0.02, 0, r), r, 2500, s.grain);
+  s.sys->grains().v[0] = Vec3(V, 0, 0);
+  const Grains& gr = s.sys->grains();
+  const double t_free =
+      time_until(s, 0.5, [&] { return gr.x[0].x() > 0.01 && s.sys->diagnostics().n_contacts == 0; });
+  REQUIRE(t_free < 0.5);
+  REQUIRE(s.sys->diagnostics().n_substeps == 1);
+  const Vec3 xf = gr.x[0], uf = gr.v[0] + 0.5 * dt * s.gravity;
+  const double angle = std::atan2(xf.x(), xf.z() + R);
+  // reported, not asserted: a frictionless point mass would leave at cos θ = (V²/(g ρ) + 2)/3
+  const double rho = R + r, theta_pm = std::acos((V * V / (g * rho) + 2) / 3);
+  WARN("leaves the pulley at " << angle * 180 / std::numbers::pi << " deg from the top (a sliding point mass: "
+                               << theta_pm * 180 / std::numbers::pi << " deg), v " << gr.v[0].transpose());
+  CHECK(angle > 0.1);  // it rode over the pulley (at 0.46 g it cannot leave at the top)
+  double worst = 0.0;
+  for (int k = 1; k <= 1000; ++k) {
+    s.step();
+    const double tau = s.t() - t_free;
+    const Vec3 parabola = xf + uf * tau + 0.5 * s.gravity * tau * tau;
+    worst = std::max(worst, (gr.x[0] - parabola).norm() / (gr.x[0] - xf).norm());
+  }
+  CHECK(worst < 1e-6);
+}
+
 TEST_CASE("a plate with four corner amplitudes moves each point with the bilinear amplitude",
           "[verification][finite][oscillation]") {
   const double f = 10, L1 = 0.1, L2 = 0.08;
@@ -321,5 +356,35 @@ TEST_CASE("a moving plate is never missed; a turning cylinder drags with omega R
     const double t_star = omega * R / (mu * g);
     s.run(0.2 * t_star);
     CHECK(s.sys->grains().v[0].x() == Approx(mu * g * s.t()).epsilon(0.01));
+  }
+}
+
+TEST_CASE("cluster members rest on a one-sided wall and under a two-sided plate", "[verification][finite][cluster]") {
+  // the 2 x 2 x 1 block of (b) at rest on a wall (front +z) and pressed up against a plate's
+  // underside: after 0.05 s it has not moved (1e-9 m) and the group force carries its weight
+  // to 1e-4 (the forces are exact to m tol / h² = 1e-5 of the weight at tol 1e-12 m, h 1e-4 s)
+  const double rb = 0.002, sp = 1.8 * rb;
+  for (bool below : {false, true}) {
+    INFO((below ? "under a plate" : "on a wall"));
+    Scene s(0.4);
+    if (below) s.gravity = Vec3(0, 0, g);
+    const int gw = s.group("surface");
+    if (below)
+      s.sys->obstacles().add_plate(Vec3(-0.05, -0.05, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), 0.0, gw);
+    else
+      s.sys->obstacles().add_wall(Vec3(-0.05, -0.05, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), gw);
+    Members m;
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) m.push_back({Vec3((i - 0.5) * sp, (j - 0.5) * sp, below ? -rb : rb), rb});
+    const ClusterShape shape = make_cluster_shape("block", m);
+    s.sys->add_cluster(shape.input_centroid, Eigen::Quaterniond(shape.body_to_input), s.sys->add_shape(shape),
+                       2500, s.grain);
+    const Vec3 x0 = s.sys->grains().x[0];
+    s.run(0.05);
+    const Grains& gr = s.sys->grains();
+    CHECK((gr.x[0] - x0).norm() < 1e-9);
+    const Vec3 f = s.sys->diagnostics().group_force[gw];
+    CHECK(std::abs(f.z()) == Approx(gr.mass[0] * g).epsilon(1e-4));
+    CHECK(f.z() * (below ? 1.0 : -1.0) > 0);  // the group force is the grains' push on it
   }
 }
