@@ -430,20 +430,12 @@ ObstacleContact Obstacles::closest_on_finite(Index k, const Vec3& x) const {
   return c;
 }
 
-ObstacleContact Obstacles::contact(ContactKind kind, Index prim, const Vec3& x, double r) const {
+ObstacleContact Obstacles::contact_off_plane(ContactKind kind, Index prim, const Vec3& x,
+                                             double r) const {
   ObstacleContact c;
   if (kind == ContactKind::finite) {
     c = closest_on_finite(prim, x);
     c.gap = c.dist - r;
-    return c;
-  }
-  if (kind == ContactKind::plane) {  // the expressions of the rows before finite primitives
-    const Plane& p = planes_[prim];
-    c.n = p.n;
-    c.gap = (x - p.p).dot(p.n) - r;
-    c.dist = c.gap + r;
-    c.q = x - (c.gap + r) * p.n;
-    c.valid = true;
     return c;
   }
   const ClosestPoint cp =

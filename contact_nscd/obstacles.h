@@ -179,7 +179,18 @@ class Obstacles {
   ObstacleContact closest_on_finite(Index k, const Vec3& x) const;
   /// The contact of a grain (centre x, radius r) with primitive `prim` of `kind` (not
   /// grain): its gap set. Planes, triangles and segments as the contact rows have them.
-  ObstacleContact contact(ContactKind kind, Index prim, const Vec3& x, double r) const;
+  /// (Inline for planes: the rows of a box-container pile are all plane rows.)
+  ObstacleContact contact(ContactKind kind, Index prim, const Vec3& x, double r) const {
+    if (kind != ContactKind::plane) return contact_off_plane(kind, prim, x, r);
+    const Plane& p = planes_[prim];  // the expressions of the rows before finite primitives
+    ObstacleContact c;
+    c.n = p.n;
+    c.gap = (x - p.p).dot(p.n) - r;
+    c.dist = c.gap + r;
+    c.q = x - (c.gap + r) * p.n;
+    c.valid = true;
+    return c;
+  }
   /// The group of primitive `prim` of `kind` (not grain).
   int group_of(ContactKind kind, Index prim) const;
   /// The points where a finite primitive's displacement bounds are taken (rest: corners,
@@ -205,6 +216,8 @@ class Obstacles {
                      double half_thickness, int group);
   /// The contact of x with finite primitive f in its rest placement.
   static ObstacleContact rest_contact(const Finite& f, const Vec3& x);
+  /// contact() for triangles, segments and finite primitives.
+  ObstacleContact contact_off_plane(ContactKind kind, Index prim, const Vec3& x, double r) const;
   int dim_;
   bool finalized_ = true;
   double t_ = 0.0;
