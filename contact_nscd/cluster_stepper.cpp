@@ -38,7 +38,8 @@ double ClusterStepper::v_max(const Grains& g, double dt) {
 }
 
 int ClusterStepper::n_substeps_for(double dt, const Grains& g,
-                                   const std::vector<ClusterShape>& shapes, const NscdSettings& s) {
+                                   const std::vector<ClusterShape>& shapes, const NscdSettings& s,
+                                   double v_obstacles) {
   if (g.size() == 0) return std::max(s.n_min, 1);
   double r_min = 1e300;
   for (Index i = 0; i < g.size(); ++i) {
@@ -49,7 +50,7 @@ int ClusterStepper::n_substeps_for(double dt, const Grains& g,
       r_min = std::min(r_min, *std::min_element(radii.begin(), radii.end()));
     }
   }
-  return substep_count(dt, v_max(g, dt), r_min, s);
+  return substep_count(dt, std::max(v_max(g, dt), v_obstacles), r_min, s);
 }
 
 void ClusterStepper::step(double dt, ClusterWorld& w) {
@@ -57,7 +58,8 @@ void ClusterStepper::step(double dt, ClusterWorld& w) {
   d = StepDiagnostics{};
   d.group_force.assign(w.obstacles.n_groups(), Vec3::Zero());
   const long builds0 = detection_.n_builds();
-  const int n_sub = n_substeps_for(dt, w.grains, w.shapes, w.settings);
+  const int n_sub = n_substeps_for(dt, w.grains, w.shapes, w.settings,
+                                   w.obstacles.max_finite_speed(w.t, dt));
   const double h = dt / n_sub;
   for (int k = 0; k < n_sub; ++k) substep(w, h, w.settings.tol, 0);
   d.n_grains = w.grains.size();

@@ -65,9 +65,11 @@ class ClusterStepper {
  public:
   /// One step of dt (s): diag is reset and filled as GrainSystem::step does.
   void step(double dt, ClusterWorld& world);
-  /// Sub-steps step(dt) would take now.
+  /// Sub-steps step(dt) would take now; v_obstacles (m/s): the finite obstacles' largest
+  /// speed, counted as a grain's.
   static int n_substeps_for(double dt, const Grains& grains,
-                            const std::vector<ClusterShape>& shapes, const NscdSettings& settings);
+                            const std::vector<ClusterShape>& shapes, const NscdSettings& settings,
+                            double v_obstacles = 0.0);
   /// The rows of the last sub-step with P_n > 0 (ids from `grains`).
   std::vector<ContactRecord> contact_network(const Grains& grains, double h_prev) const;
   const std::vector<GeneralRow>& rows() const { return rows_; }

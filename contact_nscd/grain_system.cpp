@@ -105,9 +105,11 @@ int substep_count(double dt, double v_max, double r_min, const NscdSettings& s) 
 }
 
 int GrainSystem::n_substeps_for(double dt) const {
-  if (has_clusters()) return ClusterStepper::n_substeps_for(dt, grains_, shapes_, settings_);
+  // a moving plate, wall or cylinder counts as a grain of its speed (0 without them)
+  const double v_obs = obstacles_.max_finite_speed(t_, dt);
+  if (has_clusters()) return ClusterStepper::n_substeps_for(dt, grains_, shapes_, settings_, v_obs);
   const double r_min = grains_.min_radius();
-  return substep_count(dt, r_min > 0 ? v_max(dt) : 0.0, r_min, settings_);
+  return substep_count(dt, r_min > 0 ? std::max(v_max(dt), v_obs) : 0.0, r_min, settings_);
 }
 
 void GrainSystem::prepare() {

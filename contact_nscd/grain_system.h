@@ -3,7 +3,8 @@
 //
 // One call step(dt) (dt: the caller's step, e.g. the fluid step, s):
 //   n_sub = max(n_min, ceil(8 v_max dt / r_min)),  h = dt / n_sub
-//   (v_max = max_i |v_i| + |F_i| dt / m_i, so no grain moves more than ~r_min/8 per sub-step),
+//   (v_max = max_i |v_i| + |F_i| dt / m_i, and at least the speed of a moving plate, wall or
+//   cylinder, so neither moves more than ~r_min/8 per sub-step),
 // then per sub-step [t, t+h], θ = 1 (velocity level, implicit in the contact impulses):
 //   1. obstacles moved to t; candidates rebuilt if the Verlet rule asks (ContactDetection);
 //   2. free velocity   v^f = v^n + h M^-1 F_ext  (F_ext = grains().force/torque, held fixed

@@ -33,9 +33,9 @@
 //      after 0.1 s both rest at ±r from it to 1e-9 m, each contact carrying m g to 1e-6.
 //  (g) a one-sided wall (front +z) passes a sphere coming from behind at 0.5 m/s: no force
 //      while its centre is behind (velocity unchanged exactly), and it ends in front.
-//  (h) a plate lifted away (translation, a gate) or pushed into a sphere at 2 m/s is never
-//      missed by the Verlet rule: the pushed sphere overlaps the plate by < 1e-6 m at every
-//      step and ends moving with it (e = 0) to 1e-9 relative.
+//  (h) a plate pushed into a sphere at 2 m/s is never missed by the Verlet rule: the pushed
+//      sphere overlaps the plate by < 1e-6 m at every step and ends moving with it (e = 0) to
+//      1e-9 relative; the plate's speed enters the sub-step rule (4 sub-steps of a 1 ms step).
 //  (i) a block on top of a cylinder turning at ω about its axis (rotation driver) is dragged
 //      by the surface velocity ω R: v_x = μ g t at t = 0.2 t* to 1 % (it slides off the top
 //      by 0.05 mm, tilting the normal by 1e-3: a g t² / (6 R) ~ 1e-3 relative change).
@@ -337,6 +337,8 @@ TEST_CASE("a moving plate is never missed; a turning cylinder drags with omega R
     const int gp = s.group("pusher", std::make_unique<TranslationDriver>(U, 0.0, 1e300));
     s.sys->obstacles().add_plate(Vec3(-0.01, -0.01, -0.01), Vec3(0.02, 0, 0), Vec3(0, 0.02, 0), 0.0, gp);
     s.sys->grains().add(Vec3(0, 0, r), r, 2500, s.grain);
+    // the plate counts as a grain of its speed in the sub-step rule: ceil(8 U dt / r) at rest
+    CHECK(s.sys->n_substeps_for(1e-3) == 4);
     double deepest = 0.0;
     for (int k = 0; k < 200; ++k) {
       s.step();
