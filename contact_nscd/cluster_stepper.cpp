@@ -38,7 +38,8 @@ double ClusterStepper::v_max(const Grains& g, double dt) {
 }
 
 int ClusterStepper::n_substeps_for(double dt, const Grains& g,
-                                   const std::vector<ClusterShape>& shapes, const NscdSettings& s) {
+                                   const std::vector<ClusterShape>& shapes, const NscdSettings& s,
+                                   double v_obstacles) {
   if (g.size() == 0) return std::max(s.n_min, 1);
   double r_min = 1e300;
   for (Index i = 0; i < g.size(); ++i) {
@@ -49,7 +50,7 @@ int ClusterStepper::n_substeps_for(double dt, const Grains& g,
       r_min = std::min(r_min, *std::min_element(radii.begin(), radii.end()));
     }
   }
-  return substep_count(dt, v_max(g, dt), r_min, s);
+  return substep_count(dt, std::max(v_max(g, dt), v_obstacles), r_min, s);
 }
 
 void ClusterStepper::step(double dt, ClusterWorld& w) {
@@ -57,7 +58,8 @@ void ClusterStepper::step(double dt, ClusterWorld& w) {
   d = StepDiagnostics{};
   d.group_force.assign(w.obstacles.n_groups(), Vec3::Zero());
   const long builds0 = detection_.n_builds();
-  const int n_sub = n_substeps_for(dt, w.grains, w.shapes, w.settings);
+  const int n_sub = n_substeps_for(dt, w.grains, w.shapes, w.settings,
+                                   w.obstacles.max_finite_speed(w.t, dt));
   const double h = dt / n_sub;
   for (int k = 0; k < n_sub; ++k) substep(w, h, w.settings.tol, 0);
   d.n_grains = w.grains.size();
@@ -130,9 +132,7 @@ bool ClusterStepper::row_of(const Candidate& c, const Obstacles& obs, GeneralRow
     return row.b != row.a;  // not two members of one body
   }
   row.b = -1;
-  row.group = c.kind == ContactKind::plane      ? obs.planes()[c.prim].group
-              : c.kind == ContactKind::triangle ? obs.triangles()[c.prim].group
-                                                : obs.segments()[c.prim].group;
+  row.group = obs.group_of(c.kind, c.prim);
   return true;
 }
 
@@ -285,23 +285,11 @@ int ClusterStepper::row_geometry(GeneralRow& c, const ClusterWorld& w, double h)
     c.u_b.setZero();
     c.r_star = rad_a * rad_b / (rad_a + rad_b);
   } else {
-    if (c.kind == ContactKind::plane) {
-      const Plane& pl = obs.planes()[c.prim];
-      n = pl.n;
-      c.gap = (xa - pl.p).dot(pl.n) - rad_a;
-      c.point = xa - (c.gap + rad_a) * n;
-    } else {
-      const ClosestPoint cp = c.kind == ContactKind::triangle ? obs.closest_on_triangle(c.prim, xa)
-                                                              : obs.closest_on_segment(c.prim, xa);
-      c.point = cp.q;
-      const Vec3 dx = xa - cp.q;
-      const double dist = dx.norm();
-      c.valid = cp.valid;
-      const Vec3 n_in = c.kind == ContactKind::triangle ? obs.triangles()[c.prim].n_in
-                                                        : obs.segments()[c.prim].n_in;
-      n = dist > 1e-12 * rad_a ? Vec3(dx / dist) : n_in;
-      c.gap = dist - rad_a;
-    }
+    const ObstacleContact oc = obs.contact(c.kind, c.prim, xa, rad_a);
+    n = oc.n;
+    c.gap = oc.gap;
+    c.point = oc.q;
+    c.valid = oc.valid;
     c.u_b = obs.point_velocity(c.group, c.point, n, h);
     c.r_star = rad_a;
   }

@@ -63,3 +63,9 @@ add_test(NAME system_jet_deflection COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_S
          $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/jet_deflection)
 set_tests_properties(system_jet_deflection PROPERTIES LABELS system TIMEOUT 600
   ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+# granular column collapse released by lifting a finite gate (cases/examples/gate_column.toml):
+# two aspect ratios, the run-out reported against the literature's scaling
+add_test(NAME system_gate_column
+         COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_gate_column.py $<TARGET_FILE:sortflow>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/gate_column)
+set_tests_properties(system_gate_column PROPERTIES LABELS system TIMEOUT 900)
