@@ -1,5 +1,6 @@
 #include "app/registration.h"
 
+#include "cases/belt_sorter/belt_sorter_case.h"
 #include "cases/coupled/coupled_case.h"
 #include "cases/fluid/fluid_case.h"
 #include "cases/grains/grains_case.h"
@@ -13,6 +14,7 @@ void register_all_cases() {
   jig::register_jig_case();
   cases::register_coupled_case();
   cases::register_grains_case();
+  belt_sorter::register_belt_sorter_case();
 }
 
 }  // namespace sortflow

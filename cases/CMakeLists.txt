@@ -5,3 +5,4 @@ sortflow_module(case_fluid SOURCES fluid/fluid_case.cpp DEPS sortflow_case_commo
 sortflow_module(case_grains SOURCES grains/grains_case.cpp DEPS sortflow_case_common)
 sortflow_module(case_coupled SOURCES coupled/coupled_case.cpp DEPS sortflow_case_common sortflow_coupling)
 add_subdirectory(jig)
+add_subdirectory(belt_sorter)

@@ -57,3 +57,11 @@ foreach(example pile belt)
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/smoke_grains_${example} ${example})
   set_tests_properties(system_grains_${example} PROPERTIES LABELS system TIMEOUT 600)
 endforeach()
+# the belt sorter: its demo in full (files, mass ledger, feed rate, belt speed at the head end,
+# bins, plots), a belt-speed sweep, and bad input refused with key and line
+foreach(what demo sweep bad)
+  add_test(NAME system_belt_sorter_${what}
+           COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_belt_sorter.py $<TARGET_FILE:sortflow>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/belt_sorter_${what} ${what})
+  set_tests_properties(system_belt_sorter_${what} PROPERTIES LABELS system TIMEOUT 600)
+endforeach()

@@ -1,0 +1,274 @@
+#include "cases/belt_sorter/belt_sorter_case.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include "cases/belt_sorter/belt_machine.h"
+#include "cases/belt_sorter/mass_flow_feed.h"
+#include "cases/belt_sorter/sorter_sinks.h"
+#include "cases/belt_sorter/transport_metrics.h"
+#include "cases/common/run_output.h"
+#include "contact_nscd/grain_scene.h"
+#include "contact_nscd/nscd_keys.h"
+#include "contact_nscd/shape_keys.h"
+#include "core/input_error.h"
+#include "core/output.h"
+#include "core/progress.h"
+#include "core/runner.h"
+
+namespace sortflow::belt_sorter {
+
+using nscd::GrainSystem;
+
+namespace {
+
+/// The scene the sorter reads: materials, laws, shapes and extra obstacles; no fills (the feed
+/// makes the grains).
+nscd::SceneOptions scene_options() {
+  nscd::SceneOptions o;
+  o.fills = false;
+  o.clusters = true;
+  return o;
+}
+
+void declare_sorter(CaseSchema& s) {
+  s.add("grains.gravity")
+      .reals()
+      .lengths({3})
+      .def("[0.0, 0.0, -9.81]")
+      .unit("m/s^2")
+      .doc("gravity (x along the belt, y across, z up)");
+  nscd::declare_grain_scene(s, scene_options());
+  declare_machine_keys(s);
+  declare_feed_keys(s);
+  declare_metrics_keys(s);
+  s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step (grain sub-steps inside)");
+  s.add("time.end").real().positive().def(4.0).unit("s").doc("end time");
+  nscd::declare_nscd_keys(s, "nscd.", nscd::NscdKeyDefaults::dry());
+  s.add("output.grains")
+      .boolean()
+      .def_bool(true)
+      .doc("write grains.xdmf (members.xdmf for clusters)");
+  s.add("output.tracks")
+      .boolean()
+      .def_bool(true)
+      .doc("write tracks.csv (every grain every output.interval)");
+}
+
+double feed_top(const Case& c) {
+  return c.reals("feed.inlet_hi")[2];
+}
+
+/// The inlet box lies above the slide and the belt and between the side walls (the feed places
+/// whole grains inside it, so their lowest points are at least inlet_lo.z).
+void check_inlet(const Case& c, const BeltMachine& m) {
+  const Vec3 lo = nscd::vec3(c.reals("feed.inlet_lo")), hi = nscd::vec3(c.reals("feed.inlet_hi"));
+  for (int d = 0; d < 3; ++d)
+    if (!(hi[d] > lo[d])) c.fail("feed.inlet_hi", "must exceed feed.inlet_lo in every component");
+  if (lo.y() < -0.5 * m.width || hi.y() > 0.5 * m.width)
+    c.fail("feed.inlet_lo", "puts the inlet outside the belt's width (|y| <= belt.width / 2)");
+  if (lo.x() < m.slide_top_x() || hi.x() > m.length)
+    c.fail(
+        "feed.inlet_lo",
+        "puts the inlet outside the machine along x (from the slide's upper end to the head end)");
+  // The slide rises towards -x: its highest point under the inlet is at the inlet's smallest x on
+  // it.
+  const double x = std::max(lo.x(), m.slide_top_x());
+  const double floor = std::max(0.0, m.slide_surface(x));
+  if (lo.z() <= floor)
+    c.fail("feed.inlet_lo", "puts the inlet below the slide's surface (" + std::to_string(floor) +
+                                " m at x = " + std::to_string(x) + " m)");
+}
+
+void check_sorter(const Case& c) {
+  const nscd::SceneOptions opt = scene_options();
+  nscd::check_grain_scene(c, nullptr, 3, opt);
+  check_feed(c, nscd::read_shapes(c));
+  const BeltMachine m = read_machine(c, feed_top(c));
+  check_inlet(c, m);
+  read_metrics(c, m);
+}
+
+/// Gravity as the only external force of the step.
+void apply_gravity(nscd::Grains& g, const Vec3& gravity) {
+  for (Index i = 0; i < g.size(); ++i) {
+    g.force[i] = g.mass[i] * gravity;
+    g.torque[i].setZero();
+  }
+}
+
+/// A run of the sorter: the system, the machine, the feed, the sinks, the metrics and outputs.
+class SorterRun {
+ public:
+  SorterRun(const Case& c, const RunContext& ctx)
+      : c_(c),
+        ctx_(ctx),
+        sys_(3, nscd::read_nscd_keys(c, "nscd.", true)),
+        machine_(read_machine(c, feed_top(c))),
+        feed_(build(c, sys_, machine_)),
+        sinks_(ctx.out_dir, machine_),
+        metrics_(ctx.out_dir, machine_, read_metrics(c, machine_)),
+        clock_(c.real("output.interval")) {
+    if (c.boolean("output.grains"))
+      grains_ = std::make_unique<cases::GrainFieldWriter>(ctx.out_dir);
+    if (c.boolean("output.tracks"))
+      tracks_ = std::make_unique<CsvWriter>(
+          ctx.out_dir / "tracks.csv", std::vector<std::string>{"t", "id", "class", "x", "y", "z"});
+    write_machine_vtk(sys_.obstacles(), (ctx.out_dir / "machine.vtk").string());
+    std::ofstream classes(ctx.out_dir / "classes.csv");
+    classes << "class,name,mass_fraction\n";
+    for (std::size_t k = 0; k < feed_.classes().size(); ++k)
+      classes << k << "," << feed_.classes()[k].name << "," << feed_.classes()[k].fraction << "\n";
+  }
+  int run();
+
+ private:
+  static MassFlowFeed build(const Case& c, GrainSystem& sys, const BeltMachine& m) {
+    for (auto& shape : nscd::read_shapes(c)) sys.add_shape(std::move(shape));
+    nscd::add_scene_materials(c, scene_options(), sys.laws());
+    nscd::add_contact_laws(c, sys.laws());
+    nscd::add_obstacles(c, nullptr, sys);
+    build_machine(m, sys);
+    return read_feed(c, sys);
+  }
+  int class_of(Index id) const { return feed_.class_of(id); }
+  LedgerCounts fed() const { return {feed_.fed_count(), feed_.fed_mass()}; }
+  void output(double t);
+  void announce(long n_steps, double dt) const;
+  void write_metrics(double t_end, double wall);
+
+  const Case& c_;
+  const RunContext& ctx_;
+  GrainSystem sys_;
+  BeltMachine machine_;
+  MassFlowFeed feed_;
+  SorterSinks sinks_;
+  TransportMetrics metrics_;
+  OutputClock clock_;
+  std::unique_ptr<cases::GrainFieldWriter> grains_;
+  std::unique_ptr<CsvWriter> tracks_;
+  PhaseTimers timers_;
+};
+
+void SorterRun::output(double t) {
+  auto _ = timers_.scope("output");
+  sinks_.check(sys_, t, fed());
+  if (grains_) grains_->write(sys_, t);
+  if (!tracks_) return;
+  const nscd::Grains& g = sys_.grains();
+  for (Index i = 0; i < g.size(); ++i)
+    tracks_->row(
+        {t, double(g.id[i]), double(class_of(g.id[i])), g.x[i].x(), g.x[i].y(), g.x[i].z()});
+}
+
+void SorterRun::announce(long n_steps, double dt) const {
+  std::printf(
+      "belt_sorter: belt %.3g x %.3g m at %.3g m/s, splitter %.3g m after the head end at %.3g m, "
+      "feed %.4g g/s of %zu classes, dt %.2e s, %ld steps\n",
+      machine_.length, machine_.width, machine_.speed, machine_.splitter_distance,
+      machine_.splitter_height, c_.real("feed.rate"), feed_.classes().size(), dt, n_steps);
+  for (const auto& shape : sys_.shapes()) std::printf("  %s\n", nscd::describe(shape).c_str());
+}
+
+void SorterRun::write_metrics(double t_end, double wall) {
+  auto values = metrics_.finish(t_end);
+  const double t_feed = std::min(t_end, c_.real("feed.t_end")) - c_.real("feed.t_start");
+  const double set = 1e-3 * c_.real("feed.rate") * std::max(t_feed, 0.0);
+  values.insert(values.begin(), {{"fed_n", double(feed_.fed_count())},
+                                 {"fed_g", 1e3 * feed_.fed_mass()},
+                                 {"feed_rate_error", set > 0 ? feed_.fed_mass() / set - 1 : 0.0},
+                                 {"accept_n", double(sinks_.accept().n)},
+                                 {"accept_g", 1e3 * sinks_.accept().mass},
+                                 {"reject_n", double(sinks_.reject().n)},
+                                 {"reject_g", 1e3 * sinks_.reject().mass},
+                                 {"missing_n", double(sinks_.missing().n)},
+                                 {"missing_g", 1e3 * sinks_.missing().mass},
+                                 {"machine_n", double(sys_.grains().size())}});
+  values.push_back({"run_wall_s", wall});
+  std::ofstream m(ctx_.out_dir / "metrics.csv");
+  m.precision(10);
+  m << "key,value\n";
+  for (const auto& [k, v] : values) m << k << "," << v << "\n";
+  std::printf(
+      "belt_sorter: fed %ld grains, %.4g g (%+.2f %% of the set rate); accept %ld (%.4g g), reject "
+      "%ld "
+      "(%.4g g), missing %ld (%.4g g), in the machine %d\n",
+      feed_.fed_count(), 1e3 * feed_.fed_mass(), 100 * values[2].second, sinks_.accept().n,
+      1e3 * sinks_.accept().mass, sinks_.reject().n, 1e3 * sinks_.reject().mass, sinks_.missing().n,
+      1e3 * sinks_.missing().mass, sys_.grains().size());
+  for (const auto& [k, v] : values)
+    if (k == "stream_n" || k == "stream_vx_mean" || k == "mass_flow_mean_g_s" ||
+        k == "lateral_std_m")
+      std::printf("  %s = %.4g\n", k.c_str(), v);
+}
+
+int SorterRun::run() {
+  const Vec3 gravity = nscd::vec3(c_.reals("grains.gravity"));
+  const double dt = c_.real("time.dt");
+  const double t_end = ctx_.smoke ? std::min(0.5, c_.real("time.end")) : c_.real("time.end");
+  const long n_steps = static_cast<long>(std::llround(t_end / dt));
+  announce(n_steps, dt);
+  Progress progress(n_steps * dt, cases::log_every(c_, ctx_), ctx_.quiet);
+  clock_.due(0.0);
+  output(0.0);
+  long warnings = 0;
+  const auto cls = [this](Index id) { return class_of(id); };
+  for (long step = 1; step <= n_steps; ++step) {
+    const double t0 = (step - 1) * dt, t = step * dt;
+    {
+      auto _ = timers_.scope("feed");
+      feed_.feed(sys_, t0);
+    }
+    apply_gravity(sys_.grains(), gravity);
+    {
+      auto _ = timers_.scope("nscd step");
+      sys_.step(dt);
+    }
+    warnings += cases::report_contact_warnings(sys_.diagnostics(), step, t);
+    {
+      auto _ = timers_.scope("metrics and sinks");
+      metrics_.observe(sys_, t, cls);
+      sinks_.apply(sys_, t, cls);
+    }
+    if (clock_.due(t) || step == n_steps) output(t);
+    progress.update(step, t, dt,
+                    {{"in machine", double(sys_.grains().size())},
+                     {"fed", double(feed_.fed_count())},
+                     {"binned", double(sinks_.accept().n + sinks_.reject().n)},
+                     {"missing", double(sinks_.missing().n)}});
+  }
+  progress.finish(n_steps, n_steps * dt);
+  std::printf("%s", timers_.table(progress.elapsed()).c_str());
+  write_metrics(n_steps * dt, progress.elapsed());
+  std::printf(
+      "belt_sorter: %ld contact warnings; output in %s (grains.xdmf, machine.vtk, stream.csv, "
+      "bins.csv, "
+      "metrics.csv, ...); plots: sortflow post %s\n",
+      warnings, ctx_.out_dir.c_str(), ctx_.out_dir.c_str());
+  return 0;
+}
+
+int run_sorter(const Case& c, const RunContext& ctx) {
+  SorterRun run(c, ctx);
+  return run.run();
+}
+
+}  // namespace
+
+void register_belt_sorter_case() {
+  add_case_runner(
+      "belt_sorter",
+      {"optical belt sorter transport: feed, slide, conveyor belt, flight, splitter and bins "
+       "(docs/CASES.md belt_sorter)",
+       declare_sorter,
+       check_sorter,
+       run_sorter,
+       "plot_belt_sorter.py",
+       {}});
+}
+
+}  // namespace sortflow::belt_sorter
