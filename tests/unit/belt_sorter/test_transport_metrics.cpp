@@ -1,0 +1,67 @@
+// The sorter's places (bins, missing) and transport metrics on hand-made configurations with
+// values computed by hand.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "cases/belt_sorter/belt_machine.h"
+#include "cases/belt_sorter/transport_metrics.h"
+
+using namespace sortflow;
+using namespace sortflow::belt_sorter;
+
+TEST_CASE("machine places: machine, near and far bins, missing", "[belt_sorter]") {
+  BeltMachine
+      m;  // L 0.4, W 0.16, splitter 0.2 after the head end at -0.15, bins to 0.8, floor -0.4
+  m.top = 0.2;
+  const double r = 0.003;
+  CHECK(m.place(Vec3(0.2, 0.0, r), r) == Place::machine);
+  CHECK(m.place(Vec3(0.5, 0.0, -0.1), r) == Place::machine);  // in flight above the splitter's edge
+  CHECK(m.place(Vec3(0.5, 0.0, -0.16), r) == Place::near_bin);
+  CHECK(m.place(Vec3(0.7, 0.0, -0.16), r) == Place::far_bin);
+  CHECK(m.place(Vec3(0.7, 0.2, -0.16), r) == Place::missing);  // beside the bins
+  CHECK(m.place(Vec3(0.2, 0.0, -0.02), r) == Place::missing);  // fell off the belt's side
+  CHECK(m.place(Vec3(1.3, 0.0, -0.1), r) == Place::missing);   // beyond the bins
+  CHECK(m.bin_name(Place::far_bin) == "accept");
+  CHECK(m.bin_name(Place::near_bin) == "reject");
+}
+
+TEST_CASE("nearest-neighbour distance and the normal fit's shares", "[belt_sorter]") {
+  // On a line at 0, 1, 3: nearest distances 1, 1, 2.
+  CHECK(mean_nearest_distance({Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(3, 0, 0)}) == Approx(4.0 / 3.0));
+  CHECK(std::isnan(mean_nearest_distance({Vec3(0, 0, 0)})));
+  CHECK(normal_share(-1, 1, 0, 1) == Approx(0.6826894921).epsilon(1e-9));
+  CHECK(normal_share(0, 100, 0, 1) == Approx(0.5).epsilon(1e-12));
+}
+
+TEST_CASE("stream record: a grain crossing the detection line once", "[belt_sorter]") {
+  const auto dir = std::filesystem::temp_directory_path() / "sortflow_test_belt_sorter_stream";
+  std::filesystem::create_directories(dir);
+  BeltMachine m;
+  m.length = 0.4;
+  MetricsSpec spec;
+  nscd::GrainSystem sys(3);
+  sys.laws().add_material({"a", 1000.0});
+  sys.grains().add(Vec3(0.39, 0.01, 0.003), 0.003, 1000.0, 0, Vec3(1, 0, 0));
+  {
+    TransportMetrics tm(dir, m, spec);
+    const auto cls = [](Index) { return 1; };
+    for (int k = 0; k <= 20; ++k) {  // x from 0.39 to 0.41 in 1 mm steps
+      sys.grains().x[0].x() = 0.39 + 0.001 * k;
+      tm.observe(sys, 0.001 * k, cls);
+    }
+    CHECK(tm.n_stream() == 1);
+    const auto values = tm.finish(0.02);
+    CHECK(values[0].first == "stream_n");
+  }
+  std::ifstream in(dir / "stream.csv");
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  // Crossed between 0.399 and 0.400: recorded after the step ending at t = 0.010 s, x = 0.400.
+  CHECK(row.rfind("0,1,0.01,0.4", 0) == 0);
+  std::filesystem::remove_all(dir);
+}
