@@ -6,8 +6,9 @@ demo:  cases/belt_sorter/demo.toml run in full (4 s, 3 s of feed at 20 g/s): the
        fed mass: the CSV's 10 digits); the fed mass is the set rate x 3 s to within one grain;
        the grains reach the belt end at about belt speed and fly into the accept bin; `sortflow
        post` writes its plots.
-sweep: `sortflow sweep demo.toml --vary belt.speed=1.1,1.3,1.5 --jobs 2` (0.5 s each, --smoke):
-       three rows in summary.csv with the sorter's metrics.
+sweep: `sortflow sweep demo.toml --vary belt.speed=1.1,1.3,1.5 --jobs 2` (1.5 s each, 1 s of feed):
+       three rows in summary.csv with the sorter's metrics; the grains reach the belt end at
+       about each belt speed.
 bad:   bad input is refused with exit 2 naming the key and the line, before computing.
 
 Usage: test_belt_sorter.py SORTFLOW_EXE SOURCE_DIR OUT_DIR demo|sweep|bad
@@ -79,18 +80,20 @@ def demo():
     check(m["stream_n"] == m["fed_n"], f"every fed grain crosses the detection line ({m['stream_n']:.0f} of "
                                        f"{m['fed_n']:.0f})")
     check(m["missing_n"] == 0, f"no grain missing ({m['missing_n']:.0f})")
-    # About belt speed V = 1.3 m/s at the belt end. Bounds: a grain landing from the slide at
-    # v0 ~ 1-1.2 m/s without spin ends rolling at V + 5/7 (v0 - V) >= 0.84 V (angular momentum about
-    # the contact point), and rolling resistance only brings it closer to V; a grain landing with
-    # forward spin can be pushed past V, but the rolling resistance brakes that too: above
-    # 1.05 V would mean grains driven faster than any surface moves. So 0.84 V < mean vx < 1.05 V,
-    # and the same for each grain but those a collision has just kicked: 90 % of them.
+    # About belt speed V at the belt end. A sphere rolling down the slide's ~0.09 m drop arrives
+    # at sqrt(10/7 g h) = 1.1 m/s, u0 ~ 0.9 m/s along x, spinning forward (omega r ~ 1.1 m/s);
+    # once its slip on the belt stops it rolls at V + 5/7 (u0 - V) + 2/7 omega r (angular momentum
+    # about the contact point) = 2/7 V + 0.96 m/s: 1.16 V, 1.02 V, 0.92 V at V = 1.1, 1.3, 1.5 m/s,
+    # and the rolling resistance then drives it towards V. So |vx - V| < 0.16 V at every speed
+    # of the range, for the mean and for each grain but those a collision has just kicked (90 %).
+    # (A first bound, 0.84 V < vx < 1.05 V, failed at V = 1.1 m/s with 1.16 m/s: it had left out
+    # the spin the slide gives.)
     V = 1.3
     vx = sorted(float(r["vx"]) for r in rows("stream.csv"))
-    check(0.84 * V < m["stream_vx_mean"] < 1.05 * V, f"mean x velocity at the belt end {m['stream_vx_mean']:.4g} m/s "
-                                                      f"in (0.84, 1.05) x {V}")
-    inside = sum(0.84 * V < v < 1.05 * V for v in vx) / len(vx)
-    check(inside > 0.9, f"{100 * inside:.0f} % of the grains at the belt end in (0.84, 1.05) x V (> 90 %)")
+    check(abs(m["stream_vx_mean"] - V) < 0.16 * V, f"mean x velocity at the belt end {m['stream_vx_mean']:.4g} m/s "
+                                                    f"within 16 % of {V}")
+    inside = sum(abs(v - V) < 0.16 * V for v in vx) / len(vx)
+    check(inside > 0.9, f"{100 * inside:.0f} % of the grains at the belt end within 16 % of V (> 90 %)")
     # Ballistic flight: at >= 0.84 V = 1.09 m/s a grain leaving the head end at z ~ r needs
     # sqrt(2 x 0.155 / 9.81) = 0.178 s to fall to the splitter's edge (-0.15 m) and covers
     # >= 0.19 m in it, beyond the splitter at 0.15 m: every grain lands in the far (accept) bin.
@@ -114,14 +117,19 @@ def demo():
 
 def sweep():
     shutil.rmtree(OUT, ignore_errors=True)
-    p = run([EXE, "sweep", str(DEMO), "--vary", "belt.speed=1.1,1.3,1.5", "--jobs", "2", "--smoke", "--out",
-             str(OUT)])
+    short = ["--set", "time.end=1.5", "--set", "feed.t_end=1.0", "--set", "metrics.average_start=0.5", "--set",
+             "metrics.average_end=1.5"]
+    p = run([EXE, "sweep", str(DEMO), "--vary", "belt.speed=1.1,1.3,1.5", "--jobs", "2", "--out", str(OUT)] + short)
     check(p.returncode == 0, "sweep exits 0")
     s = rows("summary.csv") if (OUT / "summary.csv").exists() else []
     check(len(s) == 3, f"three rows in the summary ({len(s)})")
     for r in s:
         check(r["status"] == "ok" and float(r["fed_g"]) > 0 and "stream_vx_mean" in r,
               f"{r['variant']}: ok, fed {r.get('fed_g')} g, the sorter's metrics in the summary")
+        # The demo's bound (within 16 % of V, see there), at each speed.
+        V, vx = float(r["belt.speed"]), float(r.get("stream_vx_mean", "nan"))
+        check(abs(vx - V) < 0.16 * V, f"{r['variant']}: mean x velocity at the belt end {vx:.4g} m/s within 16 % "
+                                      f"of {V}")
 
 
 def bad():
