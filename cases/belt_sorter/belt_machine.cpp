@@ -93,7 +93,9 @@ std::string BeltMachine::bin_name(Place p) const {
   return (p == Place::far_bin) == accept_far ? "accept" : "reject";
 }
 
-void declare_machine_keys(CaseSchema& s) {
+namespace {
+
+void declare_belt_keys(CaseSchema& s) {
   s.add("belt.length")
       .real()
       .positive()
@@ -121,6 +123,9 @@ void declare_machine_keys(CaseSchema& s) {
       .doc("side walls' height above the belt and the slide (0: none)");
   declare_material_key(s, "belt.material", "belt", "belt");
   declare_material_key(s, "belt.wall_material", "steel", "side walls");
+}
+
+void declare_slide_splitter_bins_keys(CaseSchema& s) {
   s.add("slide.length").real().positive().def(0.15).unit("m").doc("slide length along its incline");
   s.add("slide.angle")
       .real()
@@ -180,6 +185,13 @@ void declare_machine_keys(CaseSchema& s) {
       .def(0.05)
       .unit("m")
       .doc("the machine's bounding region beyond the belt's sides, the slide and the feed");
+}
+
+}  // namespace
+
+void declare_machine_keys(CaseSchema& s) {
+  declare_belt_keys(s);
+  declare_slide_splitter_bins_keys(s);
 }
 
 BeltMachine read_machine(const Case& c, double top) {

@@ -17,13 +17,13 @@
 //   splitter  a vertical blade (a prism of `thickness`) across the bins at x = L + distance,
 //             from the bins' floor up to its edge at z = height (< 0: below the belt)
 //   bins      "near" between the head end and the splitter, "far" beyond it up to
-//             x = L + bins.length; a grain whose lowest point is below the splitter's edge by
-//             more than its size is in a bin (it can no longer change sides); `accept` names
+//             x = L + bins.length; a grain whose top (centre + bounding radius) is below the
+//             splitter's edge is in a bin (it can no longer change sides); `accept` names
 //             which bin is the accept bin (the other is the reject bin)
 //   region    the machine's bounding region: x from the slide's upper end - margin to
 //             L + bins.length, |y| <= W/2 + margin, z from bins.floor to the feed's top +
-//             margin; a grain outside it, or below the belt's underside before the head end,
-//             is "missing"
+//             margin; a grain outside it, or whose top is below the belt's underside
+//             (z = -thickness) before the head end, is "missing"
 //
 // Keys (unit, default, range; checked before anything is computed, `sortflow check --keys`):
 //   [belt]      length (m, 0.4, > 0), width (m, 0.16, > 0), speed (m/s, 1.3, >= 0),
