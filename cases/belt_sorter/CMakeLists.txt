@@ -1,2 +1,2 @@
-sortflow_module(belt_sorter SOURCES belt_machine.cpp mass_flow_feed.cpp sorter_sinks.cpp transport_metrics.cpp
+sortflow_module(belt_sorter SOURCES belt_machine.cpp mass_flow_feed.cpp vibrating_feed.cpp sorter_sinks.cpp transport_metrics.cpp
                 belt_sorter_case.cpp DEPS sortflow_case_common)

@@ -78,8 +78,8 @@ double BeltMachine::slide_surface(double x) const {
 
 Place BeltMachine::place(const Vec3& x, double r) const {
   const double half = 0.5 * width + margin;
-  if (x.x() < slide_top_x() - margin || x.x() > length + bins_length || std::abs(x.y()) > half ||
-      x.z() < bins_floor || x.z() > top + margin)
+  if (x.x() < std::min(slide_top_x(), back_x) - margin || x.x() > length + bins_length ||
+      std::abs(x.y()) > half || x.z() < bins_floor || x.z() > top + margin)
     return Place::missing;
   if (x.x() > length && x.z() + r < splitter_height)
     return x.x() < splitter_x() ? Place::near_bin : Place::far_bin;
@@ -274,6 +274,34 @@ void build_machine(const BeltMachine& m, nscd::GrainSystem& sys) {
             {Vec3(m.splitter_thickness, 0, 0), Vec3(0, bw, 0),
              Vec3(0, 0, m.splitter_height - m.bins_floor)},
             splitter);
+}
+
+void build_feeder(const FeederGeometry& f, nscd::GrainSystem& sys) {
+  nscd::Obstacles& obs = sys.obstacles();
+  const double a = rad(f.angle), hw = 0.5 * f.width;
+  auto vib = std::make_unique<nscd::OscillationDriver>(f.frequency, f.corners ? 0.0 : f.amplitude,
+                                                       Vec3(std::cos(a), 0, std::sin(a)));
+  if (f.corners)
+    vib->set_corner_amplitudes(Vec3(f.back_x, -hw, f.z), Vec3(1, 0, 0), f.end_x - f.back_x,
+                               Vec3(0, 1, 0), f.width, f.corner_amplitudes);
+  const int feeder = obs.add_group("feeder", sys.laws().index(f.material), std::move(vib));
+  const Vec3 b0(f.back_x, -hw, f.z), b1(f.back_x, hw, f.z), e0(f.end_x, -hw, f.z),
+      e1(f.end_x, hw, f.z);
+  const Vec3 up(0, 0, f.wall_height);
+  add_quad(obs, {b0, e0, e1, b1}, Vec3(0, 0, 1), feeder);
+  add_quad(obs, {b0, e0, e0 + up, b0 + up}, Vec3(0, 1, 0), feeder);
+  add_quad(obs, {b1, e1, e1 + up, b1 + up}, Vec3(0, -1, 0), feeder);
+  add_quad(obs, {b0, b1, b1 + up, b0 + up}, Vec3(1, 0, 0), feeder);
+  const int box = obs.add_group("container", sys.laws().index(f.container_material),
+                                std::make_unique<nscd::TranslationDriver>(
+                                    Vec3(0, 0, f.lift_speed), f.lift_start, f.lift_end));
+  const double cw = hw - 0.001, z0 = f.z + f.gap, z1 = z0 + f.height;
+  const Vec3 c00(f.container_x0, -cw, z0), c10(f.container_x1, -cw, z0),
+      c01(f.container_x0, cw, z0), c11(f.container_x1, cw, z0), h(0, 0, z1 - z0);
+  add_quad(obs, {c00, c10, c10 + h, c00 + h}, Vec3(0, 1, 0), box);
+  add_quad(obs, {c01, c11, c11 + h, c01 + h}, Vec3(0, -1, 0), box);
+  add_quad(obs, {c00, c01, c01 + h, c00 + h}, Vec3(1, 0, 0), box);
+  add_quad(obs, {c10, c11, c11 + h, c10 + h}, Vec3(-1, 0, 0), box);
 }
 
 void write_machine_vtk(const nscd::Obstacles& obstacles, const std::string& path) {

@@ -37,6 +37,7 @@
 //   [machine]   margin (m, 0.05, >= 0)
 #pragma once
 
+#include <array>
 #include <string>
 
 #include "contact_nscd/grain_system.h"
@@ -56,7 +57,8 @@ struct BeltMachine {
   double splitter_distance = 0.2, splitter_height = -0.15, splitter_thickness = 0.002;
   double bins_length = 0.8, bins_floor = -0.4, margin = 0.05;
   bool accept_far = true;
-  double top = 0.3;  ///< highest point of the region before the margin (the feed's top, m)
+  double top = 0.3;       ///< highest point of the region before the margin (the feed's top, m)
+  double back_x = 1e300;  ///< the feed's back end, if behind the slide's upper end (m)
   std::string belt_material, wall_material, slide_material, splitter_material;
 
   /// The slide's upper end (x, z) (m).
@@ -71,6 +73,23 @@ struct BeltMachine {
   std::string bin_name(Place p) const;
 };
 
+/// The vibrating feeder and its batch container (vibrating_feed.h has the keys): a plate at
+/// height z from x = back_x to the discharge edge x = end_x, as wide as `width`, with side walls
+/// and a back wall of `wall_height`, all vibrating along (cos angle, 0, sin angle) at `frequency`
+/// with `amplitude` or the bilinear corner amplitudes [back -y, front -y, back +y, front +y];
+/// the container: four one-sided walls facing in, x from container_x0 to container_x1, 1 mm
+/// inside the side walls, from `gap` above the plate up `height`, lifted at `lift_speed` from
+/// lift_start to lift_end (TranslationDriver).
+struct FeederGeometry {
+  double back_x = -0.2, end_x = -0.08, z = 0.15, width = 0.16, wall_height = 0.03;
+  double angle = 25.0, frequency = 50.0, amplitude = 3e-4;
+  bool corners = false;
+  std::array<double, 4> corner_amplitudes{};
+  double container_x0 = -0.19, container_x1 = -0.13, height = 0.1, gap = 0.001;
+  double lift_speed = 0.01, lift_start = 0.3, lift_end = 2.3;
+  std::string material = "steel", container_material = "steel";
+};
+
 void declare_machine_keys(CaseSchema& s);
 /// The machine of the case; `top` the highest point of the feed (m). Throws InputError
 /// naming the key for a belt of zero length, a splitter outside the bins, a slide off the belt.
@@ -80,6 +99,8 @@ void check_machine(const Case& c, double top);
 /// Builds the machine's obstacle groups ("belt", "side_walls", "slide", "splitter") in `sys`
 /// (its materials must be in sys.laws()).
 void build_machine(const BeltMachine& m, nscd::GrainSystem& sys);
+/// Builds the feeder's groups ("feeder": plate and walls, vibrating; "container": lifted).
+void build_feeder(const FeederGeometry& f, nscd::GrainSystem& sys);
 /// The obstacles' triangles as a legacy VTK polydata file (ParaView), one cell field "group".
 void write_machine_vtk(const nscd::Obstacles& obstacles, const std::string& path);
 

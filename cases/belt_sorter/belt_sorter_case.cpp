@@ -11,6 +11,7 @@
 #include "cases/belt_sorter/mass_flow_feed.h"
 #include "cases/belt_sorter/sorter_sinks.h"
 #include "cases/belt_sorter/transport_metrics.h"
+#include "cases/belt_sorter/vibrating_feed.h"
 #include "cases/common/run_output.h"
 #include "contact_nscd/grain_scene.h"
 #include "contact_nscd/nscd_keys.h"
@@ -45,6 +46,7 @@ void declare_sorter(CaseSchema& s) {
   nscd::declare_grain_scene(s, scene_options());
   declare_machine_keys(s);
   declare_feed_keys(s);
+  declare_vibrating_feed_keys(s);
   declare_metrics_keys(s);
   s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step (grain sub-steps inside)");
   s.add("time.end").real().positive().def(4.0).unit("s").doc("end time");
@@ -59,8 +61,16 @@ void declare_sorter(CaseSchema& s) {
       .doc("write tracks.csv (every grain every output.interval)");
 }
 
-double feed_top(const Case& c) {
-  return c.reals("feed.inlet_hi")[2];
+bool vibrating(const Case& c) {
+  return c.string("feed.kind") == "vibrating";
+}
+
+/// The machine, its region reaching the feed's top (and the feeder's back end).
+BeltMachine sorter_machine(const Case& c) {
+  if (!vibrating(c)) return read_machine(c, read_inlet(c).hi.z());
+  BeltMachine m = read_machine(c, feeder_top(c));
+  m.back_x = feeder_back(c);
+  return m;
 }
 
 /// The inlet box lies above the slide and the belt and between the side walls (the feed places
@@ -88,8 +98,11 @@ void check_sorter(const Case& c) {
   const nscd::SceneOptions opt = scene_options();
   nscd::check_grain_scene(c, nullptr, 3, opt);
   check_feed(c, nscd::read_shapes(c));
-  const BeltMachine m = read_machine(c, feed_top(c));
-  check_inlet(c, m);
+  const BeltMachine m = sorter_machine(c);
+  if (vibrating(c))
+    read_feeder(c, m);
+  else
+    check_inlet(c, m);
   read_metrics(c, m);
 }
 
@@ -108,7 +121,8 @@ class SorterRun {
       : c_(c),
         ctx_(ctx),
         sys_(3, nscd::read_nscd_keys(c, "nscd.", true)),
-        machine_(read_machine(c, feed_top(c))),
+        machine_(sorter_machine(c)),
+        batch_(vibrating(c)),
         feed_(build(c, sys_, machine_)),
         sinks_(ctx.out_dir, machine_),
         metrics_(ctx.out_dir, machine_, read_metrics(c, machine_)),
@@ -133,7 +147,10 @@ class SorterRun {
     nscd::add_contact_laws(c, sys.laws());
     nscd::add_obstacles(c, nullptr, sys);
     build_machine(m, sys);
-    return read_feed(c, sys);
+    if (!vibrating(c)) return read_feed(c, sys, read_inlet(c));
+    const FeederGeometry f = read_feeder(c, m);
+    build_feeder(f, sys);
+    return read_feed(c, sys, batch_inlet(c, f));
   }
   int class_of(Index id) const { return feed_.class_of(id); }
   LedgerCounts fed() const { return {feed_.fed_count(), feed_.fed_mass()}; }
@@ -145,6 +162,7 @@ class SorterRun {
   const RunContext& ctx_;
   GrainSystem sys_;
   BeltMachine machine_;
+  bool batch_;  ///< the vibrating feed: the whole batch at the first step
   MassFlowFeed feed_;
   SorterSinks sinks_;
   TransportMetrics metrics_;
@@ -166,18 +184,25 @@ void SorterRun::output(double t) {
 }
 
 void SorterRun::announce(long n_steps, double dt) const {
+  char feed[96];
+  if (batch_)
+    std::snprintf(feed, sizeof feed, "a batch of %.4g g on a vibrating feeder",
+                  c_.real("container.batch_mass"));
+  else
+    std::snprintf(feed, sizeof feed, "%.4g g/s", c_.real("feed.rate"));
   std::printf(
       "belt_sorter: belt %.3g x %.3g m at %.3g m/s, splitter %.3g m after the head end at %.3g m, "
-      "feed %.4g g/s of %zu classes, dt %.2e s, %ld steps\n",
+      "feed %s of %zu classes, dt %.2e s, %ld steps\n",
       machine_.length, machine_.width, machine_.speed, machine_.splitter_distance,
-      machine_.splitter_height, c_.real("feed.rate"), feed_.classes().size(), dt, n_steps);
+      machine_.splitter_height, feed, feed_.classes().size(), dt, n_steps);
   for (const auto& shape : sys_.shapes()) std::printf("  %s\n", nscd::describe(shape).c_str());
 }
 
 void SorterRun::write_metrics(double t_end, double wall) {
   auto values = metrics_.finish(t_end);
   const double t_feed = std::min(t_end, c_.real("feed.t_end")) - c_.real("feed.t_start");
-  const double set = 1e-3 * c_.real("feed.rate") * std::max(t_feed, 0.0);
+  const double set = batch_ ? 1e-3 * c_.real("container.batch_mass")
+                            : 1e-3 * c_.real("feed.rate") * std::max(t_feed, 0.0);
   values.insert(values.begin(), {{"fed_n", double(feed_.fed_count())},
                                  {"fed_g", 1e3 * feed_.fed_mass()},
                                  {"feed_rate_error", set > 0 ? feed_.fed_mass() / set - 1 : 0.0},
@@ -221,7 +246,7 @@ int SorterRun::run() {
     const double t0 = (step - 1) * dt, t = step * dt;
     {
       auto _ = timers_.scope("feed");
-      feed_.feed(sys_, t0);
+      if (!batch_ || step == 1) feed_.feed(sys_, batch_ ? 1.0 : t0);
     }
     apply_gravity(sys_.grains(), gravity);
     {

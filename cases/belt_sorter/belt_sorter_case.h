@@ -3,7 +3,8 @@
 // belt's head end, flies off and lands in the accept or reject bin behind a splitter.
 //
 // A run: the grain scene (materials, [contact.*] pair laws, [shapes.*], extra [obstacles.*];
-// contact_nscd/grain_scene.h), the machine (belt_machine.h), the feed (mass_flow_feed.h); then per
+// contact_nscd/grain_scene.h), the machine (belt_machine.h), the feed (mass_flow_feed.h, or the
+// vibrating feeder's batch, vibrating_feed.h); then per
 // step of time.dt: the feed inserts what it owes, gravity, GrainSystem::step, the transport metrics
 // observe the grains (transport_metrics.h), the sinks record and remove the grains in a bin or
 // out of the machine (sorter_sinks.h); at every output.interval the grains (grains.xdmf, with

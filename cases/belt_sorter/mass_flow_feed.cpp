@@ -113,9 +113,12 @@ int MassFlowFeed::feed(GrainSystem& sys, double t) {
 void declare_feed_keys(CaseSchema& s) {
   s.add("feed.kind")
       .string()
-      .choices({"mass_flow"})
+      .choices({"mass_flow", "vibrating"})
       .def_str("mass_flow")
-      .doc("feed kind: mass_flow (premixed material generated in an inlet box above the slide)");
+      .doc(
+          "feed kind: mass_flow (premixed material generated in an inlet box above the slide) or "
+          "vibrating (a batch container lifted above a vibrating feeder plate: [feeder], "
+          "[container])");
   s.add("feed.rate")
       .real()
       .positive()
@@ -127,10 +130,9 @@ void declare_feed_keys(CaseSchema& s) {
   s.add("feed.inlet_lo")
       .reals()
       .lengths({3})
-      .required()
       .unit("m")
-      .doc("inlet box, lower corner (above the slide)");
-  s.add("feed.inlet_hi").reals().lengths({3}).required().unit("m").doc("inlet box, upper corner");
+      .doc("mass_flow: inlet box, lower corner (above the slide)");
+  s.add("feed.inlet_hi").reals().lengths({3}).unit("m").doc("mass_flow: inlet box, upper corner");
   s.add("feed.velocity")
       .reals()
       .lengths({3})
@@ -236,7 +238,11 @@ std::vector<FeedClass> read_classes(const Case& c, const std::vector<nscd::Clust
   return out;
 }
 
+}  // namespace
+
 FeedInlet read_inlet(const Case& c) {
+  for (const char* k : {"feed.inlet_lo", "feed.inlet_hi"})
+    if (!c.has(k)) c.fail(k, "is required for feed.kind = 'mass_flow'");
   FeedInlet in;
   in.lo = nscd::vec3(c.reals("feed.inlet_lo"));
   in.hi = nscd::vec3(c.reals("feed.inlet_hi"));
@@ -248,17 +254,16 @@ FeedInlet read_inlet(const Case& c) {
   return in;
 }
 
-}  // namespace
-
 double check_feed(const Case& c, const std::vector<nscd::ClusterShape>& shapes) {
   const auto classes = read_classes(c, shapes);
-  const FeedInlet in = read_inlet(c);
-  if (in.t_end <= in.t_start) c.fail("feed.t_end", "must be after feed.t_start");
   double r = 0;
   for (const auto& k : classes) {
     if (k.shapes.empty()) r = std::max(r, 0.5 * k.d_max);
     for (int s : k.shapes) r = std::max(r, shapes[s].bounding_radius);
   }
+  if (c.string("feed.kind") != "mass_flow") return r;
+  const FeedInlet in = read_inlet(c);
+  if (in.t_end <= in.t_start) c.fail("feed.t_end", "must be after feed.t_start");
   for (int d = 0; d < 3; ++d)
     if (in.hi[d] - in.lo[d] < 2 * r)
       c.fail("feed.inlet_hi", "makes an inlet box narrower than the feed's largest grain (" +
@@ -266,12 +271,12 @@ double check_feed(const Case& c, const std::vector<nscd::ClusterShape>& shapes) 
   return r;
 }
 
-MassFlowFeed read_feed(const Case& c, GrainSystem& sys) {
+MassFlowFeed read_feed(const Case& c, GrainSystem& sys, const FeedInlet& inlet) {
   std::vector<FeedClass> classes = read_classes(c, sys.shapes());
   for (auto& k : classes)
     k.material = sys.laws().index(c.string("classes." + k.name + ".material"));
-  return MassFlowFeed(std::move(classes), read_inlet(c),
-                      static_cast<std::uint64_t>(c.integer("case.seed")), sys);
+  return MassFlowFeed(std::move(classes), inlet, static_cast<std::uint64_t>(c.integer("case.seed")),
+                      sys);
 }
 
 }  // namespace sortflow::belt_sorter

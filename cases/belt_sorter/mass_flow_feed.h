@@ -17,8 +17,9 @@
 // [d_min, d_max]; "normal" of mean and standard deviation, truncated to [d_min, d_max] (redrawn).
 //
 // Keys (unit, default):
-//   [feed]           kind ("mass_flow"), rate (g/s, 20, > 0), t_start (s, 0), t_end (s, 1e300),
-//                    inlet_lo, inlet_hi (m, required: the inlet box), velocity (m/s, [0, 0, 0]),
+//   [feed]           kind ("mass_flow"; "vibrating": vibrating_feed.h), rate (g/s, 20, > 0),
+//                    t_start (s, 0), t_end (s, 1e300), inlet_lo, inlet_hi (m, required for
+//                    mass_flow: the inlet box), velocity (m/s, [0, 0, 0]),
 //                    attempts (50: tries per grain and call)
 //   [classes.<name>] material (required, a [materials.*] table), mass_fraction (required,
 //                    (0, 1], the fractions sum to 1), diameter = [min, max] (m; spheres),
@@ -103,7 +104,9 @@ void declare_feed_keys(CaseSchema& s);
 /// shapes, diameters); `shapes` the case's shapes (read_shapes). Returns the largest bounding
 /// radius of the feed's grains (m).
 double check_feed(const Case& c, const std::vector<nscd::ClusterShape>& shapes);
-/// The feed of the case into `sys` (its materials and shapes already added).
-MassFlowFeed read_feed(const Case& c, nscd::GrainSystem& sys);
+/// The [feed] inlet of a mass_flow feed (InputError without inlet_lo, inlet_hi).
+FeedInlet read_inlet(const Case& c);
+/// The feed of the case's classes into `sys` (its materials and shapes already added) at `inlet`.
+MassFlowFeed read_feed(const Case& c, nscd::GrainSystem& sys, const FeedInlet& inlet);
 
 }  // namespace sortflow::belt_sorter

@@ -1,5 +1,5 @@
-// The sorter's places (bins, missing) and transport metrics on hand-made configurations with
-// values computed by hand.
+// The sorter's places (bins, missing), transport metrics and vibrating feeder on hand-made
+// configurations with values computed by hand.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -9,6 +9,7 @@
 
 #include "cases/belt_sorter/belt_machine.h"
 #include "cases/belt_sorter/transport_metrics.h"
+#include "contact_nscd/kinematic_driver.h"
 
 using namespace sortflow;
 using namespace sortflow::belt_sorter;
@@ -64,4 +65,47 @@ TEST_CASE("stream record: a grain crossing the detection line once", "[belt_sort
   // Crossed between 0.399 and 0.400: recorded after the step ending at t = 0.010 s, x = 0.400.
   CHECK(row.rfind("0,1,0.01,0.4", 0) == 0);
   std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("vibrating feeder: each plate corner moves with its own amplitude", "[belt_sorter]") {
+  nscd::GrainSystem sys(3);
+  sys.laws().add_material({"steel", 7850.0});
+  FeederGeometry f;  // plate from x = -0.2 to -0.08 at z = 0.15, 0.16 m wide
+  f.corners = true;
+  f.corner_amplitudes = {2.4e-4, 3.0e-4, 3.2e-4, 4.0e-4};  // back -y, front -y, back +y, front +y
+  f.angle = 25.0;
+  build_feeder(f, sys);
+  auto& obs = sys.obstacles();
+  const double f_hz = f.frequency, t = 0.25 / f_hz;  // a quarter period: sin = 1
+  const std::vector<Vec3> rest = obs.vertices();
+  obs.update(t);
+  const double a = f.angle * std::acos(-1.0) / 180;
+  const Vec3 e(std::cos(a), 0, std::sin(a));
+  const double hw = 0.5 * f.width;
+  struct Corner {
+    Vec3 x;
+    double amplitude;
+  };
+  // The plate's corners (rest positions) with their amplitudes; the middle of the front edge
+  // with the mean of the two front ones (bilinear).
+  const std::vector<Corner> corners{{Vec3(f.back_x, -hw, f.z), 2.4e-4},
+                                    {Vec3(f.end_x, -hw, f.z), 3.0e-4},
+                                    {Vec3(f.back_x, hw, f.z), 3.2e-4},
+                                    {Vec3(f.end_x, hw, f.z), 4.0e-4}};
+  int found = 0;
+  for (std::size_t k = 0; k < rest.size(); ++k)
+    for (const auto& c : corners)
+      if ((rest[k] - c.x).norm() < 1e-12) {
+        ++found;
+        CHECK((obs.vertices()[k] - rest[k] - c.amplitude * e).norm() < 1e-12);
+      }
+  CHECK(found >= 4);
+  // A point between the corners: the bilinear mean (driver's own amplitude()).
+  const auto* drv = dynamic_cast<const nscd::OscillationDriver*>(
+      obs.group(obs.group_index("feeder")).driver.get());
+  REQUIRE(drv != nullptr);
+  CHECK(drv->amplitude(Vec3(0.5 * (f.back_x + f.end_x), 0, f.z)) ==
+        Approx(0.25 * (2.4e-4 + 3.0e-4 + 3.2e-4 + 4.0e-4)));
+  // The container does not move before the lift starts.
+  CHECK(obs.group_index("container") >= 0);
 }
