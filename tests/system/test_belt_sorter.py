@@ -9,9 +9,11 @@ demo:  cases/belt_sorter/demo.toml run in full (4 s, 3 s of feed at 20 g/s): the
 sweep: `sortflow sweep demo.toml --vary belt.speed=1.1,1.3,1.5 --jobs 2` (1.5 s each, 1 s of feed):
        three rows in summary.csv with the sorter's metrics; the grains reach the belt end at
        about each belt speed.
+vibrating: cases/belt_sorter/demo_vibrating.toml (a 40 g batch on a vibrating feeder, 4 s): the
+       ledger balances, the batch is fed to within one grain, grains reach the accept bin.
 bad:   bad input is refused with exit 2 naming the key and the line, before computing.
 
-Usage: test_belt_sorter.py SORTFLOW_EXE SOURCE_DIR OUT_DIR demo|sweep|bad
+Usage: test_belt_sorter.py SORTFLOW_EXE SOURCE_DIR OUT_DIR demo|sweep|vibrating|bad
 """
 import csv
 import math
@@ -132,6 +134,25 @@ def sweep():
                                       f"of {V}")
 
 
+def vibrating():
+    shutil.rmtree(OUT, ignore_errors=True)
+    p = run([EXE, "run", str(SRC / "cases" / "belt_sorter" / "demo_vibrating.toml"), "--quiet", "--out", str(OUT)])
+    check(p.returncode == 0, "vibrating demo exits 0")
+    if p.returncode != 0:
+        return
+    m = metrics()
+    ledger = rows("ledger.csv")
+    bad_n = [r["t"] for r in ledger if int(float(r["fed_n"])) != sum(int(float(r[k])) for k in
+                                                                      ("machine_n", "accept_n", "reject_n", "missing_n"))]
+    check(not bad_n, f"counts balance at every output (failing at {bad_n[:3]})")
+    # The batch is placed at t = 0 to within one grain (0.69 g of 40 g: 1.7 %) if it fits.
+    check(abs(m["fed_g"] / 40.0 - 1) < 0.0175, f"batch fed: {m['fed_g']:.4g} g of 40 g (within one grain)")
+    # The lifted container lets the batch out, the plate conveys it: some of it reaches the
+    # accept bin within 4 s and nothing is lost on the way.
+    check(m["accept_n"] > 0.25 * m["fed_n"], f"{m['accept_n']:.0f} of {m['fed_n']:.0f} grains in the accept bin")
+    check(m["missing_n"] == 0, f"no grain missing ({m['missing_n']:.0f})")
+
+
 def bad():
     cases = [("belt.length=0", "belt.length"), ("splitter.distance=2.0", "splitter.distance"),
              ("classes.brick.mass_fraction=0.6", "mass_fraction"), ("classes.brick.material=clay", "clay"),
@@ -151,6 +172,6 @@ def bad():
           f"in a file: exit 2 naming the sum, the file and line {line}")
 
 
-{"demo": demo, "sweep": sweep, "bad": bad}[WHAT]()
+{"demo": demo, "sweep": sweep, "vibrating": vibrating, "bad": bad}[WHAT]()
 if failures:
     sys.exit("%d check(s) failed" % len(failures))
