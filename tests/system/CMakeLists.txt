@@ -69,3 +69,11 @@ add_test(NAME system_gate_column
          COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_gate_column.py $<TARGET_FILE:sortflow>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/gate_column)
 set_tests_properties(system_gate_column PROPERTIES LABELS system TIMEOUT 900)
+# the belt sorter: its demo in full (files, mass ledger, feed rate, belt speed at the head end,
+# bins, plots), a belt-speed sweep, and bad input refused with key and line
+foreach(what demo sweep vibrating bad)
+  add_test(NAME system_belt_sorter_${what}
+           COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_belt_sorter.py $<TARGET_FILE:sortflow>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/belt_sorter_${what} ${what})
+  set_tests_properties(system_belt_sorter_${what} PROPERTIES LABELS system TIMEOUT 600)
+endforeach()
