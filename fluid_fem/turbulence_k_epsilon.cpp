@@ -117,6 +117,8 @@ KEpsilon::KEpsilon(const Mesh& mesh, KEpsilonOptions options, MPI_Comm comm)
                      std::to_string(opt_.ambient_k) + ", " + std::to_string(opt_.ambient_epsilon));
   if (!(opt_.bound_fraction > 0 && opt_.bound_fraction < 1))
     errors.push_back("turbulence: bound_fraction must be in (0, 1)");
+  if (!(opt_.local_time_scale >= 0))
+    errors.push_back("turbulence: local_time_scale must be >= 0");
   if (opt_.axisymmetric)
     for (const auto& x : mesh_.nodes())
       if (x[1] < -1e-12 * (mesh_.upper() - mesh_.lower()).norm()) {
@@ -298,6 +300,7 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
   const double nu = opt_.viscosity / opt_.density;
   const bool axi = opt_.axisymmetric;
   const double ka = opt_.ambient_k, ea = opt_.ambient_epsilon;
+  const double lts = opt_.local_time_scale;
   const auto* mms = eq.is_k ? &opt_.k_source : &opt_.epsilon_source;
   const bool has_mms = static_cast<bool>(*mms);
   const std::vector<double>& old = *eq.old;
@@ -379,25 +382,27 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
         const VecD ud = uq.template head<D>();
         double ugN[NB], op[NB];
         for (int a = 0; a < NB; ++a) ugN[a] = ud.dot(gradN[a]);
+        // local pseudo-time (steady runs): 1/Δt_loc = max(1/Δt, ε/(c k)) in the mass terms
+        const double idt = lts > 0 ? std::max(inv_dt, eq_ / (lts * kq)) : inv_dt;
         const double Gam = pc.diffusivity, sp = ud.norm();
         double tS = (2 * sp / h) * (2 * sp / h) + (4 * Gam / (h * h)) * (4 * Gam / (h * h)) +
                     pc.gamma * pc.gamma + 4 * inv_dt * inv_dt;
         const double tau = 1.0 / std::sqrt(tS);
         for (int b = 0; b < NB; ++b) {
-          op[b] = (inv_dt + pc.gamma) * q.bary[b] + ugN[b] -
+          op[b] = (idt + pc.gamma) * q.bary[b] + ugN[b] -
                   pc.grad_diffusivity.head<D>().dot(gradN[b]) -
                   (axi ? Gam / xq[1] * gradN[b][1] : 0.0);
         }
-        const double rhs_point = inv_dt * oq + pc.source;
+        const double rhs_point = idt * oq + pc.source;
         for (int a = 0; a < NB; ++a) {
           const double Na = q.bary[a];
           for (int b = 0; b < NB; ++b) {
             gal[a][b] += w * (Na * ugN[b] + Gam * gradN[a].dot(gradN[b]));
-            e.AH[a][b] += w * ((inv_dt + pc.gamma) * Na * q.bary[b] + tau * ugN[a] * op[b]);
+            e.AH[a][b] += w * ((idt + pc.gamma) * Na * q.bary[b] + tau * ugN[a] * op[b]);
           }
           e.bH[a] += w * (Na + tau * ugN[a]) * rhs_point;
-          lumped[a] += w * (inv_dt + pc.gamma) * Na;
-          e.bL[a] += w * Na * (inv_dt * old[cn[a]] + pc.source);
+          lumped[a] += w * (idt + pc.gamma) * Na;
+          e.bL[a] += w * Na * (idt * old[cn[a]] + pc.source);
         }
       }
       // H = Galerkin + mass/reaction + SUPG; L = Galerkin + discrete upwinding + lumped diag
@@ -464,13 +469,19 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
   }
   (void)nb;
 
-  phi_h_ = phi;
   phi_l_ = phi;
-  const ScalarSolveResult sh = high_->solve(phi_h_);
   const ScalarSolveResult sl = low_->solve(phi_l_);
   low_->jacobi_sweep_from_positive_part(phi_l_);  // φ_L,i ≥ b_i/a_ii > 0 exactly
-  report.converged = report.converged && sh.converged && sl.converged;
-  report.ksp_iterations += sh.iterations + sl.iterations;
+  report.converged = report.converged && sl.converged;
+  report.ksp_iterations += sl.iterations;
+  if (opt_.monotone) {  // L alone: first order, an M-matrix at every node (no switch)
+    phi = phi_l_;
+    return;
+  }
+  phi_h_ = phi;
+  const ScalarSolveResult sh = high_->solve(phi_h_);
+  report.converged = report.converged && sh.converged;
+  report.ksp_iterations += sh.iterations;
   const double theta = opt_.bound_fraction;
   for (std::size_t i = 0; i < phi.size(); ++i) {
     const double bound = theta * phi_l_[i];

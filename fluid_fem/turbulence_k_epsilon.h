@@ -134,6 +134,15 @@ struct KEpsilonOptions {
   bool sustain_ambient = true;
   /// θ in φ = max(φ_H, θ φ_L), in (0, 1).
   double bound_fraction = 0.5;
+  /// Local pseudo-time step (steady runs; 0: off, the global Δt everywhere): the mass terms use
+  /// 1/Δt_loc = max(1/Δt, ε/(c k)) at each quadrature point (lagged k, ε), c = this value > 0,
+  /// so that no node takes a pseudo-step longer than c turbulence time scales k/ε. τ keeps the
+  /// global Δt, so a converged steady field is the same as without it.
+  double local_time_scale = 0.0;
+  /// true: the monotone discretisation L alone for k and ε (first order: lumped mass and
+  /// reaction, discrete upwinding; the scheme class of a finite-volume upwind k, ε), no SUPG
+  /// solve and no bound; false: max(φ_H, θ φ_L) (second order where resolved).
+  bool monotone = false;
   std::vector<KEpsilonBoundary> boundaries;  ///< one per physical group of the mesh
   /// PETSc options for the scalar solves (prefix turbulence_ added).
   std::string petsc_options;

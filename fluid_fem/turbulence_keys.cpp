@@ -75,6 +75,20 @@ void declare_k_epsilon_keys(CaseSchema& s) {
       .positive()
       .def(1e-6)
       .doc("steady runs: relative change of k and eps per pseudo-time step");
+  s.add("turbulence.local_time_scale")
+      .real()
+      .min(0.0)
+      .def(0.0)
+      .doc(
+          "steady: local pseudo-time step, 1/dt_loc = max(1/dt, eps/(c k)) with c this value "
+          "(0: off); the steady field does not depend on it");
+  s.add("turbulence.scheme")
+      .string()
+      .choices({"supg_bounded", "monotone"})
+      .def_str("supg_bounded")
+      .doc(
+          "k, eps discretisation: SUPG bounded by theta x the monotone solution (second order), or "
+          "the monotone one alone (first order, discrete upwinding)");
   s.add("turbulence.picard_iterations")
       .integer()
       .min(1)
@@ -99,6 +113,8 @@ KEpsilonSettings read_k_epsilon_options(const Case& c, bool axisymmetric) {
   o.ambient_epsilon = c.real("turbulence.ambient_epsilon");
   o.sustain_ambient = c.boolean("turbulence.sustain_ambient");
   o.bound_fraction = c.real("turbulence.bound_fraction");
+  o.local_time_scale = c.real("turbulence.local_time_scale");
+  o.monotone = c.string("turbulence.scheme") == "monotone";
   o.petsc_options = c.string("turbulence.petsc_options");
   out.steady_tolerance = c.real("turbulence.steady_tolerance");
   out.picard_iterations = static_cast<int>(c.integer("turbulence.picard_iterations"));

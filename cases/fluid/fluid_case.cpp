@@ -245,6 +245,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
     if (ke) {
       counters.push_back({"ke_ksp", ke->report().ksp_iterations});
       counters.push_back({"dk", std::max(ke->report().change_k, ke->report().change_epsilon)});
+      counters.push_back({"bounded", ke->report().n_bounded_k + ke->report().n_bounded_epsilon});
     }
     progress.update(step, fluid.time(), h, counters);
     if (done) break;

@@ -30,14 +30,18 @@ the volume flux Q(x)/Q_e (entrainment); iterations and wall time to the steady f
 one `RESULT nozzle_jet ...` line.
 
 sortflow side: `--sortflow` runs `sortflow run cases/examples/nozzle_jet.toml` (build/sortflow)
-on the same rank counts and prints its axis velocities, whether it reached its steady
-tolerance, and its wall time (see run_sortflow).
+on the same rank counts and prints the same quantities from its last field (the axis nodes, the
+sections interpolated in its triangles), whether it reached its steady tolerances, its
+pseudo-steps and wall time (see run_sortflow); `--sortflow-set KEY=VALUE` passes case keys
+(e.g. turbulence.pope_correction=true, mesh.parameters.h=0.025). Needs python3-h5py and
+python3-matplotlib (its triangle interpolator) besides numpy.
 
 Usage (after scripts/install-peers):
 
     python3 bench/peers/nozzle_jet/run.py                 # OpenFOAM on 1 and 2 ranks
     python3 bench/peers/nozzle_jet/run.py --ranks 1       # one rank only
     python3 bench/peers/nozzle_jet/run.py --post-only     # re-read finished runs
+    python3 bench/peers/nozzle_jet/run.py --post-only --sortflow   # + run sortflow (1, 2 ranks)
 
 Runs in build/peers/nozzle_jet/np<N> (override with --work). Needs python3-numpy.
 """
@@ -281,12 +285,55 @@ def analyse(case):
     return out
 
 
+def analyse_sortflow_field(run_dir, rho=1.20433):
+    """The last field of a sortflow run (fluid.h5: P1 nodal u, p on the (x, r) half-plane):
+    the axis velocity (the nodes on r = 0), the same fit, core and station values as
+    analyse(), and J(x) = 2 pi int (u_x^2 + p/rho) r dr, Q(x) = 2 pi int u_x r dr over the
+    whole section r in [0, 20 d] (linear interpolation in the triangles, 4001 points)."""
+    import h5py
+    import matplotlib.tri as mtri
+    with h5py.File(run_dir / "fluid.h5", "r", locking=False) as f:
+        X = f["/mesh/geometry"][:, :2]
+        T = f["/mesh/topology"][:]
+        last = sorted(k for k in f.keys() if k.startswith("step_"))[-1]
+        U = f[last]["velocity"][:, 0]
+        p = f[last]["pressure"][:]
+    axis = np.nonzero(np.abs(X[:, 1]) < 1e-9 * D)[0]
+    order = axis[np.argsort(X[axis, 0])]
+    xd, uc = X[order, 0] / D, U[order] / U_E
+    out = {"xd": xd, "uc": uc, "stations": [float(np.interp(s, xd, uc)) for s in STATIONS]}
+    m = (xd >= FIT[0]) & (xd <= FIT[1])
+    slope, icpt = np.polyfit(xd[m], 1.0 / uc[m], 1)
+    out["B"], out["x0"] = 1.0 / slope, -icpt / slope
+    out["fit_rms"] = float(np.sqrt(np.mean((np.polyval([slope, icpt], xd[m]) - 1.0 / uc[m]) ** 2)))
+    below = np.nonzero(uc < 0.95)[0]
+    out["core95"] = (float(np.interp(0.95, [uc[below[0]], uc[below[0] - 1]], [xd[below[0]], xd[below[0] - 1]]))
+                     if len(below) else float("nan"))
+    out["core_fit"] = out["x0"] + out["B"]
+    tri = mtri.Triangulation(X[:, 0], X[:, 1], T)
+    iu, ip = mtri.LinearTriInterpolator(tri, U), mtri.LinearTriInterpolator(tri, p)
+    r = np.linspace(0.0, X[:, 1].max() * (1 - 1e-9), 4001)
+    a_e = math.pi * D * D / 4.0
+    flux = []
+    for s in FLUX_STATIONS:
+        x = np.full_like(r, s * D)
+        u = np.asarray(iu(x, r).filled(0.0))
+        pk = np.asarray(ip(x, r).filled(0.0)) / rho
+        q = 2 * math.pi * np.trapz(u * r, r)
+        ju = 2 * math.pi * np.trapz(u * u * r, r)
+        jp = 2 * math.pi * np.trapz(pk * r, r)
+        flux.append((s, q / (U_E * a_e), ju / (U_E ** 2 * a_e), (ju + jp) / (U_E ** 2 * a_e)))
+    out["flux"] = flux
+    return out
+
+
 def run_sortflow(args):
     """The sortflow side: `sortflow run cases/examples/nozzle_jet.toml` (steady k-epsilon on the
-    axisymmetric mesh, pseudo-time steps growing by 1.2) on each rank count, the axis probes
-    of its last step (probes.csv: x = 10, 30, 50 d) and the wall time. Whether it reached its
-    steady tolerance is printed: if it did not (the run ends at time.end), its velocities are
-    indicative only. Returns {ranks: {"stations", "steady", "steps", "wall"}}."""
+    axisymmetric mesh, its own steady loop and tolerances, plus any --sortflow-set KEY=VALUE) on
+    each rank count: the axis velocities, fit, core, J and Q of its last field
+    (analyse_sortflow_field), whether it reached its steady tolerances before time.end, the
+    pseudo-steps and the wall time of the whole command (mesh generation included).
+    Returns {ranks: {..., "steady", "steps", "wall"}}."""
     exe = REPO / "build/sortflow"
     if not exe.exists():
         print(f"sortflow: not run: {exe} not built (make test or scripts/configure + cmake --build)")
@@ -296,24 +343,39 @@ def run_sortflow(args):
         work = args.work / f"sortflow_np{n}"
         cmd = ([] if n == 1 else ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(n)]) + [
             str(exe), "run", str(REPO / "cases/examples/nozzle_jet.toml"), "--quiet", "--out", str(work),
-            "--set", "time.pseudo_growth=1.2", "--set", f"time.end={args.sortflow_end}",
-            "--set", "output.interval=1e9"]
+            "--set", f"time.end={args.sortflow_end}", "--set", "output.interval=1e9"]
+        for kv in args.sortflow_set:
+            cmd += ["--set", kv]
         print(f"sortflow: {n} rank(s) in {work} ...", flush=True)
         t0 = time.time()
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         wall = time.time() - t0
-        rows = (work / "probes.csv").read_text().splitlines()
-        head, last = rows[0].split(","), [float(v) for v in rows[-1].split(",")]
-        stations = [last[head.index(f"x{s:g}d_ux")] / U_E for s in STATIONS]
-        steps = len((work / "solver.csv").read_text().splitlines()) - 1
-        out[n] = {"stations": stations, "steady": last[0] < args.sortflow_end * (1 - 1e-9),
-                  "steps": steps, "wall": wall}
+        rows = (work / "solver.csv").read_text().splitlines()
+        t_last = float(rows[-1].split(",")[1])
+        r = analyse_sortflow_field(work)
+        r.update({"steady": t_last < args.sortflow_end * (1 - 1e-9), "steps": len(rows) - 1, "wall": wall})
+        out[n] = r
+    print(f"\nsortflow ({' '.join(args.sortflow_set) or 'the case file as it is'})")
     print(f"{'':34s}" + "".join(f"{f'sortflow {n} rank':>18s}" for n in out))
+
+    def row(label, fmt, key):
+        print(f"{label:34s}" + "".join(f"{fmt.format(key(r)):>18s}" for r in out.values()))
+
     for i, s in enumerate(STATIONS):
-        print(f"{f'u_c/U_e at x = {s:g} d':34s}" + "".join(f"{r['stations'][i]:>18.4f}" for r in out.values()))
-    print(f"{'steady (time.steady_tolerance)':34s}" + "".join(f"{('yes' if r['steady'] else 'NOT'):>18s}" for r in out.values()))
-    print(f"{'pseudo-time steps':34s}" + "".join(f"{r['steps']:>18d}" for r in out.values()))
-    print(f"{'wall time (s)':34s}" + "".join(f"{r['wall']:>18.1f}" for r in out.values()))
+        row(f"u_c/U_e at x = {s:g} d", "{:.4f}", lambda r, i=i: r["stations"][i])
+    row(f"B (fit {FIT[0]:g}-{FIT[1]:g} d)", "{:.3f}", lambda r: r["B"])
+    row("x0/d (virtual origin)", "{:.2f}", lambda r: r["x0"])
+    row("fit rms of U_e/u_c", "{:.2e}", lambda r: r["fit_rms"])
+    row("potential core: u_c = 0.95 U_e (d)", "{:.2f}", lambda r: r["core95"])
+    row("potential core: x0 + B d (d)", "{:.2f}", lambda r: r["core_fit"])
+    for j, s in enumerate(FLUX_STATIONS):
+        row(f"J/J_e at {s:g} d (u^2+p | u^2)", "{}",
+            lambda r, j=j: f"{r['flux'][j][3]:.3f} | {r['flux'][j][2]:.3f}")
+    for j, s in enumerate(FLUX_STATIONS):
+        row(f"Q/Q_e at {s:g} d", "{:.2f}", lambda r, j=j: r["flux"][j][1])
+    row("steady (its tolerances)", "{}", lambda r: "yes" if r["steady"] else "NOT")
+    row("pseudo-time steps", "{}", lambda r: f"{r['steps']}")
+    row("wall time, whole run (s)", "{:.1f}", lambda r: r["wall"])
     return out
 
 
@@ -323,8 +385,10 @@ def main():
     ap.add_argument("--work", type=Path, default=REPO / "build/peers/nozzle_jet")
     ap.add_argument("--post-only", action="store_true", help="analyse finished runs only")
     ap.add_argument("--sortflow", action="store_true", help="also run the sortflow side")
-    ap.add_argument("--sortflow-end", type=float, default=1.0,
+    ap.add_argument("--sortflow-end", type=float, default=10.0,
                     help="pseudo-time limit of the sortflow run, s (it stops earlier when steady)")
+    ap.add_argument("--sortflow-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a case key for the sortflow run (repeatable), e.g. turbulence.pope_correction=true")
     args = ap.parse_args()
     if not args.post_only and shutil.which("simpleFoam") is None:
         sys.exit("run.py: simpleFoam not found: run scripts/install-peers first")
@@ -379,8 +443,10 @@ def main():
                   f"of{n}_wall={r['steady_clock']:.1f}"]
     for n, r in sortflow.items():
         parts += [f"sf{n}_uc10={r['stations'][0]:.4f}", f"sf{n}_uc30={r['stations'][1]:.4f}",
-                  f"sf{n}_uc50={r['stations'][2]:.4f}", f"sf{n}_steady={int(r['steady'])}",
-                  f"sf{n}_wall={r['wall']:.1f}"]
+                  f"sf{n}_uc50={r['stations'][2]:.4f}", f"sf{n}_B={r['B']:.3f}",
+                  f"sf{n}_x0={r['x0']:.2f}", f"sf{n}_core95={r['core95']:.2f}",
+                  f"sf{n}_J50={r['flux'][5][3]:.3f}", f"sf{n}_steady={int(r['steady'])}",
+                  f"sf{n}_steps={r['steps']}", f"sf{n}_wall={r['wall']:.1f}"]
     print("RESULT nozzle_jet " + " ".join(parts))
 
 

@@ -21,7 +21,7 @@ sortflow_test(test_fluid_axisymmetric LABEL verification SOURCES test_fluid_axis
 
 # k-epsilon transport (fluid_fem/turbulence_k_epsilon.h): MMS rates, decay closed form, positivity
 sortflow_test(test_k_epsilon LABEL verification SOURCES test_k_epsilon.cpp DEPS sortflow_fluid_fem
-  ARGS "[ke_mms2d],[ke_mms_axi],[ke_decay],[ke_positivity],[ke_jet]")
+  ARGS "[ke_mms2d],[ke_mms_axi],[ke_local_dt],[ke_decay],[ke_positivity],[ke_jet]")
 add_test(NAME test_k_epsilon_3d COMMAND test_k_epsilon "[ke_mms3d]" WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(test_k_epsilon_3d PROPERTIES LABELS verification TIMEOUT 300)
 add_executable(test_k_epsilon_mpi test_k_epsilon_mpi.cpp)

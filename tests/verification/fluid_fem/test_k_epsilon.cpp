@@ -181,7 +181,8 @@ void field_errors(const Mesh& mesh, bool axi, const std::vector<double>& fh, con
   h1 = std::sqrt(h1);
 }
 
-KeErrors solve_mms(const KeManufactured& m, int n) {
+KeErrors solve_mms(const KeManufactured& m, int n, double local_time_scale = 0.0,
+                   std::vector<double>* k_out = nullptr, std::vector<double>* e_out = nullptr) {
   using namespace sortflow::fluid;
   const int d = m.dim;
   const Mesh mesh = sortflow::make_box_mesh(d, {n, n, d == 3 ? n : 1}, Vec3(1, 1, 1));
@@ -192,6 +193,7 @@ KeErrors solve_mms(const KeManufactured& m, int n) {
   o.pope_correction = m.pope;
   o.ambient_k = m.ka;
   o.ambient_epsilon = m.ea;
+  o.local_time_scale = local_time_scale;
   for (const auto& g : box_groups(d)) {
     KEpsilonBoundary bc;
     bc.group = g;
@@ -224,6 +226,8 @@ KeErrors solve_mms(const KeManufactured& m, int n) {
     out.steps = s + 1;
     if (std::max(r.change_k, r.change_epsilon) < 1e-10) break;
   }
+  if (k_out) *k_out = ke.k();
+  if (e_out) *e_out = ke.epsilon();
   field_errors(mesh, m.axi, ke.k(), m.k, out.k_l2, out.k_h1);
   field_errors(mesh, m.axi, ke.epsilon(), m.e, out.e_l2, out.e_h1);
   return out;
@@ -273,6 +277,32 @@ TEST_CASE("k-epsilon manufactured solution, axisymmetric with Pope's term", "[ke
 
 TEST_CASE("k-epsilon manufactured solution, 3D with Pope's term", "[ke_mms3d]") {
   convergence(3, false, {4, 8, 16}, 1.7);
+}
+
+// The local pseudo-time step (KEpsilonOptions::local_time_scale) adds ε/(c k)(φ − φⁿ) to each
+// equation: it changes the iterates, not the discrete steady equations (it vanishes at φ = φⁿ).
+// Both runs iterate to a relative change of 1e-10 per step, so their fields must agree to within
+// that tolerance times the iteration's contraction factor: 1e-7 relative (max-norm) is a safe
+// bound for a contraction of up to 0.999 per step.
+TEST_CASE("k-epsilon local pseudo-time step: the same steady field", "[ke_local_dt]") {
+  const KeManufactured m = make_mms(2, true);
+  std::vector<double> k0, e0, k1, e1;
+  const KeErrors a = solve_mms(m, 16, 0.0, &k0, &e0);
+  const KeErrors b = solve_mms(m, 16, 1.0, &k1, &e1);
+  std::printf("local pseudo-time: %d steps (global dt = inf) against %d (c = 1)\n", a.steps, b.steps);
+  CHECK(b.min_k > 0);
+  CHECK(b.min_e > 0);
+  CHECK(b.steps < 200);
+  double dk = 0, de = 0, mk = 0, me = 0;
+  for (std::size_t i = 0; i < k0.size(); ++i) {
+    dk = std::max(dk, std::abs(k1[i] - k0[i]));
+    de = std::max(de, std::abs(e1[i] - e0[i]));
+    mk = std::max(mk, std::abs(k0[i]));
+    me = std::max(me, std::abs(e0[i]));
+  }
+  std::printf("  max |k1 - k0| / max k = %.2e, max |e1 - e0| / max e = %.2e\n", dk / mk, de / me);
+  CHECK(dk / mk < 1e-7);
+  CHECK(de / me < 1e-7);
 }
 
 namespace {
