@@ -469,19 +469,13 @@ void KEpsilon::solve_equation(const Equation& eq, const std::vector<Vec3>& u, do
   }
   (void)nb;
 
+  phi_h_ = phi;
   phi_l_ = phi;
+  const ScalarSolveResult sh = high_->solve(phi_h_);
   const ScalarSolveResult sl = low_->solve(phi_l_);
   low_->jacobi_sweep_from_positive_part(phi_l_);  // φ_L,i ≥ b_i/a_ii > 0 exactly
-  report.converged = report.converged && sl.converged;
-  report.ksp_iterations += sl.iterations;
-  if (opt_.monotone) {  // L alone: first order, an M-matrix at every node (no switch)
-    phi = phi_l_;
-    return;
-  }
-  phi_h_ = phi;
-  const ScalarSolveResult sh = high_->solve(phi_h_);
-  report.converged = report.converged && sh.converged;
-  report.ksp_iterations += sh.iterations;
+  report.converged = report.converged && sh.converged && sl.converged;
+  report.ksp_iterations += sh.iterations + sl.iterations;
   const double theta = opt_.bound_fraction;
   for (std::size_t i = 0; i < phi.size(); ++i) {
     const double bound = theta * phi_l_[i];

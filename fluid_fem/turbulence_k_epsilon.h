@@ -139,10 +139,6 @@ struct KEpsilonOptions {
   /// so that no node takes a pseudo-step longer than c turbulence time scales k/ε. τ keeps the
   /// global Δt, so a converged steady field is the same as without it.
   double local_time_scale = 0.0;
-  /// true: the monotone discretisation L alone for k and ε (first order: lumped mass and
-  /// reaction, discrete upwinding; the scheme class of a finite-volume upwind k, ε), no SUPG
-  /// solve and no bound; false: max(φ_H, θ φ_L) (second order where resolved).
-  bool monotone = false;
   std::vector<KEpsilonBoundary> boundaries;  ///< one per physical group of the mesh
   /// PETSc options for the scalar solves (prefix turbulence_ added).
   std::string petsc_options;

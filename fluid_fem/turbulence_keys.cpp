@@ -82,13 +82,6 @@ void declare_k_epsilon_keys(CaseSchema& s) {
       .doc(
           "steady: local pseudo-time step, 1/dt_loc = max(1/dt, eps/(c k)) with c this value "
           "(0: off); the steady field does not depend on it");
-  s.add("turbulence.scheme")
-      .string()
-      .choices({"supg_bounded", "monotone"})
-      .def_str("supg_bounded")
-      .doc(
-          "k, eps discretisation: SUPG bounded by theta x the monotone solution (second order), or "
-          "the monotone one alone (first order, discrete upwinding)");
   s.add("turbulence.picard_iterations")
       .integer()
       .min(1)
@@ -114,7 +107,6 @@ KEpsilonSettings read_k_epsilon_options(const Case& c, bool axisymmetric) {
   o.sustain_ambient = c.boolean("turbulence.sustain_ambient");
   o.bound_fraction = c.real("turbulence.bound_fraction");
   o.local_time_scale = c.real("turbulence.local_time_scale");
-  o.monotone = c.string("turbulence.scheme") == "monotone";
   o.petsc_options = c.string("turbulence.petsc_options");
   out.steady_tolerance = c.real("turbulence.steady_tolerance");
   out.picard_iterations = static_cast<int>(c.integer("turbulence.picard_iterations"));
