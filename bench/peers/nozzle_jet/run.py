@@ -49,6 +49,7 @@ import argparse
 import math
 import os
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -233,16 +234,18 @@ def log_summary(case):
         r = re.findall(rf"Solving for {f}, Initial residual = ([\d.e+-]+)", log)
         res[f] = float(r[-1]) if r else float("nan")
     # ClockTime (wall seconds since the solver started) at the end of each iteration
-    clock_at = {}
+    clock_at, cpu_at = {}, {}
     for block in re.split(r"^Time = ", log, flags=re.M)[1:]:
-        m = re.search(r"ClockTime = ([\d.e+-]+) s", block)
+        m = re.search(r"ExecutionTime = ([\d.e+-]+) s\s+ClockTime = ([\d.e+-]+) s", block)
         if m:
-            clock_at[int(block.split()[0])] = float(m.group(1))
+            cpu_at[int(block.split()[0])] = float(m.group(1))
+            clock_at[int(block.split()[0])] = float(m.group(2))
     n = steady_iteration(case)
     return {
         "iterations": int(iters[-1]) if iters else 0,
         "steady_iteration": n,
         "steady_clock": clock_at.get(n, float("nan")) if n else float("nan"),
+        "steady_cpu": cpu_at.get(n, float("nan")) if n else float("nan"),
         "converged": n is not None,
         "cpu": float(clock[-1][0]) if clock else float("nan"),
         "clock": float(clock[-1][1]) if clock else float("nan"),
@@ -347,13 +350,16 @@ def run_sortflow(args):
         for kv in args.sortflow_set:
             cmd += ["--set", kv]
         print(f"sortflow: {n} rank(s) in {work} ...", flush=True)
-        t0 = time.time()
+        t0, c0 = time.time(), resource.getrusage(resource.RUSAGE_CHILDREN)
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
         wall = time.time() - t0
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)  # all ranks
         rows = (work / "solver.csv").read_text().splitlines()
         t_last = float(rows[-1].split(",")[1])
         r = analyse_sortflow_field(work)
-        r.update({"steady": t_last < args.sortflow_end * (1 - 1e-9), "steps": len(rows) - 1, "wall": wall})
+        r.update({"steady": t_last < args.sortflow_end * (1 - 1e-9), "steps": len(rows) - 1, "wall": wall,
+                  "cpu": cpu})
         out[n] = r
     print(f"\nsortflow ({' '.join(args.sortflow_set) or 'the case file as it is'})")
     print(f"{'':34s}" + "".join(f"{f'sortflow {n} rank':>18s}" for n in out))
@@ -375,7 +381,7 @@ def run_sortflow(args):
         row(f"Q/Q_e at {s:g} d", "{:.2f}", lambda r, j=j: r["flux"][j][1])
     row("steady (its tolerances)", "{}", lambda r: "yes" if r["steady"] else "NOT")
     row("pseudo-time steps", "{}", lambda r: f"{r['steps']}")
-    row("wall time, whole run (s)", "{:.1f}", lambda r: r["wall"])
+    row("wall | CPU, whole run (s)", "{}", lambda r: f"{r['wall']:.1f} | {r['cpu']:.1f}")
     return out
 
 
@@ -429,7 +435,7 @@ def main():
         row(f"last initial residual {f}", "{:.1e}", lambda r, f=f: r["residuals"][f])
     row("u_c(30 d) change, last write", "{}",
         lambda r: f"{r.get('change30', float('nan')):.1e}/{r.get('change_iters', 0):.0f} it")
-    row("wall time to steady (s)", "{:.1f}", lambda r: r["steady_clock"])
+    row("wall | CPU to steady (s)", "{}", lambda r: f"{r['steady_clock']:.1f} | {r['steady_cpu']:.1f}")
     row("wall | CPU of the whole run (s)", "{}", lambda r: f"{r['wall']:.1f} | {r['cpu']:.1f}")
 
     sortflow = run_sortflow(args) if args.sortflow else {}
@@ -440,13 +446,13 @@ def main():
                   f"of{n}_uc50={r['stations'][2]:.4f}", f"of{n}_B={r['B']:.3f}",
                   f"of{n}_x0={r['x0']:.2f}", f"of{n}_core95={r['core95']:.2f}",
                   f"of{n}_J50={r['flux'][5][3]:.3f}", f"of{n}_iters={r['steady_iteration']}",
-                  f"of{n}_wall={r['steady_clock']:.1f}"]
+                  f"of{n}_wall={r['steady_clock']:.1f}", f"of{n}_cpu={r['steady_cpu']:.1f}"]
     for n, r in sortflow.items():
         parts += [f"sf{n}_uc10={r['stations'][0]:.4f}", f"sf{n}_uc30={r['stations'][1]:.4f}",
                   f"sf{n}_uc50={r['stations'][2]:.4f}", f"sf{n}_B={r['B']:.3f}",
                   f"sf{n}_x0={r['x0']:.2f}", f"sf{n}_core95={r['core95']:.2f}",
                   f"sf{n}_J50={r['flux'][5][3]:.3f}", f"sf{n}_steady={int(r['steady'])}",
-                  f"sf{n}_steps={r['steps']}", f"sf{n}_wall={r['wall']:.1f}"]
+                  f"sf{n}_steps={r['steps']}", f"sf{n}_wall={r['wall']:.1f}", f"sf{n}_cpu={r['cpu']:.1f}"]
     print("RESULT nozzle_jet " + " ".join(parts))
 
 
