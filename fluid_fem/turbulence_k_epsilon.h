@@ -137,7 +137,9 @@ struct KEpsilonOptions {
   /// Local pseudo-time step (steady runs; 0: off, the global Δt everywhere): the mass terms use
   /// 1/Δt_loc = max(1/Δt, ε/(c k)) at each quadrature point (lagged k, ε), c = this value > 0,
   /// so that no node takes a pseudo-step longer than c turbulence time scales k/ε. τ keeps the
-  /// global Δt, so a converged steady field is the same as without it.
+  /// global Δt, so the steady SUPG equations are the same; at a bounded node the accepted θφ_L
+  /// is not L's own fixed point, so there the steady field depends slightly on c and Δt
+  /// (measured on the nozzle jet: 0.1–0.4 % on the axis between c = 1 and 2, docs/MODEL.md §1.3).
   double local_time_scale = 0.0;
   std::vector<KEpsilonBoundary> boundaries;  ///< one per physical group of the mesh
   /// PETSc options for the scalar solves (prefix turbulence_ added).

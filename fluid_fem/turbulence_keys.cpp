@@ -81,7 +81,7 @@ void declare_k_epsilon_keys(CaseSchema& s) {
       .def(0.0)
       .doc(
           "steady: local pseudo-time step, 1/dt_loc = max(1/dt, eps/(c k)) with c this value "
-          "(0: off); the steady field does not depend on it");
+          "(0: off), docs/MODEL.md 1.3");
   s.add("turbulence.picard_iterations")
       .integer()
       .min(1)

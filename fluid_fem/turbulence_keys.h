@@ -2,8 +2,8 @@
 // and read in one place, in the style of fluid_keys.h:
 //   [turbulence] intensity, length_scale, reference_velocity, inflow_k, inflow_epsilon
 //   (inflow data, every inflow group), ambient_k, ambient_epsilon, sustain_ambient,
-//   pope_correction, pope_c3, pope_chi_max, wall = "zero_flux", bound_fraction, steady_tolerance,
-//   picard_iterations, petsc_options.
+//   pope_correction, pope_c3, pope_chi_max, wall = "zero_flux", bound_fraction,
+//   local_time_scale, steady_tolerance, picard_iterations, petsc_options.
 // The condition of each physical group follows its [boundary.<group>] kind: inflow → inflow
 // (Dirichlet k, ε), wall → wall (zero flux), slip → symmetry (zero flux), pressure → open
 // (zero diffusive flux, ambient values where the flow enters). Units, defaults and ranges:
