@@ -40,7 +40,8 @@ void add_cylinder(const nscd::Obstacles& obs, const nscd::Finite& f, double t, O
   }
 }
 
-void add_rectangle(const nscd::Obstacles& obs, const nscd::Finite& f, double t, ObstacleSurface& s) {
+void add_rectangle(const nscd::Obstacles& obs, const nscd::Finite& f, double t,
+                   ObstacleSurface& s) {
   const Vec3 p00 = moved(obs, f.group, f.o, t), p10 = moved(obs, f.group, f.o + f.l1 * f.e1, t),
              p01 = moved(obs, f.group, f.o + f.l2 * f.e2, t),
              p11 = moved(obs, f.group, f.o + f.l1 * f.e1 + f.l2 * f.e2, t);
@@ -114,8 +115,8 @@ void ObstacleSurfaceWriter::write(const nscd::Obstacles& obs, double t) {
       conn.push_back(static_cast<std::int32_t>(3 * k + c));
     }
   const std::string name = step_name(steps_.size());
-  const hid_t g = H5Gcreate2(static_cast<hid_t>(h5file_), name.c_str(), H5P_DEFAULT, H5P_DEFAULT,
-                             H5P_DEFAULT);
+  const hid_t g =
+      H5Gcreate2(static_cast<hid_t>(h5file_), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   write_dataset(g, "position", H5T_NATIVE_DOUBLE, 3 * n, 3, xyz.data());
   write_dataset(g, "connectivity", H5T_NATIVE_INT32, n, 3, conn.data());
   write_dataset(g, "group", H5T_NATIVE_DOUBLE, 3 * n, 1, group.data());

@@ -38,7 +38,8 @@ std::string plate(const std::string& edge1) {
 kind = "plate"
 material = "steel"
 corner = [0.1, 0.0, 0.0]
-edge1 = )" + edge1 + R"(
+edge1 = )" +
+         edge1 + R"(
 edge2 = [0.0, 0.0, 0.2]
 half_thickness = 0.001
 driver = "translation"
@@ -86,23 +87,28 @@ TEST_CASE("plates, walls and cylinders are read from their keys", "[unit][grain_
   CHECK((u - Vec3(20.0 * 0.05, 0, 0)).norm() < 1e-12);
   // the gate lifts from t_start = 0.1 s at 1 m/s
   sys.obstacles().update(0.3);
-  const ObstacleContact g = sys.obstacles().contact(ContactKind::finite, 0, Vec3(0.2, 0.05, 0.25), 0.01);
+  const ObstacleContact g =
+      sys.obstacles().contact(ContactKind::finite, 0, Vec3(0.2, 0.05, 0.25), 0.01);
   CHECK((g.n - Vec3(1, 0, 0)).norm() < 1e-12);  // over the face, which has moved up 0.2 m
   CHECK(g.gap == Approx(0.1 - 0.001 - 0.01).epsilon(1e-12));
 }
 
 TEST_CASE("bad finite obstacles are refused with key and line", "[unit][grain_scene][finite]") {
-  CHECK_THROWS_WITH(load(plate("[0.0, 0.0, 0.0]")),
-                    Catch::Contains("obstacles.gate.edge1") && Catch::Contains("zero") && Catch::Contains("c.toml:"));
+  CHECK_THROWS_WITH(load(plate("[0.0, 0.0, 0.0]")), Catch::Contains("obstacles.gate.edge1") &&
+                                                        Catch::Contains("zero") &&
+                                                        Catch::Contains("c.toml:"));
   CHECK_THROWS_WITH(load(plate("[0.0, 0.1, 0.1]")),
                     Catch::Contains("obstacles.gate.edge2") && Catch::Contains("orthogonal"));
   CHECK_THROWS_WITH(load(plate("[0.0, 0.1, 0.0]"), 2), Catch::Contains("3D"));
   std::string zero_radius = kSteel + kPulley;
   zero_radius.replace(zero_radius.find("radius = 0.05"), 13, "radius = 0.0");
-  CHECK_THROWS_WITH(load(zero_radius), Catch::Contains("obstacles.pulley.radius") && Catch::Contains("c.toml:8"));
+  CHECK_THROWS_WITH(load(zero_radius),
+                    Catch::Contains("obstacles.pulley.radius") && Catch::Contains("c.toml:8"));
   std::string no_axis_point = plate("[0.0, 0.1, 0.0]");
-  no_axis_point.replace(no_axis_point.find("driver = \"translation\""), 22, "driver = \"rotation\"");
-  no_axis_point.replace(no_axis_point.find("velocity = [0.0, 0.0, 1.0]"), 26, "angular_velocity = [0.0, 0.0, 1.0]");
+  no_axis_point.replace(no_axis_point.find("driver = \"translation\""), 22,
+                        "driver = \"rotation\"");
+  no_axis_point.replace(no_axis_point.find("velocity = [0.0, 0.0, 1.0]"), 26,
+                        "angular_velocity = [0.0, 0.0, 1.0]");
   no_axis_point.replace(no_axis_point.find("t_start = 0.1"), 13, "");
   CHECK_THROWS_WITH(load(no_axis_point), Catch::Contains("axis_point"));
 }
@@ -117,9 +123,9 @@ TEST_CASE("grains behind a one-sided wall or inside a plate or cylinder are repo
   const int cyl = sys.obstacles().add_group("pulley", 0);
   sys.obstacles().add_cylinder(Vec3(0, 0, 10), Vec3::UnitY(), 1.0, 0.5, true, cyl);
   const double r = 0.05;
-  sys.grains().add(Vec3(0.5, 0.5, r), r, 1000, 0);          // on the wall: nothing
-  sys.grains().add(Vec3(0.5, 0.5, -0.3), r, 1000, 0);       // behind it, in its footprint
-  sys.grains().add(Vec3(1.5, 0.5, -0.3), r, 1000, 0);       // behind its plane, off it: nothing
+  sys.grains().add(Vec3(0.5, 0.5, r), r, 1000, 0);             // on the wall: nothing
+  sys.grains().add(Vec3(0.5, 0.5, -0.3), r, 1000, 0);          // behind it, in its footprint
+  sys.grains().add(Vec3(1.5, 0.5, -0.3), r, 1000, 0);          // behind its plane, off it: nothing
   sys.grains().add(Vec3(0.5, 0.5, 5 - r + 1e-3), r, 1000, 0);  // 1 mm into the plate from below
   sys.grains().add(Vec3(0.0, 0.0, 10.5 + r - 2e-3), r, 1000, 0);  // 2 mm into the pulley's side
   const auto found = start_placement(sys, 1e-6);

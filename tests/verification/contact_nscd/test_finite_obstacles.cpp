@@ -88,7 +88,8 @@ struct Scene {
 /// A belt plate in z = 0 over [-0.05, x_end] x [-0.05, 0.05] moving its surface at (V, 0, 0).
 int belt_plate(Scene& s, double V, double x_end = 0.3) {
   const int gb = s.group("belt", std::make_unique<SurfaceVelocityDriver>(Vec3(V, 0, 0)));
-  s.sys->obstacles().add_plate(Vec3(-0.05, -0.05, 0), Vec3(x_end + 0.05, 0, 0), Vec3(0, 0.1, 0), 0.0, gb);
+  s.sys->obstacles().add_plate(Vec3(-0.05, -0.05, 0), Vec3(x_end + 0.05, 0, 0), Vec3(0, 0.1, 0),
+                               0.0, gb);
   return gb;
 }
 
@@ -109,7 +110,8 @@ double time_until(Scene& s, double t_max, F&& f) {
 
 }  // namespace
 
-TEST_CASE("a sphere on a finite belt plate slips, then rolls at 2V/7", "[verification][finite][belt]") {
+TEST_CASE("a sphere on a finite belt plate slips, then rolls at 2V/7",
+          "[verification][finite][belt]") {
   const double V = 1.3, mu = 0.4;
   Scene s(mu);
   belt_plate(s, V);
@@ -123,7 +125,8 @@ TEST_CASE("a sphere on a finite belt plate slips, then rolls at 2V/7", "[verific
   CHECK(std::abs(s.sys->grains().x[0].z() - r) < 1e-9);
 }
 
-TEST_CASE("with rolling resistance it then approaches V at 5/7 mu_r g", "[verification][finite][belt]") {
+TEST_CASE("with rolling resistance it then approaches V at 5/7 mu_r g",
+          "[verification][finite][belt]") {
   const double V = 1.3, mu = 0.4, mu_r = 0.05;
   Scene s(mu, mu_r);
   belt_plate(s, V, 5.0);  // it rolls ~2.5 m before it is carried at V
@@ -140,7 +143,8 @@ TEST_CASE("with rolling resistance it then approaches V at 5/7 mu_r g", "[verifi
   INFO("t* " << t_roll << " (" << t_star << "), rolling acceleration " << rate << " (" << a << ")");
   CHECK(rate == Approx(a).epsilon(0.01));
   const double t_reach = time_until(s, 2 * t_v, [&] { return gr.v[0].x() > V * (1 - 1e-6); });
-  WARN("rolling resistance " << mu_r << ": carried at V from " << t_reach << " s, closed form " << t_v);
+  WARN("rolling resistance " << mu_r << ": carried at V from " << t_reach << " s, closed form "
+                             << t_v);
   CHECK(t_reach == Approx(t_v).epsilon(0.01));
   s.run(0.1);  // then carried at V (the step reaching V may overshoot by up to a dt)
   CHECK(gr.v[0].x() == Approx(V).epsilon(1e-6));
@@ -156,8 +160,8 @@ TEST_CASE("a flat-based cluster block on a belt plate reaches V after V/(mu g)",
   for (int j = 0; j < 2; ++j)
     for (int i = 0; i < 2; ++i) m.push_back({Vec3((i - 0.5) * sp, (j - 0.5) * sp, rb), rb});
   const ClusterShape shape = make_cluster_shape("block", m);
-  s.sys->add_cluster(shape.input_centroid, Eigen::Quaterniond(shape.body_to_input), s.sys->add_shape(shape), 2500,
-                     s.grain);
+  s.sys->add_cluster(shape.input_centroid, Eigen::Quaterniond(shape.body_to_input),
+                     s.sys->add_shape(shape), 2500, s.grain);
   const double t_star = V / (mu * g);
   const Grains& gr = s.sys->grains();
   s.run(0.5 * t_star);
@@ -203,21 +207,24 @@ TEST_CASE("a sphere carried over the head pulley flies on the ballistic parabola
   const double V = 0.5, R = 0.05;
   Scene s(0.4);
   belt_plate(s, V, 0.0);
-  const int gp = s.group("pulley", std::make_unique<RotationDriver>(Vec3(0, V / R, 0), Vec3(0, 0, -R)));
+  const int gp =
+      s.group("pulley", std::make_unique<RotationDriver>(Vec3(0, V / R, 0), Vec3(0, 0, -R)));
   s.sys->obstacles().add_cylinder(Vec3(0, 0, -R), Vec3::UnitY(), 0.1, R, true, gp);
   s.sys->grains().add(Vec3(-0.02, 0, r), r, 2500, s.grain);
   s.sys->grains().v[0] = Vec3(V, 0, 0);
   const Grains& gr = s.sys->grains();
-  const double t_free =
-      time_until(s, 0.5, [&] { return gr.x[0].x() > 0.01 && s.sys->diagnostics().n_contacts == 0; });
+  const double t_free = time_until(
+      s, 0.5, [&] { return gr.x[0].x() > 0.01 && s.sys->diagnostics().n_contacts == 0; });
   REQUIRE(t_free < 0.5);
   REQUIRE(s.sys->diagnostics().n_substeps == 1);
   const Vec3 xf = gr.x[0], uf = gr.v[0] + 0.5 * dt * s.gravity;
   const double angle = std::atan2(xf.x(), xf.z() + R);
   // reported, not asserted: a frictionless point mass would leave at cos θ = (V²/(g ρ) + 2)/3
   const double rho = R + r, theta_pm = std::acos((V * V / (g * rho) + 2) / 3);
-  WARN("leaves the pulley at " << angle * 180 / std::numbers::pi << " deg from the top (a sliding point mass: "
-                               << theta_pm * 180 / std::numbers::pi << " deg), v " << gr.v[0].transpose());
+  WARN("leaves the pulley at " << angle * 180 / std::numbers::pi
+                               << " deg from the top (a sliding point mass: "
+                               << theta_pm * 180 / std::numbers::pi << " deg), v "
+                               << gr.v[0].transpose());
   CHECK(angle > 0.1);  // it rode over the pulley (at 0.46 g it cannot leave at the top)
   double worst = 0.0;
   for (int k = 1; k <= 1000; ++k) {
@@ -243,7 +250,8 @@ TEST_CASE("a plate with four corner amplitudes moves each point with the bilinea
   for (const Vec3& p : at) {
     s.sys->grains().add_with_mass(p, r, 1e-3, 1e300, s.grain);
     const double u = p.x() / L1, w = p.y() / L2;
-    amp.push_back((1 - u) * (1 - w) * A[0] + u * (1 - w) * A[1] + (1 - u) * w * A[2] + u * w * A[3]);
+    amp.push_back((1 - u) * (1 - w) * A[0] + u * (1 - w) * A[1] + (1 - u) * w * A[2] +
+                  u * w * A[3]);
   }
   const double omega = 2 * std::numbers::pi * f;
   REQUIRE(A[1] * omega * omega / g < 1.0);
@@ -251,13 +259,15 @@ TEST_CASE("a plate with four corner amplitudes moves each point with the bilinea
   for (int k = 0; k < 2000; ++k) {
     s.step();
     for (std::size_t i = 0; i < at.size(); ++i)
-      worst = std::max(worst, std::abs(s.sys->grains().x[i].z() - r - amp[i] * std::sin(omega * s.t())));
+      worst = std::max(worst,
+                       std::abs(s.sys->grains().x[i].z() - r - amp[i] * std::sin(omega * s.t())));
   }
   INFO("largest deviation from A(x, y) sin(2 pi f t): " << worst << " m");
   CHECK(worst < 1e-9);
 }
 
-TEST_CASE("a sphere on the rim of a plate or a cylinder gets the rim's normal", "[verification][finite][rim]") {
+TEST_CASE("a sphere on the rim of a plate or a cylinder gets the rim's normal",
+          "[verification][finite][rim]") {
   const double phi = std::numbers::pi / 6;
   for (bool cylinder : {false, true}) {
     INFO((cylinder ? "cylinder end rim" : "plate edge"));
@@ -271,7 +281,8 @@ TEST_CASE("a sphere on the rim of a plate or a cylinder gets the rim's normal", 
       s.sys->obstacles().add_plate(Vec3(-0.1, -0.05, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), 0.0, gp);
       m = Vec3::Zero();
     }
-    const Vec3 off = cylinder ? Vec3(0, std::sin(phi), std::cos(phi)) : Vec3(std::sin(phi), 0, std::cos(phi));
+    const Vec3 off =
+        cylinder ? Vec3(0, std::sin(phi), std::cos(phi)) : Vec3(std::sin(phi), 0, std::cos(phi));
     s.sys->grains().add(m + r * off, r, 2500, s.grain);
     const Vec3 x0 = s.sys->grains().x[0];
     const double weight = s.sys->grains().mass[0] * g;
@@ -335,7 +346,8 @@ TEST_CASE("a moving plate is never missed; a turning cylinder drags with omega R
     s.gravity.setZero();
     const Vec3 U(0, 0, 2.0);
     const int gp = s.group("pusher", std::make_unique<TranslationDriver>(U, 0.0, 1e300));
-    s.sys->obstacles().add_plate(Vec3(-0.01, -0.01, -0.01), Vec3(0.02, 0, 0), Vec3(0, 0.02, 0), 0.0, gp);
+    s.sys->obstacles().add_plate(Vec3(-0.01, -0.01, -0.01), Vec3(0.02, 0, 0), Vec3(0, 0.02, 0), 0.0,
+                                 gp);
     s.sys->grains().add(Vec3(0, 0, r), r, 2500, s.grain);
     // the plate counts as a grain of its speed in the sub-step rule: ceil(8 U dt / r) at rest
     CHECK(s.sys->n_substeps_for(1e-3) == 4);
@@ -343,7 +355,8 @@ TEST_CASE("a moving plate is never missed; a turning cylinder drags with omega R
     for (int k = 0; k < 200; ++k) {
       s.step();
       s.sys->obstacles().update(s.t());  // the plate where it is now (the step left it at t - dt)
-      const ObstacleContact c = s.sys->obstacles().contact(ContactKind::finite, 0, s.sys->grains().x[0], r);
+      const ObstacleContact c =
+          s.sys->obstacles().contact(ContactKind::finite, 0, s.sys->grains().x[0], r);
       deepest = std::max(deepest, -c.gap);
     }
     CHECK(deepest < 1e-6);
@@ -352,7 +365,8 @@ TEST_CASE("a moving plate is never missed; a turning cylinder drags with omega R
   SECTION("a block on a turning pulley") {
     const double R = 0.05, omega = 2.0, mu = 0.4;
     Scene s(mu);
-    const int gc = s.group("pulley", std::make_unique<RotationDriver>(Vec3(0, omega, 0), Vec3::Zero()));
+    const int gc =
+        s.group("pulley", std::make_unique<RotationDriver>(Vec3(0, omega, 0), Vec3::Zero()));
     s.sys->obstacles().add_cylinder(Vec3::Zero(), Vec3::UnitY(), 0.05, R, true, gc);
     s.sys->grains().add_with_mass(Vec3(0, 0, R + r), r, 1e-3, 1e300, s.grain);
     const double t_star = omega * R / (mu * g);
@@ -361,7 +375,8 @@ TEST_CASE("a moving plate is never missed; a turning cylinder drags with omega R
   }
 }
 
-TEST_CASE("cluster members rest on a one-sided wall and under a two-sided plate", "[verification][finite][cluster]") {
+TEST_CASE("cluster members rest on a one-sided wall and under a two-sided plate",
+          "[verification][finite][cluster]") {
   // the 2 x 2 x 1 block of (b) at rest on a wall (front +z) and pressed up against a plate's
   // underside: after 0.05 s it has not moved (1e-9 m) and the group force carries its weight
   // to 1e-4 (the forces are exact to m tol / h² = 1e-5 of the weight at tol 1e-12 m, h 1e-4 s)
@@ -372,15 +387,17 @@ TEST_CASE("cluster members rest on a one-sided wall and under a two-sided plate"
     if (below) s.gravity = Vec3(0, 0, g);
     const int gw = s.group("surface");
     if (below)
-      s.sys->obstacles().add_plate(Vec3(-0.05, -0.05, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), 0.0, gw);
+      s.sys->obstacles().add_plate(Vec3(-0.05, -0.05, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), 0.0,
+                                   gw);
     else
       s.sys->obstacles().add_wall(Vec3(-0.05, -0.05, 0), Vec3(0.1, 0, 0), Vec3(0, 0.1, 0), gw);
     Members m;
     for (int j = 0; j < 2; ++j)
-      for (int i = 0; i < 2; ++i) m.push_back({Vec3((i - 0.5) * sp, (j - 0.5) * sp, below ? -rb : rb), rb});
+      for (int i = 0; i < 2; ++i)
+        m.push_back({Vec3((i - 0.5) * sp, (j - 0.5) * sp, below ? -rb : rb), rb});
     const ClusterShape shape = make_cluster_shape("block", m);
-    s.sys->add_cluster(shape.input_centroid, Eigen::Quaterniond(shape.body_to_input), s.sys->add_shape(shape),
-                       2500, s.grain);
+    s.sys->add_cluster(shape.input_centroid, Eigen::Quaterniond(shape.body_to_input),
+                       s.sys->add_shape(shape), 2500, s.grain);
     const Vec3 x0 = s.sys->grains().x[0];
     s.run(0.05);
     const Grains& gr = s.sys->grains();
