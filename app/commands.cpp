@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "core/checkpoint.h"
 #include "core/input_error.h"
 #include "core/parallel.h"
 #include "core/runner.h"
@@ -44,6 +45,25 @@ std::string prepare_output_folder(const std::filesystem::path& out, const std::s
   std::filesystem::rename(tmp, file, ec);
   if (ec) return "output folder " + out.string() + ": cannot write " + file.filename().string() + ": " + ec.message();
   return "";
+}
+
+/// --restart: the checkpoint to continue from (the newest of the output folder by default),
+/// checked before anything is computed: readable and whole, of the same case (the physics
+/// keys; restart_free_keys() may change) and run mode. Throws InputError.
+std::filesystem::path restart_file(const RunOptions& o, const Case& c, const std::filesystem::path& out) {
+  std::filesystem::path file = o.restart_file;
+  if (file.empty()) {
+    file = newest_checkpoint(out);
+    if (file.empty())
+      throw InputError("--restart: no checkpoint in " + CheckpointSchedule::folder(out).string() +
+                       " (set [checkpoint] every_steps or every_wall_seconds to write them)");
+  }
+  const CheckpointReader ck(file);
+  check_restart_case(ck.text(kCheckpointCase), c.resolved_toml(), file);
+  if (ck.get<bool>(kCheckpointSmoke) != o.smoke)
+    throw InputError("--restart: checkpoint " + file.string() + " is of a " + (o.smoke ? "full" : "--smoke") +
+                     " run: restart it " + (o.smoke ? "without" : "with") + " --smoke");
+  return file;
 }
 
 std::vector<Override> overrides(const RunOptions& o) {
@@ -129,6 +149,7 @@ int command_run(const RunOptions& o) {
     out = !o.out_dir.empty()                     ? std::filesystem::path(o.out_dir)
           : !c.string("output.dir").empty() ? std::filesystem::path(c.string("output.dir"))
                                                  : std::filesystem::path("runs") / c.string("case.name");
+    const std::filesystem::path restart = o.restart ? restart_file(o, c, out) : std::filesystem::path();
     const std::string why = mpi_rank() == 0 ? prepare_output_folder(out, c.resolved_toml()) : "";
     if (mpi_any(!why.empty())) throw InputError(why.empty() ? "the output folder is not writable on rank 0" : why);
     if (mpi_rank() == 0) {
@@ -139,6 +160,8 @@ int command_run(const RunOptions& o) {
     ctx.out_dir = out;
     ctx.smoke = o.smoke;
     ctx.quiet = o.quiet;
+    ctx.restart = restart;
+    if (mpi_rank() == 0 && !restart.empty()) std::printf("restarting from %s\n", restart.c_str());
     int rc = runner->run(c, ctx);
     if (mpi_rank() == 0 && rc == 0) std::printf("results in %s\n", std::filesystem::absolute(out).c_str());
     return rc;

@@ -14,6 +14,8 @@ struct RunOptions {
   std::string out_dir;            ///< empty: output.dir or runs/<case.name>
   bool smoke = false;
   bool quiet = false;
+  bool restart = false;      ///< --restart given
+  std::string restart_file;  ///< its value; empty: the newest checkpoint of the output folder
 };
 
 int command_run(const RunOptions& o);

@@ -41,6 +41,9 @@ CLI::App* add_run(CLI::App& app, sortflow::RunOptions& opt) {
   run->add_option("--out", opt.out_dir, "output folder (default: output.dir or runs/<case.name>)");
   run->add_flag("--smoke", opt.smoke, "coarse mesh and few steps: a quick end-to-end check");
   run->add_flag("--quiet", opt.quiet, "no progress output");
+  run->add_option("--restart", opt.restart_file,
+                  "continue from a checkpoint (default: the newest in the output folder's checkpoints/)")
+      ->expected(0, 1);
   run->allow_extras();  // PETSc options such as -fluid_ksp_type gmres pass through
   return run;
 }
@@ -112,7 +115,10 @@ int main(int argc, char** argv) {
     int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
-  if (run->parsed()) return sortflow::command_run(opt);
+  if (run->parsed()) {
+    opt.restart = run->count("--restart") > 0;
+    return sortflow::command_run(opt);
+  }
   if (check->parsed()) return sortflow::command_check(opt, keys);
   if (post->parsed()) {
     std::map<std::string, std::string> given;

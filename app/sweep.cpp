@@ -1,5 +1,7 @@
 #include "app/sweep.h"
 
+#include "core/checkpoint.h"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -89,9 +91,11 @@ int threads_per_job(int jobs) {
 
 namespace {
 
-/// Start `sortflow run` for a variant; returns the child pid.
-pid_t launch(const SweepOptions& o, const Variant& v, const std::filesystem::path& dir) {
+/// Start `sortflow run` for a variant (with --restart when it resumes from a checkpoint);
+/// returns the child pid.
+pid_t launch(const SweepOptions& o, const Variant& v, const std::filesystem::path& dir, bool resume) {
   std::vector<std::string> args = {o.exe, "run", o.case_file, "--out", dir.string(), "--quiet"};
+  if (resume) args.push_back("--restart");
   for (const auto& s : o.sets) args.insert(args.end(), {"--set", s});
   for (const auto& [k, val] : v.values) args.insert(args.end(), {"--set", k + "=" + val});
   if (o.smoke) args.push_back("--smoke");
@@ -112,7 +116,7 @@ pid_t launch(const SweepOptions& o, const Variant& v, const std::filesystem::pat
   std::filesystem::create_directories(dir);
   pid_t pid = fork();
   if (pid == 0) {
-    int fd = open((dir / "run.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    int fd = open((dir / "run.log").c_str(), O_WRONLY | O_CREAT | (resume ? O_APPEND : O_TRUNC), 0644);
     if (fd >= 0) {
       dup2(fd, 1);
       dup2(fd, 2);
@@ -292,12 +296,13 @@ int command_sweep(const SweepOptions& o) {
     running.erase(pid);
     double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     int rc = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 128 + WTERMSIG(wstatus);
+    const char* status = rc == 0 ? "ok" : WIFSIGNALED(wstatus) ? "killed" : "failed";  // killed: a signal
     std::ofstream(root / variants[i].name / "status.toml")
-        << "status = \"" << (rc == 0 ? "ok" : "failed") << "\"\nexit_code = " << rc << "\nwall_s = " << wall << "\n";
+        << "status = \"" << status << "\"\nexit_code = " << rc << "\nwall_s = " << wall << "\n";
     ++done;
     if (rc != 0) ++failed;
     std::printf("  [%zu/%zu] %s: %s (%.1f s)%s\n", done + skipped, mine.size(), variants[i].name.c_str(),
-                rc == 0 ? "ok" : "FAILED", wall, rc == 0 ? "" : ("  see " + (root / variants[i].name / "run.log").string()).c_str());
+                rc == 0 ? "ok" : WIFSIGNALED(wstatus) ? "KILLED" : "FAILED", wall, rc == 0 ? "" : ("  see " + (root / variants[i].name / "run.log").string()).c_str());
     std::fflush(stdout);
   };
   while (next < mine.size() || !running.empty()) {
@@ -309,7 +314,13 @@ int command_sweep(const SweepOptions& o) {
         std::printf("  [%zu/%zu] %s: already done, skipped\n", done + skipped, mine.size(), variants[i].name.c_str());
         continue;
       }
-      pid_t pid = launch(o, variants[i], dir);
+      // A variant killed (or interrupted with the sweep) resumes from its newest checkpoint.
+      const std::string before = read_status(dir).count("status") ? read_status(dir)["status"]
+                                 : std::filesystem::exists(dir / "run.log") ? "interrupted" : "";
+      const std::filesystem::path ck = newest_checkpoint(dir);
+      if (!before.empty() && !ck.empty())
+        std::printf("  %s: %s before, resuming from %s\n", variants[i].name.c_str(), before.c_str(), ck.c_str());
+      pid_t pid = launch(o, variants[i], dir, !before.empty() && !ck.empty());
       running[pid] = {i, std::chrono::steady_clock::now()};
     }
     if (running.empty()) break;

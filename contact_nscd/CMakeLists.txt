@@ -5,6 +5,7 @@ sortflow_module(contact_nscd
     queue_solver.cpp position_correction.cpp grain_system.cpp grain_fill.cpp nscd_keys.cpp
     grain_scene.cpp general_local_solve.cpp shape_keys.cpp cluster_shape.cpp
     rigid_rotation.cpp cluster_contacts.cpp cluster_stepper.cpp start_check.cpp
+    nscd_checkpoint.cpp
   DEPS
     sortflow_core OpenMP::OpenMP_CXX
 )

@@ -71,6 +71,9 @@ class ClusterStepper {
   /// The rows of the last sub-step with P_n > 0 (ids from `grains`).
   std::vector<ContactRecord> contact_network(const Grains& grains, double h_prev) const;
   const std::vector<GeneralRow>& rows() const { return rows_; }
+  /// Checkpoints (contact_nscd/nscd_checkpoint.cpp): members, detection and rows.
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   using Key = std::tuple<Index, int, Index, Index>;

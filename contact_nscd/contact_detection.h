@@ -43,6 +43,9 @@ class ContactDetection {
   double max_displacement(const Grains& grains) const;
   long n_builds() const { return n_builds_; }
   double cell_size() const { return cell_; }
+  /// Checkpoints: the Verlet reference (positions and time of the last build) and the grid.
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   /// The grid over the grains' bounding box (lo_, cell_, nc_ cells per axis): cells of side

@@ -240,6 +240,14 @@ class GrainSystem {
     return has_clusters() ? std::string("velocity") : settings_.overlap_correction;
   }
 
+  /// Checkpoints (core/checkpoint.h, contact_nscd/nscd_checkpoint.cpp): the grains, time, the
+  /// contact rows with their impulses (warm starts), the detection's Verlet state and the
+  /// general path's, everything a continued step() reads, so that a system built again from
+  /// the same case (shapes, laws, obstacles; kinematic drivers are functions of time) and
+  /// restored steps bit for bit as the saved one would have.
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
+
  private:
   struct RowRef {
     std::uint64_t key;

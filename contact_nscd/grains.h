@@ -30,6 +30,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/checkpoint.h"
 #include "core/types.h"
 
 namespace sortflow::nscd {
@@ -98,6 +99,11 @@ class Grains {
   /// Make the last added grain a cluster of shape k with inverse principal moments
   /// inv_moments and orientation q (GrainSystem::add_cluster).
   void make_last_cluster(int k, const Vec3& inv_moments, const Eigen::Quaterniond& orientation);
+
+  /// Checkpoints (core/checkpoint.h): every array, the ids' index, the revision
+  /// (contact_nscd/nscd_checkpoint.cpp).
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   /// f(a) for each per-grain array a above (the arrays remove() moves and shrinks).

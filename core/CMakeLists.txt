@@ -1,6 +1,6 @@
 sortflow_module(core
   SOURCES
-    case_schema.cpp case_file.cpp case_mesh.cpp expression.cpp runner.cpp
+    case_schema.cpp case_file.cpp checkpoint.cpp case_mesh.cpp expression.cpp runner.cpp
     mesh.cpp mesh_gmsh.cpp point_locator.cpp output.cpp progress.cpp parallel.cpp
   DEPS
     Eigen3::Eigen PkgConfig::TOMLPP PkgConfig::MUPARSER PkgConfig::HDF5 MPI::MPI_CXX gmsh::gmsh OpenMP::OpenMP_CXX

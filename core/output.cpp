@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
@@ -84,6 +85,60 @@ std::string attribute(const std::string& h5name, const std::string& group, const
   return os.str();
 }
 
+/// The steps of a time series as text, one line each: time (hex float, exact), group,
+/// point count, name:components of each field.
+template <class Step>
+std::string encode_steps(const std::vector<Step>& steps) {
+  std::ostringstream os;
+  for (const auto& st : steps) {
+    char t[64];
+    std::snprintf(t, sizeof t, "%a", st.time);
+    std::size_t n = 0;
+    if constexpr (requires { st.n_points; }) n = st.n_points;
+    os << t << " " << st.group << " " << n;
+    for (const auto& [name, nc] : st.fields) os << " " << name << ":" << nc;
+    os << "\n";
+  }
+  return os.str();
+}
+
+template <class Step>
+std::vector<Step> decode_steps(const std::string& text) {
+  std::vector<Step> out;
+  std::istringstream is(text);
+  std::string line;
+  while (std::getline(is, line)) {
+    std::istringstream ls(line);
+    std::string t, field;
+    std::size_t n = 0;
+    Step st{};
+    ls >> t >> st.group >> n;
+    st.time = std::strtod(t.c_str(), nullptr);
+    if constexpr (requires { st.n_points; }) st.n_points = n;
+    while (ls >> field) {
+      const auto colon = field.rfind(':');
+      st.fields.emplace_back(field.substr(0, colon), std::stoi(field.substr(colon + 1)));
+    }
+    out.push_back(std::move(st));
+  }
+  return out;
+}
+
+/// Reopens the HDF5 file of an interrupted run and removes its groups step_<k>, k >= n (written
+/// after the checkpoint, or torn by a kill).
+long reopen_file(const std::filesystem::path& p, std::size_t n) {
+  hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (f < 0)
+    throw std::runtime_error("cannot reopen " + p.string() + " to continue it (missing, or damaged beyond its last step)");
+  for (std::size_t k = n;; ++k) {
+    const std::string g = group_name(k);
+    if (H5Lexists(f, g.c_str(), H5P_DEFAULT) <= 0) break;
+    check(H5Ldelete(f, g.c_str(), H5P_DEFAULT), "delete " + g);
+  }
+  check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush");
+  return static_cast<long>(f);
+}
+
 }  // namespace
 
 XdmfFieldWriter::XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename,
@@ -100,6 +155,18 @@ XdmfFieldWriter::XdmfFieldWriter(const std::filesystem::path& dir, const std::st
   H5Gclose(g);
   check(H5Fflush(as_hid(h5file_), H5F_SCOPE_GLOBAL), "flush");
   write_xdmf();
+}
+
+XdmfFieldWriter::XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename, const Mesh& mesh,
+                                 const CheckpointReader& ck, const std::string& prefix)
+    : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")), dim_(mesh.dim()),
+      n_nodes_(mesh.n_nodes()), n_cells_(mesh.n_cells()), steps_(decode_steps<Step>(ck.text(prefix + "steps"))) {
+  h5file_ = reopen_file(h5_, steps_.size());
+  write_xdmf();
+}
+
+void XdmfFieldWriter::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  ck.put(prefix + "steps", encode_steps(steps_));
 }
 
 XdmfFieldWriter::~XdmfFieldWriter() {
@@ -151,6 +218,18 @@ XdmfPointWriter::XdmfPointWriter(const std::filesystem::path& dir, const std::st
     : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")) {
   h5file_ = create_file(h5_);
   write_xdmf();
+}
+
+XdmfPointWriter::XdmfPointWriter(const std::filesystem::path& dir, const std::string& basename,
+                                 const CheckpointReader& ck, const std::string& prefix)
+    : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")),
+      steps_(decode_steps<Step>(ck.text(prefix + "steps"))) {
+  h5file_ = reopen_file(h5_, steps_.size());
+  write_xdmf();
+}
+
+void XdmfPointWriter::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  ck.put(prefix + "steps", encode_steps(steps_));
 }
 
 XdmfPointWriter::~XdmfPointWriter() {
@@ -217,6 +296,25 @@ CsvWriter::CsvWriter(const std::filesystem::path& path, const std::vector<std::s
   out_ << "\n";
   out_.flush();
   out_.precision(10);
+  bytes_ = static_cast<std::uint64_t>(out_.tellp());
+}
+
+CsvWriter::CsvWriter(const std::filesystem::path& path, const std::vector<std::string>& columns,
+                     const CheckpointReader& ck, const std::string& prefix)
+    : path_(path), n_columns_(columns.size()), bytes_(ck.get<std::uint64_t>(prefix + "bytes")) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec || size < bytes_)
+    throw std::runtime_error("cannot continue " + path.string() + ": it has " + (ec ? "gone" : std::to_string(size) + " bytes") +
+                             ", the checkpoint counts " + std::to_string(bytes_));
+  std::filesystem::resize_file(path, bytes_);  // the rows written after the checkpoint go
+  out_.open(path, std::ios::app);
+  if (!out_) throw std::runtime_error("cannot write " + path.string());
+  out_.precision(10);
+}
+
+void CsvWriter::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  ck.put(prefix + "bytes", bytes_);
 }
 
 void CsvWriter::row(const std::vector<double>& values) {
@@ -229,6 +327,7 @@ void CsvWriter::row(const std::vector<double>& values) {
   out_ << "\n";
   out_.flush();
   if (!out_) throw std::runtime_error("cannot write " + path_.string() + " (the disk may be full)");
+  bytes_ = static_cast<std::uint64_t>(out_.tellp());
 }
 
 bool OutputClock::due(double t, double tol) {

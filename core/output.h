@@ -9,6 +9,11 @@
 // HDF5 file after every output, so a killed run leaves a readable time series.
 //
 // CsvWriter: a CSV time series with a header line, flushed after each row.
+//
+// Restarts (core/checkpoint.h): each writer saves what it has written (save_state: the steps
+// of a time series, the bytes of a CSV) and its resume constructor reopens the files of an
+// interrupted run, drops what was written after the checkpoint (HDF5 groups step_N beyond
+// its count, CSV bytes beyond its size) and appends from there.
 #pragma once
 
 #include <cstdio>
@@ -18,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "core/checkpoint.h"
 #include "core/mesh.h"
 #include "core/types.h"
 
@@ -34,7 +40,11 @@ class XdmfFieldWriter {
  public:
   /// Creates `dir/basename.h5` and `dir/basename.xdmf` (overwriting), writes the mesh.
   XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename, const Mesh& mesh);
+  /// Resumes the series of an interrupted run from the steps saved under `prefix` in `ck`.
+  XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename, const Mesh& mesh,
+                  const CheckpointReader& ck, const std::string& prefix);
   ~XdmfFieldWriter();
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
   XdmfFieldWriter(const XdmfFieldWriter&) = delete;
   XdmfFieldWriter& operator=(const XdmfFieldWriter&) = delete;
 
@@ -60,7 +70,11 @@ class XdmfFieldWriter {
 class XdmfPointWriter {
  public:
   XdmfPointWriter(const std::filesystem::path& dir, const std::string& basename);
+  /// Resumes the series of an interrupted run from the steps saved under `prefix` in `ck`.
+  XdmfPointWriter(const std::filesystem::path& dir, const std::string& basename, const CheckpointReader& ck,
+                  const std::string& prefix);
   ~XdmfPointWriter();
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
   XdmfPointWriter(const XdmfPointWriter&) = delete;
   XdmfPointWriter& operator=(const XdmfPointWriter&) = delete;
 
@@ -86,7 +100,11 @@ class XdmfPointWriter {
 class CsvWriter {
  public:
   CsvWriter(const std::filesystem::path& path, const std::vector<std::string>& columns);
+  /// Resumes the file of an interrupted run: cut back to the size saved under `prefix`.
+  CsvWriter(const std::filesystem::path& path, const std::vector<std::string>& columns, const CheckpointReader& ck,
+            const std::string& prefix);
   void row(const std::vector<double>& values);
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
   const std::filesystem::path& path() const { return path_; }
   std::size_t n_columns() const { return n_columns_; }
 
@@ -94,12 +112,17 @@ class CsvWriter {
   std::filesystem::path path_;
   std::ofstream out_;
   std::size_t n_columns_;
+  std::uint64_t bytes_ = 0;  ///< file size after the last whole line
 };
 
 /// Schedules outputs by simulated time: due(t) is true once per interval.
 class OutputClock {
  public:
   explicit OutputClock(double interval, double start = 0.0) : interval_(interval), next_(start) {}
+  /// A restart: the next output time saved under `prefix` (the interval may have changed).
+  OutputClock(double interval, const CheckpointReader& ck, const std::string& prefix)
+      : interval_(interval), next_(ck.get<double>(prefix + "next")) {}
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const { ck.put(prefix + "next", next_); }
   /// True if an output is due at time t (then the next one is scheduled).
   bool due(double t, double tol = 1e-12);
   double next() const { return next_; }

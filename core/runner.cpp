@@ -1,5 +1,7 @@
 #include "core/runner.h"
 
+#include "core/checkpoint.h"
+
 namespace sortflow {
 
 Registry<CaseRunner>& case_runners() {
@@ -22,6 +24,7 @@ void declare_common_keys(CaseSchema& s, const std::vector<std::string>& kinds) {
       "simulated time between two field outputs (XDMF)");
   s.add("output.log_every").integer().min(1).def_int(50).doc(
       "steps between two progress lines when stdout is not a terminal");
+  declare_checkpoint_keys(s);
 }
 
 Case load_case(const std::filesystem::path& file, const std::vector<Override>& overrides,

@@ -22,6 +22,8 @@ struct RunContext {
   bool smoke = false;             ///< --smoke: coarse mesh, few steps (ctest smoke runs)
   bool quiet = false;             ///< no progress line
   int log_every = 0;              ///< progress line every N steps when not on a terminal (0: case value)
+  /// --restart: the checkpoint to continue from (checked against the case); empty: a new run
+  std::filesystem::path restart;
 };
 
 /// An option of `sortflow post` that a case kind's plotting script takes ("--cycles").

@@ -93,6 +93,11 @@ class CoupledSolver {
   double grain_volume(Index i) const;  ///< a cluster: its shape's union volume
   /// The implicit drag (law, ρ, μ, dimension, porosity floor, shapes) of this coupling.
   const ImplicitDrag& drag() const { return drag_; }
+  /// Checkpoints (core/checkpoint.h): φ of the last step (the next step's φⁿ), the drag and
+  /// force fields, the porosity projections' located cells, time and step count. The fluid
+  /// and the grains save their own state (FluidSolver / GrainSystem::save_state).
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   void compute_porosity();

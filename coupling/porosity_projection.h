@@ -20,6 +20,7 @@
 
 #include <vector>
 
+#include "core/checkpoint.h"
 #include "core/mesh.h"
 #include "core/point_locator.h"
 
@@ -47,6 +48,9 @@ class PorosityProjection {
   std::vector<Vec3> spread(const std::vector<Vec3>& per_grain) const;
 
   double floor() const { return floor_; }
+  /// Checkpoints: the last locations and the remembered cell of each grain id.
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   template <class T>

@@ -37,6 +37,7 @@
 #include <string>
 #include <vector>
 
+#include "core/checkpoint.h"
 #include "core/mesh.h"
 #include "fluid_fem/fluid_problem.h"
 
@@ -123,6 +124,13 @@ class FluidSolver {
   std::vector<double> jacobian_times(const std::vector<double>& v);
   /// The raw state vector [u_0, (v_0), (w_0), p_0, u_1, ...] (n_nodes·(d+1)).
   const std::vector<double>& state() const { return x_; }
+  /// Checkpoints (core/checkpoint.h, fluid_fem/fluid_checkpoint.cpp): the solution and its
+  /// history levels (BDF2), φ and the coupling fields, ν_T, time, step and the Newton record;
+  /// a solver built again from the same case and restored steps bit for bit as the saved one.
+  /// The PETSc objects are not saved: saving marks the kept preconditioner stale, so that the
+  /// next solve builds it anew in the saved run as in the restarted one.
+  void save_state(CheckpointWriter& ck, const std::string& prefix);
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
   void set_raw_state(const std::vector<double>& x) { x_ = x; }
 
  private:

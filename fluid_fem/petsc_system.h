@@ -125,6 +125,8 @@ class PetscSystem {
   std::vector<double> multiply(const std::vector<double>& v);
   /// Keep Krylov preconditioners across solves while they work (default on; see solve()).
   void set_reuse_preconditioner(bool on) { reuse_pc_ = on; }
+  /// The next solve builds the preconditioner anew (a checkpoint: a restarted run has none).
+  void forget_preconditioner() { have_pc_ = false; }
   long n_preconditioner_builds() const { return n_pc_rebuilds_; }
   /// Description of the KSP/PC in use ("preonly/lu(mumps)", "gmres/asm", ...).
   std::string solver_description() const;

@@ -29,6 +29,19 @@ const char* kForceSuffix[] = {"_Fx", "_Fy", "_Fz"};
 GrainFieldWriter::GrainFieldWriter(const std::filesystem::path& dir, const std::string& basename)
     : dir_(dir), out_(dir, basename) {}
 
+GrainFieldWriter::GrainFieldWriter(const std::filesystem::path& dir, const CheckpointReader* ck,
+                                   const std::string& prefix)
+    : dir_(dir), out_(ck ? XdmfPointWriter(dir, "grains", *ck, prefix + "points/") : XdmfPointWriter(dir, "grains")) {
+  if (ck && ck->get<bool>(prefix + "has_members"))
+    members_ = std::make_unique<XdmfPointWriter>(dir, "members", *ck, prefix + "members/");
+}
+
+void GrainFieldWriter::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  out_.save_state(ck, prefix + "points/");
+  ck.put(prefix + "has_members", members_ != nullptr);
+  if (members_) members_->save_state(ck, prefix + "members/");
+}
+
 void GrainFieldWriter::write(const nscd::GrainSystem& sys, double t) {
   const nscd::Grains& g = sys.grains();
   const std::vector<double> v = flatten(g.v), w = flatten(g.w), r = as_doubles(g.radius),
@@ -64,6 +77,10 @@ void GrainFieldWriter::write(const nscd::GrainSystem& sys, double t) {
 
 FluidFieldWriter::FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh) : out_(dir, "fluid", mesh) {}
 
+FluidFieldWriter::FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh, const CheckpointReader* ck,
+                                   const std::string& prefix)
+    : out_(ck ? XdmfFieldWriter(dir, "fluid", mesh, *ck, prefix) : XdmfFieldWriter(dir, "fluid", mesh)) {}
+
 void FluidFieldWriter::write(const fluid::FluidSolver& f, const std::vector<double>& porosity, double t,
                              const std::vector<FieldView>& extra) {
   const std::vector<double> u = flatten(f.velocities());
@@ -84,6 +101,33 @@ ProbeWriter::ProbeWriter(const std::filesystem::path& dir, const Mesh& mesh, std
                          bool even_if_none)
     : probes_(mesh, std::move(probes)) {
   if (probes_.size() > 0 || even_if_none) csv_ = std::make_unique<CsvWriter>(dir / "probes.csv", probes_.columns(mesh.dim()));
+}
+
+ProbeWriter::ProbeWriter(const std::filesystem::path& dir, const Mesh& mesh, std::vector<fluid::Probe> probes,
+                         bool even_if_none, const CheckpointReader* ck, const std::string& prefix)
+    : probes_(mesh, std::move(probes)) {
+  if (probes_.size() > 0 || even_if_none) csv_ = csv_writer(dir / "probes.csv", probes_.columns(mesh.dim()), ck, prefix);
+}
+
+void ProbeWriter::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  if (csv_) csv_->save_state(ck, prefix);
+}
+
+std::unique_ptr<CsvWriter> csv_writer(const std::filesystem::path& path, const std::vector<std::string>& columns,
+                                      const CheckpointReader* ck, const std::string& prefix) {
+  return ck ? std::make_unique<CsvWriter>(path, columns, *ck, prefix) : std::make_unique<CsvWriter>(path, columns);
+}
+
+CheckpointWriter begin_checkpoint(const Case& c, const RunContext& ctx) {
+  CheckpointWriter w;
+  w.put(kCheckpointCase, c.resolved_toml());
+  w.put(kCheckpointSmoke, ctx.smoke);
+  return w;
+}
+
+std::unique_ptr<CheckpointReader> restart_checkpoint(const RunContext& ctx) {
+  if (ctx.restart.empty()) return nullptr;
+  return std::make_unique<CheckpointReader>(ctx.restart);
 }
 
 void ProbeWriter::write(const fluid::FluidSolver& fluid, double t) {

@@ -34,7 +34,10 @@ namespace sortflow::cases {
 class GrainFieldWriter {
  public:
   explicit GrainFieldWriter(const std::filesystem::path& dir, const std::string& basename = "grains");
+  /// A restart: continues the series saved under `prefix` (ck null: a new series).
+  GrainFieldWriter(const std::filesystem::path& dir, const CheckpointReader* ck, const std::string& prefix);
   void write(const nscd::GrainSystem& grains, double t);
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
 
  private:
   std::filesystem::path dir_;
@@ -45,6 +48,10 @@ class GrainFieldWriter {
 class FluidFieldWriter {
  public:
   FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh);
+  /// A restart: continues the series saved under `prefix` (ck null: a new series).
+  FluidFieldWriter(const std::filesystem::path& dir, const Mesh& mesh, const CheckpointReader* ck,
+                   const std::string& prefix);
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const { out_.save_state(ck, prefix); }
   /// `porosity`: one value per node (the coupled runners' φ, the fluid's own otherwise);
   /// `extra`: more nodal fields (the k–ε model's k and ε), written after the fluid's own.
   void write(const fluid::FluidSolver& fluid, const std::vector<double>& porosity, double t,
@@ -60,6 +67,10 @@ class ProbeWriter {
   /// file unless `even_if_none` (then a file of times only).
   ProbeWriter(const std::filesystem::path& dir, const Mesh& mesh, std::vector<fluid::Probe> probes,
               bool even_if_none = false);
+  /// A restart: probes.csv cut back to its size saved under `prefix` (ck null: a new file).
+  ProbeWriter(const std::filesystem::path& dir, const Mesh& mesh, std::vector<fluid::Probe> probes, bool even_if_none,
+              const CheckpointReader* ck, const std::string& prefix);
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
   void write(const fluid::FluidSolver& fluid, double t);
   std::size_t size() const { return probes_.size(); }
 
@@ -67,6 +78,16 @@ class ProbeWriter {
   fluid::ProbeSet probes_;
   std::unique_ptr<CsvWriter> csv_;
 };
+
+/// A CSV writer, new or (ck not null) continuing the file saved under `prefix`.
+std::unique_ptr<CsvWriter> csv_writer(const std::filesystem::path& path, const std::vector<std::string>& columns,
+                                      const CheckpointReader* ck, const std::string& prefix);
+
+/// A runner's checkpoint, begun: the resolved case and the run mode (--smoke), which
+/// `sortflow run --restart` checks against the case it is given (core/checkpoint.h).
+CheckpointWriter begin_checkpoint(const Case& c, const RunContext& ctx);
+/// The checkpoint a run continues from (RunContext::restart), or null for a new run.
+std::unique_ptr<CheckpointReader> restart_checkpoint(const RunContext& ctx);
 
 /// Columns <group>_flux, <group>_Fx, _Fy[, _Fz] for every boundary of the fluid problem.
 std::vector<std::string> boundary_columns(const fluid::FluidProblem& problem, int dim);

@@ -172,18 +172,28 @@ GrainStats grain_stats(const nscd::Grains& g, const Mesh& mesh, const Vec3& grav
 
 class CoupledOutputs {
  public:
-  CoupledOutputs(const Case& c, const RunContext& ctx, const Mesh& mesh, const fluid::FluidSolver& fluid, bool root)
+  /// ck: a restart's checkpoint (the files continued), or null.
+  CoupledOutputs(const Case& c, const RunContext& ctx, const Mesh& mesh, const fluid::FluidSolver& fluid, bool root,
+                 const CheckpointReader* ck)
       : root_(root), dim_(mesh.dim()) {
     if (!root_) return;
-    if (c.boolean("output.fluid")) fluid_ = std::make_unique<FluidFieldWriter>(ctx.out_dir, mesh);
-    if (c.boolean("output.grains")) grains_ = std::make_unique<GrainFieldWriter>(ctx.out_dir);
-    probes_ = std::make_unique<ProbeWriter>(ctx.out_dir, mesh, fluid::probes_from_case(c));
+    if (c.boolean("output.fluid")) fluid_ = std::make_unique<FluidFieldWriter>(ctx.out_dir, mesh, ck, "out/fluid/");
+    if (c.boolean("output.grains")) grains_ = std::make_unique<GrainFieldWriter>(ctx.out_dir, ck, "out/grains/");
+    probes_ = std::make_unique<ProbeWriter>(ctx.out_dir, mesh, fluid::probes_from_case(c), false, ck, "out/probes/");
     std::vector<std::string> cols{"step", "t", "dt", "n_grains", "contacts", "substeps", "warnings", "newton", "ksp",
                                   "step_reductions", "mass_balance", "phi_min", "n_clamped", "n_outside", "max_slip",
                                   "v_mean_x", "v_mean_y", "v_mean_z", "v_max", "kinetic_energy", "height_mean",
                                   "height_max"};
     for (const auto& b : boundary_columns(fluid.problem(), dim_)) cols.push_back(b);
-    csv_ = std::make_unique<CsvWriter>(ctx.out_dir / "coupled.csv", cols);
+    csv_ = csv_writer(ctx.out_dir / "coupled.csv", cols, ck, "out/csv/");
+  }
+
+  void save_state(CheckpointWriter& ck) const {
+    if (!root_) return;
+    if (fluid_) fluid_->save_state(ck, "out/fluid/");
+    if (grains_) grains_->save_state(ck, "out/grains/");
+    probes_->save_state(ck, "out/probes/");
+    csv_->save_state(ck, "out/csv/");
   }
 
   void fields(const fluid::FluidSolver& f, const std::vector<double>& phi, const nscd::GrainSystem& g, double t) {
@@ -246,10 +256,20 @@ class CoupledRun {
       auto _ = timers_.scope("initial grains");
       build_grains(c, mesh_, grains_);
     }
-    if (root_) warn_start_placement(grains_);
+    if (root_ && ctx.restart.empty()) warn_start_placement(grains_);
     coupled_ = std::make_unique<CoupledSolver>(mesh_, fluid_, grains_, settings(c, problem_),
                                                std::vector<GrainShape>{}, &timers_);
     coupled_->initialize();
+    // ---- restart (docs/RESTART.md): the checkpoint's state over the run built again
+    ck_ = restart_checkpoint(ctx);
+    if (ck_) {
+      grains_.restore_state(*ck_, "grains/");
+      fluid_.restore_state(*ck_, "fluid/");
+      coupled_->restore_state(*ck_, "coupling/");
+      warnings_ = ck_->get<long>("run/warnings");
+      worst_mass_ = ck_->get<double>("run/worst_mass");
+      stats_ = grain_stats(grains_.grains(), mesh_, problem_.properties.gravity);
+    }
   }
 
   int run() {
@@ -258,15 +278,17 @@ class CoupledRun {
     if (ctx_.smoke) t_end = std::min(t_end, 5 * dt);
     const long n_steps = static_cast<long>(std::llround(t_end / dt));
     announce(dt, n_steps);
-    CoupledOutputs out(c_, ctx_, mesh_, fluid_, root_);
-    OutputClock clock(c_.real("output.interval"));
+    CoupledOutputs out(c_, ctx_, mesh_, fluid_, root_, ck_.get());
+    OutputClock clock = ck_ ? OutputClock(c_.real("output.interval"), *ck_, "run/clock/")
+                            : OutputClock(c_.real("output.interval"));
+    CheckpointSchedule checkpoints(c_, ctx_.out_dir);
     Progress progress(t_end, log_every(c_, ctx_), ctx_.quiet || !root_);
-    {
+    if (!ck_) {
       auto _ = timers_.scope("output");
       clock.due(0.0);
       out.fields(fluid_, coupled_->porosity(), grains_, 0.0);
     }
-    for (long step = 1; step <= n_steps; ++step) {
+    for (long step = ck_ ? ck_->get<long>("run/step") + 1 : 1; step <= n_steps; ++step) {
       const CoupledReport r = coupled_->step(dt);
       const double t = step * dt;
       if (root_) warnings_ += report_contact_warnings(r.grains, step, t);
@@ -284,6 +306,12 @@ class CoupledRun {
                       {{"contacts", double(r.grains.n_contacts)}, {"sub", double(r.grains.n_substeps)},
                        {"newton", double(r.fluid.newton_iterations)}, {"phi_min", r.min_porosity},
                        {"v_max", stats_.v_max}});
+      if (checkpoints.due(step, step == n_steps)) {
+        auto _ = timers_.scope("checkpoint");
+        CheckpointWriter w = begin_checkpoint(c_, ctx_);
+        save_state(w, out, clock, step);
+        checkpoints.write(w, step);
+      }
     }
     progress.finish(n_steps, n_steps * dt);
     summary(progress.elapsed(), n_steps * dt);
@@ -298,6 +326,17 @@ class CoupledRun {
                 mesh_.n_nodes(), mesh_.n_cells(), fluid_.n_dofs(), fluid_.solver_description().c_str(), dt, n_steps,
                 c_.boolean("grains.fixed") ? ", grains fixed" : "");
     for (const auto& shape : grains_.shapes()) std::printf("  %s\n", nscd::describe(shape).c_str());
+  }
+  /// The checkpoint of step `step`: grains, fluid, coupling, outputs and the loop's own state.
+  void save_state(CheckpointWriter& w, const CoupledOutputs& out, const OutputClock& clock, long step) {
+    grains_.save_state(w, "grains/");
+    fluid_.save_state(w, "fluid/");
+    coupled_->save_state(w, "coupling/");
+    out.save_state(w);
+    clock.save_state(w, "run/clock/");
+    w.put("run/step", step);
+    w.put("run/warnings", warnings_);
+    w.put("run/worst_mass", worst_mass_);
   }
   void summary(double wall, double t) const {
     if (!root_) return;
@@ -321,6 +360,7 @@ class CoupledRun {
   GrainStats stats_;
   long warnings_ = 0;
   double worst_mass_ = 0.0;
+  std::unique_ptr<CheckpointReader> ck_;  ///< a restart's checkpoint, else null
 };
 
 int run_coupled(const Case& c, const RunContext& ctx) {

@@ -66,23 +66,36 @@ void check_fluid_case(const Case& c) {
   check_fluid_boundaries(c, mesh);
   if (c.string("fluid.turbulence") == "k_epsilon")
     read_k_epsilon_options(c, c.string("fluid.geometry") == "axisymmetric");
+  // checkpoints (docs/RESTART.md): the k-epsilon fields are not saved yet
+  if (c.string("fluid.turbulence") == "k_epsilon" && checkpoint_settings(c).enabled())
+    c.fail("checkpoint.every_steps", "checkpoints of a fluid run with fluid.turbulence = \"k_epsilon\" are not available yet");
 }
 
 /// The outputs of a fluid run (written on rank 0 only).
 class FluidOutputs {
  public:
-  FluidOutputs(const Case& c, const std::filesystem::path& dir, const Mesh& mesh, const FluidSolver& fluid, bool root)
+  /// ck: a restart's checkpoint (the files continued), or null.
+  FluidOutputs(const Case& c, const std::filesystem::path& dir, const Mesh& mesh, const FluidSolver& fluid, bool root,
+               const CheckpointReader* ck = nullptr)
       : root_(root) {
     if (!root_) return;
-    xdmf_ = std::make_unique<FluidFieldWriter>(dir, mesh);
-    probes_ = std::make_unique<ProbeWriter>(dir, mesh, probes_from_case(c), true);
+    xdmf_ = std::make_unique<FluidFieldWriter>(dir, mesh, ck, "out/fluid/");
+    probes_ = std::make_unique<ProbeWriter>(dir, mesh, probes_from_case(c), true, ck, "out/probes/");
     std::vector<std::string> bcols{"t"};
     for (const auto& b : boundary_columns(fluid.problem(), mesh.dim())) bcols.push_back(b);
-    boundary_csv_ = std::make_unique<CsvWriter>(dir / "boundary.csv", bcols);
-    solver_csv_ = std::make_unique<CsvWriter>(
+    boundary_csv_ = csv_writer(dir / "boundary.csv", bcols, ck, "out/boundary/");
+    solver_csv_ = csv_writer(
         dir / "solver.csv",
         std::vector<std::string>{"step", "t", "dt", "newton", "ksp", "residual0", "residual", "step_reductions",
-                                 "mass_balance", "divergence_l2", "assembly_s", "solve_s"});
+                                 "mass_balance", "divergence_l2", "assembly_s", "solve_s"}, ck, "out/solver/");
+  }
+
+  void save_state(CheckpointWriter& ck) const {
+    if (!root_) return;
+    xdmf_->save_state(ck, "out/fluid/");
+    probes_->save_state(ck, "out/probes/");
+    boundary_csv_->save_state(ck, "out/boundary/");
+    solver_csv_->save_state(ck, "out/solver/");
   }
 
   void fields(const FluidSolver& fluid, const KEpsilon* ke) {
@@ -199,23 +212,28 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   std::unique_ptr<KEpsilonClosure> ke;
   if (fluid.problem().turbulence == Turbulence::k_epsilon) ke = std::make_unique<KEpsilonClosure>(c, mesh, fluid);
   const KEpsilon* ke_model = ke ? &ke->model() : nullptr;
-  FluidOutputs out(c, ctx.out_dir, mesh, fluid, root);
+  // ---- restart (docs/RESTART.md): the checkpoint's state over the solver built again
+  const std::unique_ptr<CheckpointReader> ck = restart_checkpoint(ctx);
+  if (ck) fluid.restore_state(*ck, "fluid/");
+  CheckpointSchedule checkpoints(c, ctx.out_dir);
+  // ----
+  FluidOutputs out(c, ctx.out_dir, mesh, fluid, root, ck.get());
   const bool steady = c.string("time.scheme") == "steady";
   const double dt = c.real("time.dt"), tol = c.real("time.steady_tolerance");
   const double growth = steady ? c.real("time.pseudo_growth") : 1.0;
   const double dt_max = c.has("time.dt_max") ? c.real("time.dt_max") : std::numeric_limits<double>::infinity();
-  double dt_now = dt;
+  double dt_now = ck ? ck->get<double>("run/dt_now") : dt;
   double t_end = c.real("time.end");
   if (ctx.smoke) t_end = std::min(t_end, 5 * dt);
   if (root) announce(c, mesh, fluid);
   Progress progress(t_end, log_every(c, ctx), ctx.quiet || !root);
-  OutputClock clock(c.real("output.interval"));
-  {
+  OutputClock clock = ck ? OutputClock(c.real("output.interval"), *ck, "run/clock/") : OutputClock(c.real("output.interval"));
+  if (!ck) {
     auto _ = timers.scope("output");
     clock.due(0.0);
     out.fields(fluid, ke_model);
   }
-  long step = 0;
+  long step = ck ? ck->get<long>("run/step") : 0;
   while (fluid.time() < t_end - 1e-9 * dt) {
     const double h = std::min(dt_now, t_end - fluid.time());
     const std::vector<Vec3> u_prev = steady ? fluid.velocities() : std::vector<Vec3>{};
@@ -247,6 +265,16 @@ int run_fluid(const Case& c, const RunContext& ctx) {
       counters.push_back({"dk", std::max(ke->report().change_k, ke->report().change_epsilon)});
     }
     progress.update(step, fluid.time(), h, counters);
+    if (checkpoints.due(step, done || fluid.time() >= t_end - 1e-9 * dt)) {  // docs/RESTART.md
+      auto _ = timers.scope("checkpoint");
+      CheckpointWriter w = begin_checkpoint(c, ctx);
+      fluid.save_state(w, "fluid/");
+      out.save_state(w);
+      clock.save_state(w, "run/clock/");
+      w.put("run/step", step);
+      w.put("run/dt_now", dt_now);
+      checkpoints.write(w, step);
+    }
     if (done) break;
   }
   progress.finish(step, fluid.time());

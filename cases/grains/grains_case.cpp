@@ -100,18 +100,26 @@ GrainStats grain_stats(const GrainSystem& sys, const Vec3& gravity) {
 
 class GrainOutputs {
  public:
-  GrainOutputs(const Case& c, const RunContext& ctx, const GrainSystem& sys) : dim_(sys.dim()) {
-    if (c.boolean("output.grains")) grains_ = std::make_unique<GrainFieldWriter>(ctx.out_dir);
+  /// ck: a restart's checkpoint (the files continued), or null.
+  GrainOutputs(const Case& c, const RunContext& ctx, const GrainSystem& sys, const CheckpointReader* ck)
+      : dim_(sys.dim()) {
+    if (c.boolean("output.grains")) grains_ = std::make_unique<GrainFieldWriter>(ctx.out_dir, ck, "out/grains/");
     if (c.boolean("output.contacts"))
-      contacts_ = std::make_unique<CsvWriter>(
+      contacts_ = csv_writer(
           ctx.out_dir / "contacts.csv",
           std::vector<std::string>{"t", "id_a", "id_b", "group", "x", "y", "z", "nx", "ny", "nz", "normal_force", "fx",
-                                   "fy", "fz"});
+                                   "fy", "fz"}, ck, "out/contacts/");
     std::vector<std::string> cols{"step", "t", "n_grains", "rows", "contacts", "substeps", "pops", "pops_per_contact",
                                   "max_interpenetration", "splits", "warnings", "rebuilds", "kinetic_energy", "v_max",
                                   "v_mean_x", "v_mean_y", "v_mean_z", "lowest", "highest"};
     for (const auto& f : obstacle_force_columns(sys)) cols.push_back(f);
-    csv_ = std::make_unique<CsvWriter>(ctx.out_dir / "grains.csv", cols);
+    csv_ = csv_writer(ctx.out_dir / "grains.csv", cols, ck, "out/csv/");
+  }
+
+  void save_state(CheckpointWriter& ck) const {
+    if (grains_) grains_->save_state(ck, "out/grains/");
+    if (contacts_) contacts_->save_state(ck, "out/contacts/");
+    csv_->save_state(ck, "out/csv/");
   }
 
   void fields(const GrainSystem& sys, double t) {
@@ -182,23 +190,29 @@ int run_grains(const Case& c, const RunContext& ctx) {
     auto _ = timers.scope("initial grains");
     build_grain_scene(c, mesh ? &*mesh : nullptr, scene_options(), sys);
   }
-  warn_start_placement(sys);
+  // ---- restart (docs/RESTART.md): the state of the checkpoint over the scene built again
+  const std::unique_ptr<CheckpointReader> ck = restart_checkpoint(ctx);
+  if (ck) sys.restore_state(*ck, "sys/");
+  const long first_step = ck ? ck->get<long>("run/step") + 1 : 1;
+  // ----
+  if (!ck) warn_start_placement(sys);
   const Vec3 gravity = vec3(c.reals("grains.gravity"));
   const double dt = c.real("time.dt");
   long n_steps = static_cast<long>(std::llround(c.real("time.end") / dt));
   if (ctx.smoke) n_steps = std::min(n_steps, 250L);
   announce(sys, dt, n_steps);
-  GrainOutputs out(c, ctx, sys);
-  OutputClock clock(c.real("output.interval"));
+  GrainOutputs out(c, ctx, sys, ck.get());
+  OutputClock clock = ck ? OutputClock(c.real("output.interval"), *ck, "run/clock/") : OutputClock(c.real("output.interval"));
+  CheckpointSchedule checkpoints(c, ctx.out_dir);
   Progress progress(n_steps * dt, log_every(c, ctx), ctx.quiet);
-  {
+  if (!ck) {
     auto _ = timers.scope("output");
     clock.due(0.0);
     out.fields(sys, 0.0);
   }
-  long warnings = 0;
-  GrainStats stats;
-  for (long step = 1; step <= n_steps; ++step) {
+  long warnings = ck ? ck->get<long>("run/warnings") : 0;
+  GrainStats stats = ck ? grain_stats(sys, gravity) : GrainStats{};
+  for (long step = first_step; step <= n_steps; ++step) {
     apply_gravity(sys.grains(), gravity);
     {
       auto _ = timers.scope("nscd step");
@@ -219,6 +233,16 @@ int run_grains(const Case& c, const RunContext& ctx) {
     progress.update(step, t, dt,
                     {{"contacts", double(d.n_contacts)}, {"sub", double(d.n_substeps)},
                      {"pops/c", d.pops_per_contact}, {"v_max", stats.v_max}});
+    if (checkpoints.due(step, step == n_steps)) {  // checkpoint (docs/RESTART.md)
+      auto _ = timers.scope("checkpoint");
+      CheckpointWriter w = begin_checkpoint(c, ctx);
+      sys.save_state(w, "sys/");
+      out.save_state(w);
+      clock.save_state(w, "run/clock/");
+      w.put("run/step", step);
+      w.put("run/warnings", warnings);
+      checkpoints.write(w, step);
+    }
   }
   progress.finish(n_steps, n_steps * dt);
   std::printf("%s", timers.table(progress.elapsed()).c_str());

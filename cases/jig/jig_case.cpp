@@ -197,21 +197,42 @@ GrainSnapshot snapshot(const nscd::GrainSystem& sys, double rho_light, double rh
 /// All the jig's outputs (rank 0 writes).
 class JigOutputs {
  public:
-  JigOutputs(const Case& c, const RunContext& ctx, const Mesh& mesh, bool root)
+  /// ck: a restart's checkpoint (the files and the accumulated metrics continued), or null.
+  JigOutputs(const Case& c, const RunContext& ctx, const Mesh& mesh, bool root, const CheckpointReader* ck)
       : root_(root), dir_(ctx.out_dir), edges_(c.reals("jig.layers")), width_(c.reals("jig.width")),
         fraction_(c.real("jig.interior_fraction")), t0_(c.real("jig.ratio_start")),
         map_(width_[0], width_[1], static_cast<int>(c.integer("jig.speed_map_cells")),
              static_cast<int>(c.integer("jig.speed_map_cells")), c.real("jig.speed_map_h")) {
+    if (ck) restore_state(*ck);
     if (!root_) return;
-    if (c.boolean("output.fluid")) fluid_ = std::make_unique<cases::FluidFieldWriter>(dir_, mesh);
-    if (c.boolean("output.grains")) grains_ = std::make_unique<cases::GrainFieldWriter>(dir_);
-    probes_ = std::make_unique<cases::ProbeWriter>(dir_, mesh, fluid::probes_from_case(c));
-    layers_ = std::make_unique<CsvWriter>(dir_ / "layers.csv", std::vector<std::string>{
-        "cycle", "t", "layer_bottom", "layer_top", "x_L", "x_L_mass", "n_L", "n_H"});
-    series_ = std::make_unique<CsvWriter>(dir_ / "jig_timeseries.csv", std::vector<std::string>{
+    if (c.boolean("output.fluid")) fluid_ = std::make_unique<cases::FluidFieldWriter>(dir_, mesh, ck, "out/fluid/");
+    if (c.boolean("output.grains")) grains_ = std::make_unique<cases::GrainFieldWriter>(dir_, ck, "out/grains/");
+    probes_ = std::make_unique<cases::ProbeWriter>(dir_, mesh, fluid::probes_from_case(c), false, ck, "out/probes/");
+    layers_ = cases::csv_writer(dir_ / "layers.csv", std::vector<std::string>{
+        "cycle", "t", "layer_bottom", "layer_top", "x_L", "x_L_mass", "n_L", "n_H"}, ck, "out/layers/");
+    series_ = cases::csv_writer(dir_ / "jig_timeseries.csv", std::vector<std::string>{
         "t", "rho_sup", "rho_int", "rho_ext", "ratio", "ke_light", "ke_heavy", "n_grains", "contacts",
-        "substeps", "newton", "ksp", "phi_min"});
+        "substeps", "newton", "ksp", "phi_min"}, ck, "out/series/");
   }
+
+  /// Checkpoints: the files' record counts and the accumulated metrics (r's running mean, the
+  /// last layers, the speed map), on every rank (root: the files too).
+  void save_state(CheckpointWriter& ck, double t_end) const {
+    ck.put("jig/ratio_integral", ratio_integral_);
+    ck.put("jig/ratio_time", ratio_time_);
+    ck.put("jig/rho_sup", rho_sup_);
+    ck.put("jig/last_layers", last_layers_);
+    ck.put("jig/t_end", t_end);
+    map_.save_state(ck, "jig/speed_map/");
+    if (!root_) return;
+    if (fluid_) fluid_->save_state(ck, "out/fluid/");
+    if (grains_) grains_->save_state(ck, "out/grains/");
+    probes_->save_state(ck, "out/probes/");
+    layers_->save_state(ck, "out/layers/");
+    series_->save_state(ck, "out/series/");
+  }
+  /// The speed map's weights are dt / t_end: a restart to another end rescales what it holds.
+  void rescale_speed_map(const CheckpointReader& ck, double t_end) { map_.scale(ck.get<double>("jig/t_end") / t_end); }
 
   void fields(const fluid::FluidSolver& f, const std::vector<double>& phi, const nscd::GrainSystem& g, double t) {
     if (!root_) return;
@@ -279,6 +300,17 @@ class JigOutputs {
     m << "run_wall_s," << wall << "\n";
   }
   double ratio_mean() const { return ratio_time_ > 0 ? ratio_integral_ / ratio_time_ : std::nan(""); }
+
+ private:
+  void restore_state(const CheckpointReader& ck) {
+    ck.get("jig/ratio_integral", ratio_integral_);
+    ck.get("jig/ratio_time", ratio_time_);
+    ck.get("jig/rho_sup", rho_sup_);
+    ck.get("jig/last_layers", last_layers_);
+    map_.restore_state(ck, "jig/speed_map/");
+  }
+
+ public:
   double rho_sup() const { return rho_sup_; }
 
  private:
@@ -413,10 +445,17 @@ class JigRun {
     hydrostatic_start(mesh_, problem_, *fluid_);
     grains_ = std::make_unique<nscd::GrainSystem>(3, nscd_settings(c));
     build_grains(c, mesh_, spec_, pile_, *grains_);
-    if (root_) cases::warn_start_placement(*grains_);
+    if (root_ && ctx.restart.empty()) cases::warn_start_placement(*grains_);
     coupled_ = std::make_unique<coupling::CoupledSolver>(mesh_, *fluid_, *grains_, coupling::coupling_settings(c, problem_.properties.gravity, false),
                                                          std::vector<coupling::GrainShape>{}, &timers_);
     coupled_->initialize();
+    // ---- restart (docs/RESTART.md): the checkpoint's state over the run built again
+    ck_ = cases::restart_checkpoint(ctx);
+    if (ck_) {
+      grains_->restore_state(*ck_, "grains/");
+      fluid_->restore_state(*ck_, "fluid/");
+      coupled_->restore_state(*ck_, "coupling/");
+    }
   }
 
   int run() {
@@ -430,18 +469,23 @@ class JigRun {
     const long steps_per_cycle = static_cast<long>(std::llround(period / dt));
     const long sample_every = c_.integer("jig.sample_every");
     announce(dt, cycles);
-    JigOutputs out(c_, ctx_, mesh_, root_);
-    OutputClock clock(c_.real("output.interval"));
+    JigOutputs out(c_, ctx_, mesh_, root_, ck_.get());
+    OutputClock clock = ck_ ? OutputClock(c_.real("output.interval"), *ck_, "run/clock/")
+                            : OutputClock(c_.real("output.interval"));
+    CheckpointSchedule checkpoints(c_, ctx_.out_dir);
     Progress progress(t_end, cases::log_every(c_, ctx_), ctx_.quiet || !root_);
-    clock.due(0.0);
-    write_fields(out, 0.0);
-    {
+    if (ck_) {
+      out.rescale_speed_map(*ck_, t_end);
+    } else {
+      clock.due(0.0);
+      write_fields(out, 0.0);
       auto s = snapshot(*grains_, spec_.rho_light, spec_.rho_heavy);
       out.layers(0, 0.0, s, spec_.rho_light, spec_.rho_heavy);
       out.sample(0.0, 0.0, s, coupling::CoupledReport{});
     }
-    long warnings = 0;
-    for (long step = 1; step <= n_steps; ++step) {
+    long warnings = ck_ ? ck_->get<long>("run/warnings") : 0;
+    const long first_step = ck_ ? ck_->get<long>("run/step") + 1 : 1;
+    for (long step = first_step; step <= n_steps; ++step) {
       const coupling::CoupledReport r = coupled_->step(dt);
       const double t = step * dt;
       warnings += report_warnings(r, step, t);
@@ -463,10 +507,16 @@ class JigRun {
                       {{"grains", double(r.grains.n_grains)}, {"contacts", double(r.grains.n_contacts)},
                        {"sub", double(r.grains.n_substeps)}, {"newton", double(r.fluid.newton_iterations)},
                        {"rho_sup", out.rho_sup()}});
+      if (checkpoints.due(step, step == n_steps)) {
+        auto _ = timers_.scope("checkpoint");
+        CheckpointWriter w = cases::begin_checkpoint(c_, ctx_);
+        save_state(w, out, clock, step, warnings, t_end);
+        checkpoints.write(w, step);
+      }
     }
     progress.finish(n_steps, n_steps * dt);
     // the whole run, meshing and the pile (deposited or read) included
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    const double wall = wall_seconds();
     out.finish(c_, wall, cycles, pile_.size());
     if (root_) {
       std::printf("%s", timers_.table(wall).c_str());
@@ -484,6 +534,23 @@ class JigRun {
                 spec_.configuration.c_str(), mesh_.n_nodes(), mesh_.n_cells(), fluid_->n_dofs(),
                 fluid_->solver_description().c_str(), dt, cycles, omp_get_max_threads());
     for (const auto& shape : grains_->shapes()) std::printf("  %s\n", nscd::describe(shape).c_str());
+  }
+  /// The whole run's wall time (s), the parts before a restart included.
+  double wall_seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count() +
+           (ck_ ? ck_->get<double>("run/wall") : 0.0);
+  }
+  /// The checkpoint of step `step`: the grains, fluid and coupling, the outputs and the loop's own state.
+  void save_state(CheckpointWriter& w, const JigOutputs& out, const OutputClock& clock, long step, long warnings,
+                  double t_end) {
+    grains_->save_state(w, "grains/");
+    fluid_->save_state(w, "fluid/");
+    coupled_->save_state(w, "coupling/");
+    out.save_state(w, t_end);
+    clock.save_state(w, "run/clock/");
+    w.put("run/step", step);
+    w.put("run/warnings", warnings);
+    w.put("run/wall", wall_seconds());
   }
   void write_fields(JigOutputs& out, double t) {
     auto _ = timers_.scope("output");
@@ -507,6 +574,7 @@ class JigRun {
   std::unique_ptr<fluid::FluidSolver> fluid_;
   std::unique_ptr<nscd::GrainSystem> grains_;
   std::unique_ptr<coupling::CoupledSolver> coupled_;
+  std::unique_ptr<CheckpointReader> ck_;  ///< a restart's checkpoint, else null
 };
 
 int run_jig(const Case& c, const RunContext& ctx) {

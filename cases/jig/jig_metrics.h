@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "core/checkpoint.h"
 #include "core/types.h"
 
 namespace sortflow::jig {
@@ -79,6 +80,20 @@ class SpeedMap {
   double z_centre(int j) const { return (j + 0.5) * wz_ / nz_; }
   /// CSV: x, z, V_light, V_heavy.
   void write_csv(const std::string& path) const;
+  /// Checkpoints: the accumulated map.
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const {
+    ck.put(prefix + "light", v_[0]);
+    ck.put(prefix + "heavy", v_[1]);
+  }
+  void restore_state(const CheckpointReader& ck, const std::string& prefix) {
+    ck.get(prefix + "light", v_[0]);
+    ck.get(prefix + "heavy", v_[1]);
+  }
+  /// Multiplies every value by `f` (a restart with another run length: the weights are dt / t_total).
+  void scale(double f) {
+    for (auto& v : v_)
+      for (double& x : v) x *= f;
+  }
 
  private:
   double wx_, wz_, h_;

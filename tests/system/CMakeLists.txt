@@ -57,3 +57,11 @@ foreach(example pile belt)
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/smoke_grains_${example} ${example})
   set_tests_properties(system_grains_${example} PROPERTIES LABELS system TIMEOUT 600)
 endforeach()
+# checkpoints and restarts (docs/RESTART.md): a restart from the middle checkpoint gives every
+# output of the uninterrupted run bit for bit, per runner; refusals; a jig killed with SIGKILL
+foreach(what grains shapes coupled fluid jig refuse kill)
+  add_test(NAME system_restart_${what} COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_restart.py
+           $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} ${what})
+  set_tests_properties(system_restart_${what} PROPERTIES LABELS system TIMEOUT 900
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+endforeach()

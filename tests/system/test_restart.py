@@ -1,0 +1,231 @@
+#!/usr/bin/env python3
+"""Checkpoints and restarts (docs/RESTART.md): a run restarted from a checkpoint in its middle
+continues exactly as the uninterrupted run.
+
+For a runner (grains, shapes, coupled, fluid, jig): run a case with [checkpoint] every_steps = E
+(run A); copy A's folder to B and restart B from a checkpoint in the middle: its outputs are cut
+back to the checkpoint's records and continued. Every CSV must then equal A's byte for byte
+(metrics.csv without its wall time), every HDF5 dataset bit for bit (the same groups, names,
+shapes, values), the XDMF files character for character. The comparison is exact, not within a
+tolerance: the same build on the same machine and thread count repeats every floating-point
+operation, so any difference is a state the checkpoint missed.
+
+Also (WHAT = refuse): a restart with a physics key changed, a torn checkpoint and a missing one
+are refused with exit 2 naming the key or file; a restart may extend the run (time.end).
+
+kill: a short jig (its own small pile, deposited once into a temporary pile_dir) is killed with
+SIGKILL at random moments (seeded) while it writes checkpoints every few steps; after each kill
+its HDF5 outputs open with h5py and every step the XDMF lists has its datasets, no CSV has a
+torn line, and `--restart` continues it; the final metrics equal the uninterrupted run's.
+
+Usage: test_restart.py SORTFLOW_EXE SOURCE_DIR grains|shapes|coupled|fluid|jig|refuse|kill
+"""
+import pathlib
+import random
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import h5py
+import numpy as np
+
+EXE, SRC, WHAT = sys.argv[1], pathlib.Path(sys.argv[2]), sys.argv[3]
+failures = []
+
+
+def check(cond, what):
+    print(("ok   " if cond else "FAIL ") + what, flush=True)
+    if not cond:
+        failures.append(what)
+
+
+def run(args, cwd, timeout=1200):
+    p = subprocess.run([EXE, "run", *args], capture_output=True, text=True, cwd=cwd, timeout=timeout)
+    if p.returncode != 0:
+        print(p.stdout[-2000:], p.stderr[-2000:])
+    return p
+
+
+def h5_datasets(path):
+    """{dataset path: array} of an HDF5 file."""
+    out = {}
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda name, obj: out.__setitem__(name, np.array(obj)) if isinstance(obj, h5py.Dataset) else None)
+    return out
+
+
+def same_outputs(a, b, label):
+    """Every output of run folder a equals b's (CSV bytes, HDF5 datasets bitwise, XDMF text)."""
+    names = sorted(p.name for p in a.iterdir() if p.suffix in (".csv", ".h5", ".xdmf"))
+    check(names == sorted(p.name for p in b.iterdir() if p.suffix in (".csv", ".h5", ".xdmf")),
+          f"{label}: the same output files ({', '.join(names)})")
+    for n in names:
+        fa, fb = a / n, b / n
+        if not fb.exists():
+            continue
+        if n == "metrics.csv":  # its run_wall_s differs
+            ta = [l for l in fa.read_text().splitlines() if not l.startswith("run_wall_s")]
+            tb = [l for l in fb.read_text().splitlines() if not l.startswith("run_wall_s")]
+            check(ta == tb, f"{label}: {n} equal (but the wall time)")
+        elif n == "solver.csv":  # its assembly_s and solve_s columns are timings
+            ta, tb = ([l.split(",")[:-2] for l in f.read_text().splitlines()] for f in (fa, fb))
+            check(ta == tb, f"{label}: {n} equal (but the timing columns)")
+        elif n.endswith(".h5"):
+            da, db = h5_datasets(fa), h5_datasets(fb)
+            equal = sorted(da) == sorted(db) and all(
+                da[k].dtype == db[k].dtype and da[k].shape == db[k].shape and da[k].tobytes() == db[k].tobytes()
+                for k in da)
+            check(equal, f"{label}: {n}: {len(da)} datasets bitwise equal")
+        else:
+            check(fa.read_bytes() == fb.read_bytes(), f"{label}: {n} byte for byte equal")
+
+
+def checkpoints(folder):
+    return sorted((folder / "checkpoints").glob("step_*.ckpt"))
+
+
+def restart_matches(case, args, label, tmp):
+    """Run A with checkpoints; B = a copy of A restarted from its middle checkpoint."""
+    a, b = tmp / f"{label}_a", tmp / f"{label}_b"
+    p = run([str(case), "--quiet", "--out", str(a), *args], tmp)
+    check(p.returncode == 0, f"{label}: the uninterrupted run exits 0")
+    cks = checkpoints(a)
+    check(len(cks) >= 3, f"{label}: {len(cks)} checkpoints kept")
+    if p.returncode != 0 or len(cks) < 3:
+        return
+    shutil.copytree(a, b)
+    middle = b / "checkpoints" / cks[len(cks) // 2 - 1].name
+    p = run([str(case), "--quiet", "--out", str(b), "--restart", str(middle), *args], tmp)
+    check(p.returncode == 0, f"{label}: the restart from {middle.name} exits 0")
+    same_outputs(a, b, f"{label} restarted from {middle.name}")
+
+
+def example(name):
+    return SRC / "cases" / "examples" / name
+
+
+def keep_all(every):
+    return ["--set", f"checkpoint.every_steps={every}", "--set", "checkpoint.keep=1000"]
+
+
+def check_refusals(tmp):
+    case = example("pile.toml")  # dt = 2 ms
+    pace = ["--quiet", "--smoke", "--set", "output.interval=0.01", *keep_all(10)]
+    a = tmp / "refuse"
+    p = run([str(case), *pace, "--set", "time.end=0.1", "--out", str(a)], tmp)
+    check(p.returncode == 0 and len(checkpoints(a)) == 5, "pile, 50 steps: 5 checkpoints")
+    p = run([str(case), *pace, "--out", str(tmp / "none"), "--restart"], tmp)
+    check(p.returncode == 2 and "no checkpoint" in p.stderr, "--restart without checkpoints: exit 2, says so")
+    p = run([str(case), *pace, "--set", "time.end=0.1", "--out", str(a), "--restart", "--set", "contact.beads.mu=0.4"],
+            tmp)
+    check(p.returncode == 2 and "contact.beads.mu" in p.stderr, "a physics key changed: exit 2 naming it")
+    p = run([str(case), *pace[2:], "--quiet", "--set", "time.end=0.1", "--out", str(a), "--restart"], tmp)
+    check(p.returncode == 2 and "--smoke" in p.stderr, "a --smoke checkpoint restarted without --smoke: exit 2")
+    torn = tmp / "torn.ckpt"
+    data = checkpoints(a)[-1].read_bytes()
+    torn.write_bytes(data[: len(data) // 2])
+    p = run([str(case), *pace, "--set", "time.end=0.1", "--out", str(a), "--restart", str(torn)], tmp)
+    check(p.returncode == 2 and "torn.ckpt" in p.stderr, "a torn checkpoint: exit 2 naming the file")
+    # Extending: the 50-step run continued to 80 steps equals an 80-step run.
+    p = run([str(case), *pace, "--set", "time.end=0.16", "--out", str(a), "--restart"], tmp)
+    check(p.returncode == 0, "a restart to a later time.end exits 0")
+    p = run([str(case), *pace, "--set", "time.end=0.16", "--out", str(tmp / "long")], tmp)
+    check(p.returncode == 0, "the 80-step run exits 0")
+    same_outputs(tmp / "long", a, "pile extended from 50 to 80 steps")
+
+
+def torn_lines(folder):
+    bad = []
+    for f in folder.glob("*.csv"):
+        text = f.read_text()
+        lines = text.splitlines()
+        n = len(lines[0].split(",")) if lines else 0
+        if text and not text.endswith("\n"):
+            bad.append(f"{f.name}: no final newline")
+        bad += [f"{f.name}:{i + 2}" for i, l in enumerate(lines[1:]) if len(l.split(",")) != n]
+    return bad
+
+
+def readable(folder):
+    """Every step listed in the XDMF files opens with h5py, with the datasets it names."""
+    problems = []
+    for x in folder.glob("*.xdmf"):
+        items = re.findall(r">([\w.]+\.h5):/([\w/]+)</DataItem>", x.read_text())
+        try:
+            files = {}
+            for h5, path in items:
+                files.setdefault(h5, h5py.File(folder / h5, "r"))
+                np.array(files[h5][path])
+            for f in files.values():
+                f.close()
+        except Exception as e:  # noqa: BLE001 - any failure to read is the finding
+            problems.append(f"{x.name}: {e}")
+    return problems
+
+
+def check_kill(tmp):
+    demo = SRC / "cases" / "jig" / "demo.toml"
+    small = ["--set", "jig.mass_light=0.05", "--set", "jig.mass_heavy=0.09", "--set", "jig.cycles=0.3",
+             "--set", f"jig.pile_dir={tmp / 'piles'}", "--set", "output.interval=0.02",
+             "--set", "checkpoint.every_steps=7", "--set", "checkpoint.keep=2"]
+    ref = tmp / "jig_ref"
+    p = run([str(demo), "--quiet", "--out", str(ref), *small], tmp)  # deposits the small pile once
+    check(p.returncode == 0, "the uninterrupted short jig exits 0")
+    if p.returncode != 0:
+        return
+    t0 = time.time()
+    p = run([str(demo), "--quiet", "--out", str(tmp / "jig_time"), *small], tmp)
+    wall = time.time() - t0
+    out = tmp / "jig_killed"
+    rng = random.Random(21)
+    kills, restart = 0, False
+    for attempt in range(8):
+        args = [EXE, "run", str(demo), "--quiet", "--out", str(out), *small] + (["--restart"] if restart else [])
+        proc = subprocess.Popen(args, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(rng.uniform(0.2, 0.8) * wall)
+        if proc.poll() is not None:
+            break
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        kills += 1
+        check(not torn_lines(out), f"kill {kills}: no torn CSV line {torn_lines(out)}")
+        probs = readable(out)
+        check(not probs, f"kill {kills}: every step the XDMF lists reads with h5py {probs}")
+        restart = bool(checkpoints(out))
+    if proc.poll() is None:
+        proc.wait()
+    check(kills >= 3, f"killed {kills} times")
+    if proc.returncode != 0:
+        p = run([str(demo), "--quiet", "--out", str(out), *small, "--restart"], tmp)
+        check(p.returncode == 0, "the last restart runs to the end")
+    same_outputs(ref, out, f"jig killed {kills} times and restarted")
+
+
+with tempfile.TemporaryDirectory() as tmp:
+    tmp = pathlib.Path(tmp)
+    if WHAT == "grains":  # spheres, position overlap correction (the grains runner's default)
+        restart_matches(example("pile.toml"), ["--smoke", *keep_all(50)], "pile", tmp)
+    elif WHAT == "shapes":  # rigid clusters: the general path
+        restart_matches(example("shapes_belt.toml"), ["--smoke", *keep_all(50)], "shapes_belt", tmp)
+    elif WHAT == "coupled":
+        restart_matches(example("fluidised_bed.toml"), ["--smoke", "--set", "output.interval=0.004", *keep_all(1)],
+                        "fluidised_bed", tmp)
+    elif WHAT == "fluid":
+        restart_matches(example("channel2d.toml"), ["--smoke", *keep_all(2)], "channel2d", tmp)
+    elif WHAT == "jig":
+        restart_matches(SRC / "cases" / "jig" / "demo.toml",
+                        ["--smoke", "--set", f"jig.pile_dir={tmp / 'piles'}", "--set", "output.interval=0.01",
+                         *keep_all(4)], "jig_demo", tmp)
+    elif WHAT == "refuse":
+        check_refusals(tmp)
+    elif WHAT == "kill":
+        check_kill(tmp)
+    else:
+        sys.exit("unknown test " + WHAT)
+
+print(f"{len(failures)} failed")
+sys.exit(1 if failures else 0)
