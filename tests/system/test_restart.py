@@ -18,8 +18,11 @@ SIGKILL at random moments (seeded) while it writes checkpoints every few steps; 
 its HDF5 outputs open with h5py and every step the XDMF lists has its datasets, no CSV has a
 torn line, and `--restart` continues it; the final metrics equal the uninterrupted run's.
 
-Usage: test_restart.py SORTFLOW_EXE SOURCE_DIR grains|shapes|coupled|fluid|jig|refuse|kill
+sweep: a sweep of two variants, one killed while it runs, is run again (see check_sweep).
+
+Usage: test_restart.py SORTFLOW_EXE SOURCE_DIR grains|shapes|coupled|fluid|jig|refuse|kill|sweep
 """
+import os
 import pathlib
 import random
 import re
@@ -182,7 +185,7 @@ def check_kill(tmp):
     wall = time.time() - t0
     out = tmp / "jig_killed"
     rng = random.Random(21)
-    kills, restart = 0, False
+    kills, restart, steps = 0, False, []
     for attempt in range(8):
         args = [EXE, "run", str(demo), "--quiet", "--out", str(out), *small] + (["--restart"] if restart else [])
         proc = subprocess.Popen(args, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
@@ -196,13 +199,55 @@ def check_kill(tmp):
         probs = readable(out)
         check(not probs, f"kill {kills}: every step the XDMF lists reads with h5py {probs}")
         restart = bool(checkpoints(out))
+        steps.append(checkpoints(out)[-1].name if restart else "none")
     if proc.poll() is None:
         proc.wait()
-    check(kills >= 3, f"killed {kills} times")
+    check(kills >= 3, f"killed {kills} times (newest checkpoint after each kill: {', '.join(steps)})")
+    check(len(set(steps) - {"none"}) >= 2, "the kills fell at two or more stages of the time loop")
     if proc.returncode != 0:
         p = run([str(demo), "--quiet", "--out", str(out), *small, "--restart"], tmp)
         check(p.returncode == 0, "the last restart runs to the end")
     same_outputs(ref, out, f"jig killed {kills} times and restarted")
+
+
+def check_sweep(tmp):
+    """A sweep whose variant is killed reports it; run again, it resumes that variant from its
+    checkpoint and skips the finished one; the resumed variant equals an uninterrupted run."""
+    case = example("pile.toml")
+    sweep = [EXE, "sweep", str(case), "--vary", "contact.beads.mu=0.4,0.5", "--jobs", "2", "--smoke",
+             "--set", "checkpoint.every_steps=20", "--set", "checkpoint.keep=2"]
+    out = tmp / "sweep"
+    proc = subprocess.Popen([*sweep, "--out", str(out)], cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    victim = None
+    for _ in range(600):  # until the first variant has a checkpoint: kill that variant's run
+        time.sleep(0.05)
+        dirs = sorted(d for d in out.glob("*") if d.is_dir() and checkpoints(d)) if out.exists() else []
+        if dirs:
+            victim = dirs[0]
+            break
+    children = subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(proc.pid)], capture_output=True,
+                              text=True).stdout.splitlines()
+    pids = [int(l.split()[0]) for l in children if victim is not None and str(victim) in l]
+    for pid in pids:
+        os.kill(pid, signal.SIGKILL)
+    log = proc.communicate(timeout=600)[0]
+    print(log)
+    check(victim is not None and len(pids) == 1, f"a running variant killed ({victim.name if victim else None})")
+    if victim is None or len(pids) != 1:
+        return
+    status = (victim / "status.toml").read_text() if (victim / "status.toml").exists() else ""
+    check(proc.returncode != 0 and "KILLED" in log and 'status = "killed"' in status,
+          "the sweep reports the variant killed (output, status.toml) and exits non-zero")
+    p = subprocess.run([*sweep, "--out", str(out)], cwd=tmp, capture_output=True, text=True, timeout=600)
+    print(p.stdout)
+    check(p.returncode == 0 and p.stdout.count("already done, skipped") == 1 and
+          f"{victim.name}: killed before, resuming from" in p.stdout,
+          "re-run: the finished variant skipped, the killed one resumed from its checkpoint")
+    ref = tmp / "sweep_ref"
+    p = subprocess.run([*sweep, "--out", str(ref)], cwd=tmp, capture_output=True, text=True, timeout=600)
+    check(p.returncode == 0, "an uninterrupted sweep exits 0")
+    same_outputs(ref / victim.name, victim, f"sweep variant {victim.name} killed and resumed")
 
 
 with tempfile.TemporaryDirectory() as tmp:
@@ -224,6 +269,8 @@ with tempfile.TemporaryDirectory() as tmp:
         check_refusals(tmp)
     elif WHAT == "kill":
         check_kill(tmp)
+    elif WHAT == "sweep":
+        check_sweep(tmp)
     else:
         sys.exit("unknown test " + WHAT)
 
