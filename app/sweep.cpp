@@ -134,6 +134,25 @@ pid_t launch(const SweepOptions& o, const Variant& v, const std::filesystem::pat
   return pid;
 }
 
+/// A variant's outcome for status.toml: "ok", "killed" (ended by a signal) or "failed".
+const char* run_status(int wstatus) {
+  if (WIFSIGNALED(wstatus)) return "killed";
+  return WIFEXITED(wstatus) && WEXITSTATUS(wstatus) == 0 ? "ok" : "failed";
+}
+
+/// Whether a variant not done resumes from its newest checkpoint: it ran before (killed,
+/// failed, or interrupted with the sweep: a run.log without status.toml) and has one (said).
+bool resumes(const Variant& v, const std::filesystem::path& dir) {
+  auto status = read_status(dir);
+  const std::string before = status.count("status")                   ? status["status"]
+                             : std::filesystem::exists(dir / "run.log") ? "interrupted"
+                                                                        : "";
+  const std::filesystem::path ck = newest_checkpoint(dir);
+  if (before.empty() || ck.empty()) return false;
+  std::printf("  %s: %s before, resuming from %s\n", v.name.c_str(), before.c_str(), ck.c_str());
+  return true;
+}
+
 void write_summary(const std::filesystem::path& root, const std::vector<Variant>& variants,
                    const std::vector<std::string>& keys) {
   std::vector<std::string> metric_keys;
@@ -296,9 +315,8 @@ int command_sweep(const SweepOptions& o) {
     running.erase(pid);
     double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     int rc = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 128 + WTERMSIG(wstatus);
-    const char* status = rc == 0 ? "ok" : WIFSIGNALED(wstatus) ? "killed" : "failed";  // killed: a signal
     std::ofstream(root / variants[i].name / "status.toml")
-        << "status = \"" << status << "\"\nexit_code = " << rc << "\nwall_s = " << wall << "\n";
+        << "status = \"" << run_status(wstatus) << "\"\nexit_code = " << rc << "\nwall_s = " << wall << "\n";
     ++done;
     if (rc != 0) ++failed;
     std::printf("  [%zu/%zu] %s: %s (%.1f s)%s\n", done + skipped, mine.size(), variants[i].name.c_str(),
@@ -314,13 +332,7 @@ int command_sweep(const SweepOptions& o) {
         std::printf("  [%zu/%zu] %s: already done, skipped\n", done + skipped, mine.size(), variants[i].name.c_str());
         continue;
       }
-      // A variant killed (or interrupted with the sweep) resumes from its newest checkpoint.
-      const std::string before = read_status(dir).count("status") ? read_status(dir)["status"]
-                                 : std::filesystem::exists(dir / "run.log") ? "interrupted" : "";
-      const std::filesystem::path ck = newest_checkpoint(dir);
-      if (!before.empty() && !ck.empty())
-        std::printf("  %s: %s before, resuming from %s\n", variants[i].name.c_str(), before.c_str(), ck.c_str());
-      pid_t pid = launch(o, variants[i], dir, !before.empty() && !ck.empty());
+      pid_t pid = launch(o, variants[i], dir, resumes(variants[i], dir));
       running[pid] = {i, std::chrono::steady_clock::now()};
     }
     if (running.empty()) break;

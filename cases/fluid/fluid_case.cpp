@@ -194,6 +194,36 @@ class KEpsilonClosure {
   KEpsilonReport report_;
 };
 
+/// A fluid run's checkpoints (docs/RESTART.md): on a restart, the checkpoint's state over the
+/// solver built again; after each step, a checkpoint when one is due.
+class FluidCheckpoints {
+ public:
+  FluidCheckpoints(const Case& c, const RunContext& ctx, FluidSolver& fluid)
+      : c_(c), ctx_(ctx), ck_(restart_checkpoint(ctx)), schedule_(c, ctx.out_dir) {
+    if (ck_) fluid.restore_state(*ck_, "fluid/");
+  }
+  /// The checkpoint the run continues from, or null.
+  const CheckpointReader* restart() const { return ck_.get(); }
+  void after_step(FluidSolver& fluid, const FluidOutputs& out, const OutputClock& clock, long step, double dt_now,
+                  bool last, PhaseTimers& timers) {
+    if (!schedule_.due(step, last)) return;
+    auto _ = timers.scope("checkpoint");
+    CheckpointWriter w = begin_checkpoint(c_, ctx_);
+    fluid.save_state(w, "fluid/");
+    out.save_state(w);
+    clock.save_state(w, "run/clock/");
+    w.put("run/step", step);
+    w.put("run/dt_now", dt_now);
+    schedule_.write(w, step);
+  }
+
+ private:
+  const Case& c_;
+  const RunContext& ctx_;
+  std::unique_ptr<CheckpointReader> ck_;
+  CheckpointSchedule schedule_;
+};
+
 int run_fluid(const Case& c, const RunContext& ctx) {
   ensure_petsc_initialized();
   const bool root = mpi_rank() == 0;
@@ -212,12 +242,9 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   std::unique_ptr<KEpsilonClosure> ke;
   if (fluid.problem().turbulence == Turbulence::k_epsilon) ke = std::make_unique<KEpsilonClosure>(c, mesh, fluid);
   const KEpsilon* ke_model = ke ? &ke->model() : nullptr;
-  // ---- restart (docs/RESTART.md): the checkpoint's state over the solver built again
-  const std::unique_ptr<CheckpointReader> ck = restart_checkpoint(ctx);
-  if (ck) fluid.restore_state(*ck, "fluid/");
-  CheckpointSchedule checkpoints(c, ctx.out_dir);
-  // ----
-  FluidOutputs out(c, ctx.out_dir, mesh, fluid, root, ck.get());
+  FluidCheckpoints checkpoints(c, ctx, fluid);  // restart, checkpoints: docs/RESTART.md
+  const CheckpointReader* ck = checkpoints.restart();
+  FluidOutputs out(c, ctx.out_dir, mesh, fluid, root, ck);
   const bool steady = c.string("time.scheme") == "steady";
   const double dt = c.real("time.dt"), tol = c.real("time.steady_tolerance");
   const double growth = steady ? c.real("time.pseudo_growth") : 1.0;
@@ -265,16 +292,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
       counters.push_back({"dk", std::max(ke->report().change_k, ke->report().change_epsilon)});
     }
     progress.update(step, fluid.time(), h, counters);
-    if (checkpoints.due(step, done || fluid.time() >= t_end - 1e-9 * dt)) {  // docs/RESTART.md
-      auto _ = timers.scope("checkpoint");
-      CheckpointWriter w = begin_checkpoint(c, ctx);
-      fluid.save_state(w, "fluid/");
-      out.save_state(w);
-      clock.save_state(w, "run/clock/");
-      w.put("run/step", step);
-      w.put("run/dt_now", dt_now);
-      checkpoints.write(w, step);
-    }
+    checkpoints.after_step(fluid, out, clock, step, dt_now, done || fluid.time() >= t_end - 1e-9 * dt, timers);
     if (done) break;
   }
   progress.finish(step, fluid.time());
