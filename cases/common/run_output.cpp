@@ -118,11 +118,19 @@ std::unique_ptr<CsvWriter> csv_writer(const std::filesystem::path& path, const s
   return ck ? std::make_unique<CsvWriter>(path, columns, *ck, prefix) : std::make_unique<CsvWriter>(path, columns);
 }
 
-CheckpointWriter begin_checkpoint(const Case& c, const RunContext& ctx) {
+CheckpointWriter begin_checkpoint(const Case& c, const RunContext& ctx, long step, const OutputClock& clock) {
   CheckpointWriter w;
   w.put(kCheckpointCase, c.resolved_toml());
   w.put(kCheckpointSmoke, ctx.smoke);
+  w.put("run/step", step);
+  clock.save_state(w, "run/clock/");
   return w;
+}
+
+long first_step(const CheckpointReader* ck) { return ck ? ck->get<long>("run/step") + 1 : 1; }
+
+OutputClock output_clock(const Case& c, const CheckpointReader* ck) {
+  return ck ? OutputClock(c.real("output.interval"), *ck, "run/clock/") : OutputClock(c.real("output.interval"));
 }
 
 std::unique_ptr<CheckpointReader> restart_checkpoint(const RunContext& ctx) {

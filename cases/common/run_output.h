@@ -83,11 +83,16 @@ class ProbeWriter {
 std::unique_ptr<CsvWriter> csv_writer(const std::filesystem::path& path, const std::vector<std::string>& columns,
                                       const CheckpointReader* ck, const std::string& prefix);
 
-/// A runner's checkpoint, begun: the resolved case and the run mode (--smoke), which
-/// `sortflow run --restart` checks against the case it is given (core/checkpoint.h).
-CheckpointWriter begin_checkpoint(const Case& c, const RunContext& ctx);
+/// A runner's checkpoint of step `step`, begun: the resolved case and the run mode (--smoke),
+/// which `sortflow run --restart` checks against the case it is given (core/checkpoint.h),
+/// the step ("run/step") and the output clock ("run/clock/").
+CheckpointWriter begin_checkpoint(const Case& c, const RunContext& ctx, long step, const OutputClock& clock);
 /// The checkpoint a run continues from (RunContext::restart), or null for a new run.
 std::unique_ptr<CheckpointReader> restart_checkpoint(const RunContext& ctx);
+/// The time loop's first step: 1, or the one after the checkpoint's.
+long first_step(const CheckpointReader* ck);
+/// The clock of the field outputs (output.interval): new, or continuing the checkpoint's.
+OutputClock output_clock(const Case& c, const CheckpointReader* ck);
 
 /// Columns <group>_flux, <group>_Fx, _Fy[, _Fz] for every boundary of the fluid problem.
 std::vector<std::string> boundary_columns(const fluid::FluidProblem& problem, int dim);

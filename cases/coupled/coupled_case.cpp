@@ -279,8 +279,7 @@ class CoupledRun {
     const long n_steps = static_cast<long>(std::llround(t_end / dt));
     announce(dt, n_steps);
     CoupledOutputs out(c_, ctx_, mesh_, fluid_, root_, ck_.get());
-    OutputClock clock = ck_ ? OutputClock(c_.real("output.interval"), *ck_, "run/clock/")
-                            : OutputClock(c_.real("output.interval"));
+    OutputClock clock = output_clock(c_, ck_.get());
     CheckpointSchedule checkpoints(c_, ctx_.out_dir);
     Progress progress(t_end, log_every(c_, ctx_), ctx_.quiet || !root_);
     if (!ck_) {
@@ -288,7 +287,7 @@ class CoupledRun {
       clock.due(0.0);
       out.fields(fluid_, coupled_->porosity(), grains_, 0.0);
     }
-    for (long step = ck_ ? ck_->get<long>("run/step") + 1 : 1; step <= n_steps; ++step) {
+    for (long step = first_step(ck_.get()); step <= n_steps; ++step) {
       const CoupledReport r = coupled_->step(dt);
       const double t = step * dt;
       if (root_) warnings_ += report_contact_warnings(r.grains, step, t);
@@ -308,8 +307,8 @@ class CoupledRun {
                        {"v_max", stats_.v_max}});
       if (checkpoints.due(step, step == n_steps)) {
         auto _ = timers_.scope("checkpoint");
-        CheckpointWriter w = begin_checkpoint(c_, ctx_);
-        save_state(w, out, clock, step);
+        CheckpointWriter w = begin_checkpoint(c_, ctx_, step, clock);
+        save_state(w, out);
         checkpoints.write(w, step);
       }
     }
@@ -327,14 +326,12 @@ class CoupledRun {
                 c_.boolean("grains.fixed") ? ", grains fixed" : "");
     for (const auto& shape : grains_.shapes()) std::printf("  %s\n", nscd::describe(shape).c_str());
   }
-  /// The checkpoint of step `step`: grains, fluid, coupling, outputs and the loop's own state.
-  void save_state(CheckpointWriter& w, const CoupledOutputs& out, const OutputClock& clock, long step) {
+  /// A checkpoint's grains, fluid, coupling, outputs and the loop's own sums.
+  void save_state(CheckpointWriter& w, const CoupledOutputs& out) {
     grains_.save_state(w, "grains/");
     fluid_.save_state(w, "fluid/");
     coupled_->save_state(w, "coupling/");
     out.save_state(w);
-    clock.save_state(w, "run/clock/");
-    w.put("run/step", step);
     w.put("run/warnings", warnings_);
     w.put("run/worst_mass", worst_mass_);
   }

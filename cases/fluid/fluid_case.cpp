@@ -208,11 +208,9 @@ class FluidCheckpoints {
                   bool last, PhaseTimers& timers) {
     if (!schedule_.due(step, last)) return;
     auto _ = timers.scope("checkpoint");
-    CheckpointWriter w = begin_checkpoint(c_, ctx_);
+    CheckpointWriter w = begin_checkpoint(c_, ctx_, step, clock);
     fluid.save_state(w, "fluid/");
     out.save_state(w);
-    clock.save_state(w, "run/clock/");
-    w.put("run/step", step);
     w.put("run/dt_now", dt_now);
     schedule_.write(w, step);
   }
@@ -254,13 +252,13 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   if (ctx.smoke) t_end = std::min(t_end, 5 * dt);
   if (root) announce(c, mesh, fluid);
   Progress progress(t_end, log_every(c, ctx), ctx.quiet || !root);
-  OutputClock clock = ck ? OutputClock(c.real("output.interval"), *ck, "run/clock/") : OutputClock(c.real("output.interval"));
+  OutputClock clock = output_clock(c, ck);
   if (!ck) {
     auto _ = timers.scope("output");
     clock.due(0.0);
     out.fields(fluid, ke_model);
   }
-  long step = ck ? ck->get<long>("run/step") : 0;
+  long step = first_step(ck) - 1;
   while (fluid.time() < t_end - 1e-9 * dt) {
     const double h = std::min(dt_now, t_end - fluid.time());
     const std::vector<Vec3> u_prev = steady ? fluid.velocities() : std::vector<Vec3>{};

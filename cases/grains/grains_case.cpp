@@ -193,7 +193,6 @@ int run_grains(const Case& c, const RunContext& ctx) {
   // ---- restart (docs/RESTART.md): the state of the checkpoint over the scene built again
   const std::unique_ptr<CheckpointReader> ck = restart_checkpoint(ctx);
   if (ck) sys.restore_state(*ck, "sys/");
-  const long first_step = ck ? ck->get<long>("run/step") + 1 : 1;
   // ----
   if (!ck) warn_start_placement(sys);
   const Vec3 gravity = vec3(c.reals("grains.gravity"));
@@ -202,7 +201,7 @@ int run_grains(const Case& c, const RunContext& ctx) {
   if (ctx.smoke) n_steps = std::min(n_steps, 250L);
   announce(sys, dt, n_steps);
   GrainOutputs out(c, ctx, sys, ck.get());
-  OutputClock clock = ck ? OutputClock(c.real("output.interval"), *ck, "run/clock/") : OutputClock(c.real("output.interval"));
+  OutputClock clock = output_clock(c, ck.get());
   CheckpointSchedule checkpoints(c, ctx.out_dir);
   Progress progress(n_steps * dt, log_every(c, ctx), ctx.quiet);
   if (!ck) {
@@ -212,7 +211,7 @@ int run_grains(const Case& c, const RunContext& ctx) {
   }
   long warnings = ck ? ck->get<long>("run/warnings") : 0;
   GrainStats stats = ck ? grain_stats(sys, gravity) : GrainStats{};
-  for (long step = first_step; step <= n_steps; ++step) {
+  for (long step = first_step(ck.get()); step <= n_steps; ++step) {
     apply_gravity(sys.grains(), gravity);
     {
       auto _ = timers.scope("nscd step");
@@ -235,11 +234,9 @@ int run_grains(const Case& c, const RunContext& ctx) {
                      {"pops/c", d.pops_per_contact}, {"v_max", stats.v_max}});
     if (checkpoints.due(step, step == n_steps)) {  // checkpoint (docs/RESTART.md)
       auto _ = timers.scope("checkpoint");
-      CheckpointWriter w = begin_checkpoint(c, ctx);
+      CheckpointWriter w = begin_checkpoint(c, ctx, step, clock);
       sys.save_state(w, "sys/");
       out.save_state(w);
-      clock.save_state(w, "run/clock/");
-      w.put("run/step", step);
       w.put("run/warnings", warnings);
       checkpoints.write(w, step);
     }

@@ -470,8 +470,7 @@ class JigRun {
     const long sample_every = c_.integer("jig.sample_every");
     announce(dt, cycles);
     JigOutputs out(c_, ctx_, mesh_, root_, ck_.get());
-    OutputClock clock = ck_ ? OutputClock(c_.real("output.interval"), *ck_, "run/clock/")
-                            : OutputClock(c_.real("output.interval"));
+    OutputClock clock = cases::output_clock(c_, ck_.get());
     CheckpointSchedule checkpoints(c_, ctx_.out_dir);
     Progress progress(t_end, cases::log_every(c_, ctx_), ctx_.quiet || !root_);
     if (ck_) {
@@ -484,8 +483,7 @@ class JigRun {
       out.sample(0.0, 0.0, s, coupling::CoupledReport{});
     }
     long warnings = ck_ ? ck_->get<long>("run/warnings") : 0;
-    const long first_step = ck_ ? ck_->get<long>("run/step") + 1 : 1;
-    for (long step = first_step; step <= n_steps; ++step) {
+    for (long step = cases::first_step(ck_.get()); step <= n_steps; ++step) {
       const coupling::CoupledReport r = coupled_->step(dt);
       const double t = step * dt;
       warnings += report_warnings(r, step, t);
@@ -509,8 +507,8 @@ class JigRun {
                        {"rho_sup", out.rho_sup()}});
       if (checkpoints.due(step, step == n_steps)) {
         auto _ = timers_.scope("checkpoint");
-        CheckpointWriter w = cases::begin_checkpoint(c_, ctx_);
-        save_state(w, out, clock, step, warnings, t_end);
+        CheckpointWriter w = cases::begin_checkpoint(c_, ctx_, step, clock);
+        save_state(w, out, warnings, t_end);
         checkpoints.write(w, step);
       }
     }
@@ -540,15 +538,12 @@ class JigRun {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count() +
            (ck_ ? ck_->get<double>("run/wall") : 0.0);
   }
-  /// The checkpoint of step `step`: the grains, fluid and coupling, the outputs and the loop's own state.
-  void save_state(CheckpointWriter& w, const JigOutputs& out, const OutputClock& clock, long step, long warnings,
-                  double t_end) {
+  /// A checkpoint's grains, fluid, coupling, outputs and the loop's own sums.
+  void save_state(CheckpointWriter& w, const JigOutputs& out, long warnings, double t_end) {
     grains_->save_state(w, "grains/");
     fluid_->save_state(w, "fluid/");
     coupled_->save_state(w, "coupling/");
     out.save_state(w, t_end);
-    clock.save_state(w, "run/clock/");
-    w.put("run/step", step);
     w.put("run/warnings", warnings);
     w.put("run/wall", wall_seconds());
   }

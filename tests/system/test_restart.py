@@ -14,7 +14,7 @@ Also (WHAT = refuse): a restart with a physics key changed, a torn checkpoint an
 are refused with exit 2 naming the key or file; a restart may extend the run (time.end).
 
 kill: a short jig (its own small pile, deposited once into a temporary pile_dir) is killed with
-SIGKILL at random moments (seeded) while it writes checkpoints every few steps; after each kill
+SIGKILL at random moments of its time loop (seeded) while it writes checkpoints every 7 steps; after each kill
 its HDF5 outputs open with h5py and every step the XDMF lists has its datasets, no CSV has a
 torn line, and `--restart` continues it; the final metrics equal the uninterrupted run's.
 
@@ -180,16 +180,31 @@ def check_kill(tmp):
     check(p.returncode == 0, "the uninterrupted short jig exits 0")
     if p.returncode != 0:
         return
-    t0 = time.time()
-    p = run([str(demo), "--quiet", "--out", str(tmp / "jig_time"), *small], tmp)
-    wall = time.time() - t0
     out = tmp / "jig_killed"
+    series = out / "jig_timeseries.csv"
     rng = random.Random(21)
-    kills, restart, steps = 0, False, []
-    for attempt in range(8):
+    kills, steps = 0, []
+
+    def rows():
+        return series.read_text().count("\n") if series.exists() else 0
+
+    for attempt in range(6):
+        # Each kill falls in the time loop: once the run has added a row to the time series
+        # (every jig.sample_every = 10 steps), at a random moment within about 20 steps.
+        restart = bool(checkpoints(out))
+        if not restart:  # no checkpoint yet: a new run (its files must not be taken for the old ones)
+            shutil.rmtree(out, ignore_errors=True)
+        base = max(rows(), 2)  # the header and the t = 0 row, or where the killed run had got to
         args = [EXE, "run", str(demo), "--quiet", "--out", str(out), *small] + (["--restart"] if restart else [])
-        proc = subprocess.Popen(args, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        time.sleep(rng.uniform(0.2, 0.8) * wall)
+        proc = subprocess.Popen(args, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        t0 = time.time()
+        while proc.poll() is None and rows() <= base and time.time() - t0 < 300:
+            time.sleep(0.01)
+        loop_start = time.time()
+        while proc.poll() is None and rows() <= base + 1 and time.time() - loop_start < 300:
+            time.sleep(0.01)
+        per_sample = time.time() - loop_start  # about 10 steps
+        time.sleep(rng.uniform(0.0, 2.0) * per_sample)
         if proc.poll() is not None:
             break
         proc.send_signal(signal.SIGKILL)
@@ -198,15 +213,14 @@ def check_kill(tmp):
         check(not torn_lines(out), f"kill {kills}: no torn CSV line {torn_lines(out)}")
         probs = readable(out)
         check(not probs, f"kill {kills}: every step the XDMF lists reads with h5py {probs}")
-        restart = bool(checkpoints(out))
-        steps.append(checkpoints(out)[-1].name if restart else "none")
+        steps.append(checkpoints(out)[-1].name if checkpoints(out) else "none")
     if proc.poll() is None:
         proc.wait()
     check(kills >= 3, f"killed {kills} times (newest checkpoint after each kill: {', '.join(steps)})")
     check(len(set(steps) - {"none"}) >= 2, "the kills fell at two or more stages of the time loop")
     if proc.returncode != 0:
-        p = run([str(demo), "--quiet", "--out", str(out), *small, "--restart"], tmp)
-        check(p.returncode == 0, "the last restart runs to the end")
+        p = run([str(demo), "--quiet", "--out", str(out), *small] + (["--restart"] if checkpoints(out) else []), tmp)
+        check(p.returncode == 0, "the last run (a restart) runs to the end")
     same_outputs(ref, out, f"jig killed {kills} times and restarted")
 
 
