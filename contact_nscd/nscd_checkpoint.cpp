@@ -15,9 +15,10 @@ namespace sortflow::nscd {
 #define SORTFLOW_CK_PUT(m) ck.put(prefix + #m, m);
 #define SORTFLOW_CK_GET(m) ck.get(prefix + #m, m);
 
-#define SORTFLOW_GRAINS_STATE(X)                                                                  \
-  X(x) X(v) X(w) X(q) X(radius) X(mass) X(inv_mass) X(inv_inertia) X(material) X(id) X(force)   \
-  X(torque) X(shape) X(inv_inertia_body) X(revision_) X(n_clusters_) X(index_of_id_)
+#define SORTFLOW_GRAINS_STATE(X)                                                                   \
+  X(x)                                                                                             \
+  X(v) X(w) X(q) X(radius) X(mass) X(inv_mass) X(inv_inertia) X(material) X(id) X(force) X(torque) \
+      X(shape) X(inv_inertia_body) X(revision_) X(n_clusters_) X(index_of_id_)
 
 void Grains::save_state(CheckpointWriter& ck, const std::string& prefix) const {
   ck.put(prefix + "dim", dim_);
@@ -26,7 +27,8 @@ void Grains::save_state(CheckpointWriter& ck, const std::string& prefix) const {
 
 void Grains::restore_state(const CheckpointReader& ck, const std::string& prefix) {
   if (ck.get<int>(prefix + "dim") != dim_)
-    throw InputError("checkpoint " + ck.path().string() + ": its grains are not " + std::to_string(dim_) + "D");
+    throw InputError("checkpoint " + ck.path().string() + ": its grains are not " +
+                     std::to_string(dim_) + "D");
   SORTFLOW_GRAINS_STATE(SORTFLOW_CK_GET)
 }
 
@@ -41,11 +43,13 @@ void ContactDetection::restore_state(const CheckpointReader& ck, const std::stri
   SORTFLOW_DETECTION_STATE(SORTFLOW_CK_GET)
 }
 
-#define SORTFLOW_GRAIN_SYSTEM_STATE(X)                                                             \
-  X(t_) X(h_prev_) X(alert_) X(revision_seen_) X(candidates_) X(rows_) X(rolling_) X(refs_)      \
-  X(body_offsets_) X(body_rows_) X(old_rows_) X(old_rolling_) X(old_refs_) X(old_offsets_)       \
-  X(old_body_rows_) X(old_index_of_id_) X(regions_.region_of_row) X(regions_.n_regions)          \
-  X(queue_order_) X(v0_) X(w0_) X(p_save_) X(m_save_) X(obstacle_rows_) X(end_gap_) X(step_dt_)
+#define SORTFLOW_GRAIN_SYSTEM_STATE(X)                                                          \
+  X(t_)                                                                                         \
+  X(h_prev_) X(alert_) X(revision_seen_) X(candidates_) X(rows_) X(rolling_) X(refs_)           \
+      X(body_offsets_) X(body_rows_) X(old_rows_) X(old_rolling_) X(old_refs_) X(old_offsets_)  \
+          X(old_body_rows_) X(old_index_of_id_) X(regions_.region_of_row) X(regions_.n_regions) \
+              X(queue_order_) X(v0_) X(w0_) X(p_save_) X(m_save_) X(obstacle_rows_) X(end_gap_) \
+                  X(step_dt_)
 
 void GrainSystem::save_state(CheckpointWriter& ck, const std::string& prefix) const {
   grains_.save_state(ck, prefix + "grains/");
@@ -58,7 +62,8 @@ void GrainSystem::save_state(CheckpointWriter& ck, const std::string& prefix) co
 
 void GrainSystem::restore_state(const CheckpointReader& ck, const std::string& prefix) {
   if (ck.get<int>(prefix + "n_shapes") != static_cast<int>(shapes_.size()))
-    throw InputError("checkpoint " + ck.path().string() + ": its grain system has another number of shapes");
+    throw InputError("checkpoint " + ck.path().string() +
+                     ": its grain system has another number of shapes");
   grains_.restore_state(ck, prefix + "grains/");
   detection_.restore_state(ck, prefix + "detection/");
   SORTFLOW_GRAIN_SYSTEM_STATE(SORTFLOW_CK_GET)
@@ -69,10 +74,12 @@ void GrainSystem::restore_state(const CheckpointReader& ck, const std::string& p
   }
 }
 
-#define SORTFLOW_CLUSTER_STEPPER_STATE(X)                                                          \
-  X(member_body_) X(member_index_) X(member_start_) X(revision_seen_) X(alert_) X(candidates_)   \
-  X(rows_) X(old_rows_) X(row_keys_) X(old_keys_) X(sorted_old_) X(offsets_) X(body_rows_)       \
-  X(old_offsets_) X(old_body_rows_) X(obstacle_rows_) X(bodies_) X(free_) X(p_save_) X(m_save_)
+#define SORTFLOW_CLUSTER_STEPPER_STATE(X)                                                    \
+  X(member_body_)                                                                            \
+  X(member_index_) X(member_start_) X(revision_seen_) X(alert_) X(candidates_) X(rows_)      \
+      X(old_rows_) X(row_keys_) X(old_keys_) X(sorted_old_) X(offsets_) X(body_rows_)        \
+          X(old_offsets_) X(old_body_rows_) X(obstacle_rows_) X(bodies_) X(free_) X(p_save_) \
+              X(m_save_)
 
 void ClusterStepper::save_state(CheckpointWriter& ck, const std::string& prefix) const {
   members_.save_state(ck, prefix + "members/");

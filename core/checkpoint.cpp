@@ -88,7 +88,8 @@ std::map<std::string, std::string> flatten(const std::string& resolved) {
   const toml::table t = toml::parse(resolved);
   auto walk = [&](auto&& self, const toml::table& tab, const std::string& prefix) -> void {
     for (const auto& [k, node] : tab) {
-      const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      const std::string key =
+          prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
       if (const toml::table* sub = node.as_table()) {
         self(self, *sub, key);
         continue;
@@ -102,10 +103,10 @@ std::map<std::string, std::string> flatten(const std::string& resolved) {
   return out;
 }
 
-bool restart_may_change(const std::string& key) {
-  for (const std::string& f : restart_free_keys()) {
-    if (f.back() == '.' ? key.rfind(f, 0) == 0 : key == f) return true;
-  }
+bool restart_may_change(const std::string& key, const std::vector<std::string>& also_free) {
+  for (const auto* list : {&restart_free_keys(), &also_free})
+    for (const std::string& f : *list)
+      if (f.back() == '.' ? key.rfind(f, 0) == 0 : key == f) return true;
   return false;
 }
 
@@ -119,7 +120,8 @@ long step_of(const std::filesystem::path& p) {
 }
 
 /// The checkpoints of a folder, oldest first.
-std::vector<std::pair<long, std::filesystem::path>> checkpoints_in(const std::filesystem::path& dir) {
+std::vector<std::pair<long, std::filesystem::path>> checkpoints_in(
+    const std::filesystem::path& dir) {
   std::vector<std::pair<long, std::filesystem::path>> out;
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) return out;
@@ -134,7 +136,8 @@ std::vector<std::pair<long, std::filesystem::path>> checkpoints_in(const std::fi
 }  // namespace
 
 void CheckpointWriter::put_bytes(const std::string& name, const void* data, std::size_t n) {
-  if (sections_.count(name)) throw std::logic_error("CheckpointWriter: section " + name + " written twice");
+  if (sections_.count(name))
+    throw std::logic_error("CheckpointWriter: section " + name + " written twice");
   sections_[name] = n ? std::string(static_cast<const char*>(data), n) : std::string();
 }
 
@@ -161,7 +164,9 @@ void CheckpointWriter::write(const std::filesystem::path& file) const {
   tmp += ".tmp";
   if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " + std::strerror(errno));
+  if (fd < 0)
+    throw std::runtime_error("cannot write checkpoint " + tmp.string() + ": " +
+                             std::strerror(errno));
   const bool ok = write_all(fd, buf.data(), buf.size()) && ::fsync(fd) == 0;
   const int err = errno;
   ::close(fd);
@@ -172,7 +177,9 @@ void CheckpointWriter::write(const std::filesystem::path& file) const {
                              " (the disk may be full; the earlier checkpoints are kept)");
   }
   std::filesystem::rename(tmp, file, ec);
-  if (ec) throw std::runtime_error("cannot rename " + tmp.string() + " to " + file.string() + ": " + ec.message());
+  if (ec)
+    throw std::runtime_error("cannot rename " + tmp.string() + " to " + file.string() + ": " +
+                             ec.message());
   sync_folder(file.parent_path());
 }
 
@@ -182,7 +189,8 @@ CheckpointReader::CheckpointReader(const std::filesystem::path& file) : path_(fi
   const std::string buf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   Cursor cur(buf, file);
   if (cur.take_bytes(8) != std::string(kMagic, 8))
-    throw InputError("checkpoint " + file.string() + " is not a sortflow checkpoint of this version");
+    throw InputError("checkpoint " + file.string() +
+                     " is not a sortflow checkpoint of this version");
   const auto n = cur.take<std::uint64_t>();
   for (std::uint64_t i = 0; i < n; ++i) {
     const auto len = cur.take<std::uint32_t>();
@@ -191,12 +199,13 @@ CheckpointReader::CheckpointReader(const std::filesystem::path& file) : path_(fi
     const auto sum = cur.take<std::uint64_t>();
     std::string data = cur.take_bytes(size);
     if (fnv1a(data.data(), data.size()) != sum)
-      throw InputError("checkpoint " + file.string() + ": section " + name + " is corrupt (checksum)");
+      throw InputError("checkpoint " + file.string() + ": section " + name +
+                       " is corrupt (checksum)");
     sections_[std::move(name)] = std::move(data);
   }
   const std::size_t body = cur.position();
-  if (cur.take<std::uint64_t>() != fnv1a(buf.data(), body) || cur.take_bytes(8) != std::string(kEnd, 8) ||
-      cur.position() != buf.size())
+  if (cur.take<std::uint64_t>() != fnv1a(buf.data(), body) ||
+      cur.take_bytes(8) != std::string(kEnd, 8) || cur.position() != buf.size())
     throw InputError("checkpoint " + file.string() + " is corrupt (file checksum)");
 }
 
@@ -208,20 +217,30 @@ const std::string& CheckpointReader::bytes(const std::string& name) const {
   return it->second;
 }
 
-const std::string& CheckpointReader::sized(const std::string& name, std::size_t size, bool exact) const {
+const std::string& CheckpointReader::sized(const std::string& name, std::size_t size,
+                                           bool exact) const {
   const std::string& b = bytes(name);
   if (exact ? b.size() != size : b.size() % size != 0)
-    throw InputError("checkpoint " + path_.string() + ": section " + name + " has " + std::to_string(b.size()) +
-                     " bytes, not " + (exact ? "" : "a multiple of ") + std::to_string(size) +
-                     " (written by another build of sortflow)");
+    throw InputError("checkpoint " + path_.string() + ": section " + name + " has " +
+                     std::to_string(b.size()) + " bytes, not " + (exact ? "" : "a multiple of ") +
+                     std::to_string(size) + " (written by another build of sortflow)");
   return b;
 }
 
 void declare_checkpoint_keys(CaseSchema& s) {
-  s.add("checkpoint.every_steps").integer().non_negative().def_int(0).doc(
-      "steps between two checkpoints in <output>/checkpoints (0: none); see docs/RESTART.md");
-  s.add("checkpoint.every_wall_seconds").real().non_negative().def(0.0).unit("s").doc(
-      "wall time between two checkpoints (0: none); which steps it picks depends on the machine");
+  s.add("checkpoint.every_steps")
+      .integer()
+      .non_negative()
+      .def_int(0)
+      .doc("steps between two checkpoints in <output>/checkpoints (0: none); see docs/RESTART.md");
+  s.add("checkpoint.every_wall_seconds")
+      .real()
+      .non_negative()
+      .def(0.0)
+      .unit("s")
+      .doc(
+          "wall time between two checkpoints (0: none); which steps it picks depends on the "
+          "machine");
   s.add("checkpoint.keep").integer().min(1).def_int(2).doc("checkpoints kept (the oldest removed)");
 }
 
@@ -240,7 +259,8 @@ bool CheckpointSchedule::due(long step, bool last) {
   if (!settings_.enabled()) return false;
   if (last || (settings_.every_steps > 0 && step % settings_.every_steps == 0)) return true;
   if (settings_.every_wall_seconds <= 0) return false;
-  const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - last_).count();
+  const double since =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - last_).count();
   return mpi_any(since >= settings_.every_wall_seconds);
 }
 
@@ -252,7 +272,8 @@ void CheckpointSchedule::write(const CheckpointWriter& w, long step) {
   w.write(dir_ / name.str());
   auto all = checkpoints_in(dir_);
   std::error_code ec;
-  for (std::size_t i = 0; i + settings_.keep < all.size(); ++i) std::filesystem::remove(all[i].second, ec);
+  for (std::size_t i = 0; i + settings_.keep < all.size(); ++i)
+    std::filesystem::remove(all[i].second, ec);
 }
 
 std::filesystem::path newest_checkpoint(const std::filesystem::path& out_dir) {
@@ -261,25 +282,29 @@ std::filesystem::path newest_checkpoint(const std::filesystem::path& out_dir) {
 }
 
 const std::vector<std::string>& restart_free_keys() {
-  static const std::vector<std::string> keys{"time.end",     "jig.cycles", "output.interval", "output.log_every",
-                                             "output.dir",   "case.name",  "case.description", "checkpoint."};
+  static const std::vector<std::string> keys{"time.end",   "output.interval", "output.log_every",
+                                             "output.dir", "case.name",       "case.description",
+                                             "checkpoint."};
   return keys;
 }
 
-void check_restart_case(const std::string& stored, const std::string& fresh, const std::filesystem::path& ckpt) {
+void check_restart_case(const std::string& stored, const std::string& fresh,
+                        const std::filesystem::path& ckpt) {
   const auto a = flatten(stored), b = flatten(fresh);
   std::vector<std::string> errors;
   for (const auto& [k, v] : a) {
-    if (restart_may_change(k)) continue;
+    if (restart_may_change(k, also_free)) continue;
     const auto it = b.find(k);
     if (it == b.end())
-      errors.push_back(k + " = " + v + " in checkpoint " + ckpt.string() + " is missing from the case");
+      errors.push_back(k + " = " + v + " in checkpoint " + ckpt.string() +
+                       " is missing from the case");
     else if (it->second != v)
-      errors.push_back(k + " = " + it->second + " differs from the checkpoint's " + v + " (" + ckpt.string() +
-                       "): a restart may change only the end time and the output pacing, not the physics");
+      errors.push_back(
+          k + " = " + it->second + " differs from the checkpoint's " + v + " (" + ckpt.string() +
+          "): a restart may change only the end time and the output pacing, not the physics");
   }
   for (const auto& [k, v] : b)
-    if (!restart_may_change(k) && !a.count(k))
+    if (!restart_may_change(k, also_free) && !a.count(k))
       errors.push_back(k + " = " + v + " is not in checkpoint " + ckpt.string() + "'s case");
   if (!errors.empty()) throw InputError(errors);
 }

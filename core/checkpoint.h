@@ -60,7 +60,9 @@ class CheckpointWriter {
   void put(const std::string& name, const std::vector<T>& values) {
     put_bytes(name, values.data(), values.size() * sizeof(T));
   }
-  void put(const std::string& name, const std::string& text) { put_bytes(name, text.data(), text.size()); }
+  void put(const std::string& name, const std::string& text) {
+    put_bytes(name, text.data(), text.size());
+  }
   /// Writes the file atomically: <file>.tmp, fsync, rename over `file`, fsync of the folder.
   /// std::runtime_error with the path if it cannot (the temporary file is removed).
   void write(const std::filesystem::path& file) const;
@@ -128,7 +130,9 @@ class CheckpointSchedule {
   /// Writes the checkpoint of step `step` (rank 0) and removes the oldest beyond `keep`.
   void write(const CheckpointWriter& w, long step);
   /// The checkpoint folder of a run folder.
-  static std::filesystem::path folder(const std::filesystem::path& out_dir) { return out_dir / "checkpoints"; }
+  static std::filesystem::path folder(const std::filesystem::path& out_dir) {
+    return out_dir / "checkpoints";
+  }
 
  private:
   CheckpointSettings settings_;
@@ -139,13 +143,17 @@ class CheckpointSchedule {
 /// The newest checkpoint (highest step) in <out_dir>/checkpoints, or "" when there is none.
 std::filesystem::path newest_checkpoint(const std::filesystem::path& out_dir);
 
-/// The keys a restart may change: the end of the run and its outputs' pacing, not the physics.
+/// The keys every restart may change: the end of the run and its outputs' pacing, not the
+/// physics (time.end, output.interval, output.log_every, output.dir, case.name,
+/// case.description, checkpoint.*).
 const std::vector<std::string>& restart_free_keys();
 
 /// Refuses (InputError listing every key, naming the checkpoint) a restart whose resolved case
-/// differs from the one stored in the checkpoint in any key but restart_free_keys().
+/// differs from the one stored in the checkpoint in any key but restart_free_keys() and the
+/// case kind's own `also_free` (CaseRunner::restart_free_keys, e.g. the jig's jig.cycles).
 void check_restart_case(const std::string& stored_resolved, const std::string& new_resolved,
-                        const std::filesystem::path& checkpoint);
+                        const std::filesystem::path& checkpoint,
+                        const std::vector<std::string>& also_free = {});
 
 /// Section names of the case and the run mode every checkpoint carries.
 inline constexpr const char* kCheckpointCase = "case/resolved";

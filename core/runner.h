@@ -47,6 +47,9 @@ struct CaseRunner {
   std::string post_script;
   /// The options of `sortflow post` that this kind's script takes.
   std::vector<PostOption> post_options;
+  /// Keys of this kind that a restart may change besides restart_free_keys() (core/checkpoint.h),
+  /// e.g. its own end of run ("jig.cycles"); a key ending in '.' names a whole table.
+  std::vector<std::string> restart_free_keys;
 };
 
 /// The process-wide registry of case runners.

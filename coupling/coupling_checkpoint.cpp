@@ -8,7 +8,8 @@ namespace sortflow::coupling {
 #define SORTFLOW_CK_PUT(m) ck.put(prefix + #m, m);
 #define SORTFLOW_CK_GET(m) ck.get(prefix + #m, m);
 
-#define SORTFLOW_PROJECTION_STATE(X) X(loc_) X(cell_of_id_) X(n_outside_) X(n_clamped_) X(solid_volume_)
+#define SORTFLOW_PROJECTION_STATE(X) \
+  X(loc_) X(cell_of_id_) X(n_outside_) X(n_clamped_) X(solid_volume_)
 
 void PorosityProjection::save_state(CheckpointWriter& ck, const std::string& prefix) const {
   SORTFLOW_PROJECTION_STATE(SORTFLOW_CK_PUT)
@@ -18,9 +19,10 @@ void PorosityProjection::restore_state(const CheckpointReader& ck, const std::st
   SORTFLOW_PROJECTION_STATE(SORTFLOW_CK_GET)
 }
 
-#define SORTFLOW_COUPLED_STATE(X)                                                                  \
-  X(phi_) X(phi_old_) X(gamma_eff_) X(v_pred_) X(fluid_force_) X(drag_force_) X(reaction_)      \
-  X(force_ids_) X(time_) X(n_steps_)
+#define SORTFLOW_COUPLED_STATE(X)                                                                \
+  X(phi_)                                                                                        \
+  X(phi_old_) X(gamma_eff_) X(v_pred_) X(fluid_force_) X(drag_force_) X(reaction_) X(force_ids_) \
+      X(time_) X(n_steps_)
 
 void CoupledSolver::save_state(CheckpointWriter& ck, const std::string& prefix) const {
   SORTFLOW_COUPLED_STATE(SORTFLOW_CK_PUT)

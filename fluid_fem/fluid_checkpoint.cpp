@@ -6,9 +6,10 @@
 
 namespace sortflow::fluid {
 
-#define SORTFLOW_FLUID_STATE(X)                                                                   \
-  X(x_) X(x_n_) X(x_nm1_) X(phi_) X(phi_n_) X(phidot_) X(hist_) X(force_) X(gamma_) X(nu_t_)    \
-  X(level_) X(time_) X(dt_prev_) X(n_steps_) X(history_)
+#define SORTFLOW_FLUID_STATE(X)                                                                  \
+  X(x_)                                                                                          \
+  X(x_n_) X(x_nm1_) X(phi_) X(phi_n_) X(phidot_) X(hist_) X(force_) X(gamma_) X(nu_t_) X(level_) \
+      X(time_) X(dt_prev_) X(n_steps_) X(history_)
 
 void FluidSolver::save_state(CheckpointWriter& ck, const std::string& prefix) {
   ck.put(prefix + "n_dofs", static_cast<long>(x_.size()));

@@ -279,6 +279,9 @@ with tempfile.TemporaryDirectory() as tmp:
         restart_matches(SRC / "cases" / "jig" / "demo.toml",
                         ["--smoke", "--set", f"jig.pile_dir={tmp / 'piles'}", "--set", "output.interval=0.01",
                          *keep_all(4)], "jig_demo", tmp)
+        restart_matches(example("jig_shapes.toml"),  # rigid clusters in the jig: the members' porosity
+                        ["--smoke", "--set", f"jig.pile_dir={tmp / 'piles'}", "--set", "output.interval=0.01",
+                         *keep_all(4)], "jig_shapes", tmp)
     elif WHAT == "refuse":
         check_refusals(tmp)
     elif WHAT == "kill":

@@ -102,15 +102,16 @@ TEST_CASE("newest_checkpoint picks the highest step") {
   const auto dir = tmpdir("newest");
   CHECK(newest_checkpoint(dir).empty());
   std::filesystem::create_directories(dir / "checkpoints");
-  for (const char* n : {"step_000000010.ckpt", "step_000000200.ckpt", "step_000000030.ckpt", "step_x.ckpt",
-                        "step_000000900.ckpt.tmp"})
+  for (const char* n : {"step_000000010.ckpt", "step_000000200.ckpt", "step_000000030.ckpt",
+                        "step_x.ckpt", "step_000000900.ckpt.tmp"})
     std::ofstream(dir / "checkpoints" / n) << "x";
   CHECK(newest_checkpoint(dir).filename() == "step_000000200.ckpt");
 }
 
 TEST_CASE("a restart may change the end and the output pacing, not the physics") {
-  const std::string stored = "[case]\nkind = \"grains\"\nname = \"a\"\n[time]\ndt = 0.001\nend = 1.0\n"
-                             "[checkpoint]\nevery_steps = 10\n[materials.glass]\ndensity = 2500.0\n";
+  const std::string stored =
+      "[case]\nkind = \"grains\"\nname = \"a\"\n[time]\ndt = 0.001\nend = 1.0\n"
+      "[checkpoint]\nevery_steps = 10\n[materials.glass]\ndensity = 2500.0\n";
   std::string fresh = stored;
   fresh.replace(fresh.find("end = 1.0"), 9, "end = 2.0");
   fresh.replace(fresh.find("every_steps = 10"), 16, "every_steps = 50");
@@ -127,7 +128,14 @@ TEST_CASE("a restart may change the end and the output pacing, not the physics")
     CHECK(std::string(e.what()).find("time.dt") != std::string::npos);
     CHECK(std::string(e.what()).find("c.ckpt") != std::string::npos);
   }
-  CHECK_THROWS_AS(check_restart_case(stored, stored + "[fluid]\ndensity = 1000.0\n", "c.ckpt"), InputError);
+  CHECK_THROWS_AS(check_restart_case(stored, stored + "[fluid]\ndensity = 1000.0\n", "c.ckpt"),
+                  InputError);
+  // a case kind's own end-of-run key (CaseRunner::restart_free_keys): free only when it says so
+  const std::string jig = stored + "[jig]\ncycles = 21.0\n";
+  std::string longer = jig;
+  longer.replace(longer.find("cycles = 21.0"), 13, "cycles = 30.0");
+  CHECK_THROWS_AS(check_restart_case(jig, longer, "c.ckpt"), InputError);
+  CHECK_NOTHROW(check_restart_case(jig, longer, "c.ckpt", {"jig.cycles"}));
 }
 
 TEST_CASE("the output writers resume at the checkpoint's records") {
