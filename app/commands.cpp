@@ -50,7 +50,8 @@ std::string prepare_output_folder(const std::filesystem::path& out, const std::s
 /// --restart: the checkpoint to continue from (the newest of the output folder by default),
 /// checked before anything is computed: readable and whole, of the same case (the physics
 /// keys; restart_free_keys() may change) and run mode. Throws InputError.
-std::filesystem::path restart_file(const RunOptions& o, const Case& c, const std::filesystem::path& out) {
+std::filesystem::path restart_file(const RunOptions& o, const Case& c, const std::filesystem::path& out,
+                                   const CaseRunner& runner) {
   std::filesystem::path file = o.restart_file;
   if (file.empty()) {
     file = newest_checkpoint(out);
@@ -59,7 +60,7 @@ std::filesystem::path restart_file(const RunOptions& o, const Case& c, const std
                        " (set [checkpoint] every_steps or every_wall_seconds to write them)");
   }
   const CheckpointReader ck(file);
-  check_restart_case(ck.text(kCheckpointCase), c.resolved_toml(), file);
+  check_restart_case(ck.text(kCheckpointCase), c.resolved_toml(), file, runner.restart_free_keys);
   if (ck.get<bool>(kCheckpointSmoke) != o.smoke)
     throw InputError("--restart: checkpoint " + file.string() + " is of a " + (o.smoke ? "full" : "--smoke") +
                      " run: restart it " + (o.smoke ? "without" : "with") + " --smoke");
@@ -149,7 +150,7 @@ int command_run(const RunOptions& o) {
     out = !o.out_dir.empty()                     ? std::filesystem::path(o.out_dir)
           : !c.string("output.dir").empty() ? std::filesystem::path(c.string("output.dir"))
                                                  : std::filesystem::path("runs") / c.string("case.name");
-    const std::filesystem::path restart = o.restart ? restart_file(o, c, out) : std::filesystem::path();
+    const std::filesystem::path restart = o.restart ? restart_file(o, c, out, *runner) : std::filesystem::path();
     const std::string why = mpi_rank() == 0 ? prepare_output_folder(out, c.resolved_toml()) : "";
     if (mpi_any(!why.empty())) throw InputError(why.empty() ? "the output folder is not writable on rank 0" : why);
     if (mpi_rank() == 0) {

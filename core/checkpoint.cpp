@@ -289,7 +289,8 @@ const std::vector<std::string>& restart_free_keys() {
 }
 
 void check_restart_case(const std::string& stored, const std::string& fresh,
-                        const std::filesystem::path& ckpt) {
+                        const std::filesystem::path& ckpt,
+                        const std::vector<std::string>& also_free) {
   const auto a = flatten(stored), b = flatten(fresh);
   std::vector<std::string> errors;
   for (const auto& [k, v] : a) {

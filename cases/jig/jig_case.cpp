@@ -587,7 +587,8 @@ void register_jig_case() {
                .run = run_jig,
                .post_script = "plot_jig.py",
                .post_options = {{"--measured", "jig: CSV of a measured profile (height, x_L): Pearson correlation", true},
-                                {"--cycles", "jig: cycles to draw in the composition plot, e.g. 0,5,10,21", false}}};
+                                {"--cycles", "jig: cycles to draw in the composition plot, e.g. 0,5,10,21", false}},
+               .restart_free_keys = {"jig.cycles"}};
   add_case_runner("jig", std::move(r));
 }
 
