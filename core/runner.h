@@ -22,6 +22,8 @@ struct RunContext {
   bool smoke = false;             ///< --smoke: coarse mesh, few steps (ctest smoke runs)
   bool quiet = false;             ///< no progress line
   int log_every = 0;              ///< progress line every N steps when not on a terminal (0: case value)
+  /// --restart: the checkpoint to continue from (checked against the case); empty: a new run
+  std::filesystem::path restart;
 };
 
 /// An option of `sortflow post` that a case kind's plotting script takes ("--cycles").
@@ -45,6 +47,9 @@ struct CaseRunner {
   std::string post_script;
   /// The options of `sortflow post` that this kind's script takes.
   std::vector<PostOption> post_options;
+  /// Keys of this kind that a restart may change besides restart_free_keys() (core/checkpoint.h),
+  /// e.g. its own end of run ("jig.cycles"); a key ending in '.' names a whole table.
+  std::vector<std::string> restart_free_keys;
 };
 
 /// The process-wide registry of case runners.

@@ -68,23 +68,36 @@ void check_fluid_case(const Case& c) {
   check_fluid_boundaries(c, mesh);
   if (c.string("fluid.turbulence") == "k_epsilon")
     read_k_epsilon_options(c, c.string("fluid.geometry") == "axisymmetric");
+  // checkpoints (docs/RESTART.md): the k-epsilon fields are not saved yet
+  if (c.string("fluid.turbulence") == "k_epsilon" && checkpoint_settings(c).enabled())
+    c.fail("checkpoint.every_steps", "checkpoints of a fluid run with fluid.turbulence = \"k_epsilon\" are not available yet");
 }
 
 /// The outputs of a fluid run (written on rank 0 only).
 class FluidOutputs {
  public:
-  FluidOutputs(const Case& c, const std::filesystem::path& dir, const Mesh& mesh, const FluidSolver& fluid, bool root)
+  /// ck: a restart's checkpoint (the files continued), or null.
+  FluidOutputs(const Case& c, const std::filesystem::path& dir, const Mesh& mesh, const FluidSolver& fluid, bool root,
+               const CheckpointReader* ck = nullptr)
       : root_(root) {
     if (!root_) return;
-    xdmf_ = std::make_unique<FluidFieldWriter>(dir, mesh);
-    probes_ = std::make_unique<ProbeWriter>(dir, mesh, probes_from_case(c), true);
+    xdmf_ = std::make_unique<FluidFieldWriter>(dir, mesh, ck, "out/fluid/");
+    probes_ = std::make_unique<ProbeWriter>(dir, mesh, probes_from_case(c), true, ck, "out/probes/");
     std::vector<std::string> bcols{"t"};
     for (const auto& b : boundary_columns(fluid.problem(), mesh.dim())) bcols.push_back(b);
-    boundary_csv_ = std::make_unique<CsvWriter>(dir / "boundary.csv", bcols);
-    solver_csv_ = std::make_unique<CsvWriter>(
+    boundary_csv_ = csv_writer(dir / "boundary.csv", bcols, ck, "out/boundary/");
+    solver_csv_ = csv_writer(
         dir / "solver.csv",
         std::vector<std::string>{"step", "t", "dt", "newton", "ksp", "residual0", "residual", "step_reductions",
-                                 "mass_balance", "divergence_l2", "assembly_s", "solve_s"});
+                                 "mass_balance", "divergence_l2", "assembly_s", "solve_s"}, ck, "out/solver/");
+  }
+
+  void save_state(CheckpointWriter& ck) const {
+    if (!root_) return;
+    xdmf_->save_state(ck, "out/fluid/");
+    probes_->save_state(ck, "out/probes/");
+    boundary_csv_->save_state(ck, "out/boundary/");
+    solver_csv_->save_state(ck, "out/solver/");
   }
 
   void fields(const FluidSolver& fluid, const KEpsilon* ke) {
@@ -183,6 +196,34 @@ class KEpsilonClosure {
   KEpsilonReport report_;
 };
 
+/// A fluid run's checkpoints (docs/RESTART.md): on a restart, the checkpoint's state over the
+/// solver built again; after each step, a checkpoint when one is due.
+class FluidCheckpoints {
+ public:
+  FluidCheckpoints(const Case& c, const RunContext& ctx, FluidSolver& fluid)
+      : c_(c), ctx_(ctx), ck_(restart_checkpoint(ctx)), schedule_(c, ctx.out_dir) {
+    if (ck_) fluid.restore_state(*ck_, "fluid/");
+  }
+  /// The checkpoint the run continues from, or null.
+  const CheckpointReader* restart() const { return ck_.get(); }
+  void after_step(FluidSolver& fluid, const FluidOutputs& out, const OutputClock& clock, long step, double dt_now,
+                  bool last, PhaseTimers& timers) {
+    if (!schedule_.due(step, last)) return;
+    auto _ = timers.scope("checkpoint");
+    CheckpointWriter w = begin_checkpoint(c_, ctx_, step, clock);
+    fluid.save_state(w, "fluid/");
+    out.save_state(w);
+    w.put("run/dt_now", dt_now);
+    schedule_.write(w, step);
+  }
+
+ private:
+  const Case& c_;
+  const RunContext& ctx_;
+  std::unique_ptr<CheckpointReader> ck_;
+  CheckpointSchedule schedule_;
+};
+
 int run_fluid(const Case& c, const RunContext& ctx) {
   ensure_petsc_initialized();
   const bool root = mpi_rank() == 0;
@@ -201,23 +242,25 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   std::unique_ptr<KEpsilonClosure> ke;
   if (fluid.problem().turbulence == Turbulence::k_epsilon) ke = std::make_unique<KEpsilonClosure>(c, mesh, fluid);
   const KEpsilon* ke_model = ke ? &ke->model() : nullptr;
-  FluidOutputs out(c, ctx.out_dir, mesh, fluid, root);
+  FluidCheckpoints checkpoints(c, ctx, fluid);  // restart, checkpoints: docs/RESTART.md
+  const CheckpointReader* ck = checkpoints.restart();
+  FluidOutputs out(c, ctx.out_dir, mesh, fluid, root, ck);
   const bool steady = c.string("time.scheme") == "steady";
   const double dt = c.real("time.dt"), tol = c.real("time.steady_tolerance");
   const double growth = steady ? c.real("time.pseudo_growth") : 1.0;
   const double dt_max = c.has("time.dt_max") ? c.real("time.dt_max") : std::numeric_limits<double>::infinity();
-  double dt_now = dt;
+  double dt_now = ck ? ck->get<double>("run/dt_now") : dt;
   double t_end = c.real("time.end");
   if (ctx.smoke) t_end = std::min(t_end, 5 * dt);
   if (root) announce(c, mesh, fluid);
   Progress progress(t_end, log_every(c, ctx), ctx.quiet || !root);
-  OutputClock clock(c.real("output.interval"));
-  {
+  OutputClock clock = output_clock(c, ck);
+  if (!ck) {
     auto _ = timers.scope("output");
     clock.due(0.0);
     out.fields(fluid, ke_model);
   }
-  long step = 0;
+  long step = first_step(ck) - 1;
   while (fluid.time() < t_end - 1e-9 * dt) {
     const double h = std::min(dt_now, t_end - fluid.time());
     const std::vector<Vec3> u_prev = steady ? fluid.velocities() : std::vector<Vec3>{};
@@ -250,6 +293,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
       counters.push_back({"bounded", ke->report().n_bounded_k + ke->report().n_bounded_epsilon});
     }
     progress.update(step, fluid.time(), h, counters);
+    checkpoints.after_step(fluid, out, clock, step, dt_now, done || fluid.time() >= t_end - 1e-9 * dt, timers);
     if (done) break;
   }
   progress.finish(step, fluid.time());
