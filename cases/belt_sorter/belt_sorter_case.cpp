@@ -104,6 +104,11 @@ void check_sorter(const Case& c) {
   else
     check_inlet(c, m);
   read_metrics(c, m);
+  // The sorter's state (feed, sinks, metrics) is not saved yet: asking for checkpoints is an
+  // error rather than a run that silently writes none (docs/RESTART.md lists the runners).
+  for (const char* k : {"checkpoint.every_steps", "checkpoint.every_wall_seconds"})
+    if (c.has(k) && c.real(k) > 0)
+      c.fail(k, "the belt_sorter runner does not write checkpoints yet (0 or omit it)");
 }
 
 /// Gravity as the only external force of the step.
