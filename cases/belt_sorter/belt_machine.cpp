@@ -7,6 +7,7 @@
 #include <memory>
 #include <numbers>
 
+#include "cases/common/obstacle_writer.h"
 #include "contact_nscd/kinematic_driver.h"
 
 namespace sortflow::belt_sorter {
@@ -20,41 +21,6 @@ double rad(double deg) {
 void declare_material_key(CaseSchema& s, const std::string& key, const std::string& def,
                           const std::string& what) {
   s.add(key).string().def_str(def).doc("material of the " + what + " (a [materials.<name>] table)");
-}
-
-/// A planar quad p0 p1 p2 p3 (in order) as two triangles whose normal to the grains' side is
-/// along `n` (the triangles share the corner values, so their vertices merge).
-void add_quad(nscd::Obstacles& obs, const std::array<Vec3, 4>& p, const Vec3& n, int group) {
-  const bool flip = (p[1] - p[0]).cross(p[2] - p[0]).dot(n) < 0;
-  obs.add_triangle(p[0], p[1], p[2], group, flip);
-  obs.add_triangle(p[0], p[2], p[3], group, flip);
-}
-
-/// A closed prism (parallelepiped) o + a e1 + b e2 + c e3, a, b, c in [0, 1], its faces facing
-/// outwards: a finite two-sided plate (or slab) with sharp edges.
-void add_prism(nscd::Obstacles& obs, const Vec3& o, const std::array<Vec3, 3>& e, int group) {
-  std::array<Vec3, 8> corner;  // corner[a + 2 b + 4 c], computed once so shared vertices are equal
-  for (int k = 0; k < 8; ++k)
-    corner[k] = o + (k & 1) * e[0] + ((k >> 1) & 1) * e[1] + ((k >> 2) & 1) * e[2];
-  for (int k = 0; k < 3; ++k) {
-    const int i = (k + 1) % 3, j = (k + 2) % 3;
-    for (int side = 0; side < 2; ++side) {
-      Vec3 n = e[i].cross(e[j]);
-      if (n.dot(e[k]) < 0) n = -n;
-      if (side == 0) n = -n;
-      const int b = side << k, bi = 1 << i, bj = 1 << j;
-      add_quad(obs, {corner[b], corner[b | bi], corner[b | bi | bj], corner[b | bj]}, n, group);
-    }
-  }
-}
-
-/// A one-sided planar polygon facing `n`, star-shaped from its first point (a fan of triangles
-/// from it).
-void add_polygon(nscd::Obstacles& obs, const std::vector<Vec3>& p, const Vec3& n, int group) {
-  for (std::size_t k = 1; k + 1 < p.size(); ++k) {
-    const bool flip = (p[k] - p[0]).cross(p[k + 1] - p[0]).dot(n) < 0;
-    obs.add_triangle(p[0], p[k], p[k + 1], group, flip);
-  }
 }
 
 void check_material(const Case& c, const std::string& key) {
@@ -115,6 +81,12 @@ void declare_belt_keys(CaseSchema& s) {
       .def(0.01)
       .unit("m")
       .doc("belt slab thickness below its surface");
+  s.add("belt.pulley_radius")
+      .real()
+      .non_negative()
+      .def(0.03)
+      .unit("m")
+      .doc("head pulley radius, turning at the belt's speed (0: none, a sharp head edge)");
   s.add("belt.side_wall_height")
       .real()
       .non_negative()
@@ -201,6 +173,7 @@ BeltMachine read_machine(const Case& c, double top) {
   m.speed = c.real("belt.speed");
   m.thickness = c.real("belt.thickness");
   m.wall_height = c.real("belt.side_wall_height");
+  m.pulley_radius = c.real("belt.pulley_radius");
   m.slide_length = c.real("slide.length");
   m.slide_angle = c.real("slide.angle");
   m.slide_end_x = c.real("slide.end_x");
@@ -241,39 +214,58 @@ void build_machine(const BeltMachine& m, nscd::GrainSystem& sys) {
   nscd::Obstacles& obs = sys.obstacles();
   auto& laws = sys.laws();
   const double hw = 0.5 * m.width;
+  const Vec3 ex(1, 0, 0), ey(0, 1, 0), ez(0, 0, 1);
+  // Finite analytic primitives (contact_nscd/obstacles.h), no triangles: a plate or wall reports
+  // its rim only to a grain beyond it, so the belt's head edge is no bump under a grain still on
+  // the belt, and a plate pushes from both sides.
   const int belt =
       obs.add_group("belt", laws.index(m.belt_material),
                     std::make_unique<nscd::SurfaceVelocityDriver>(Vec3(m.speed, 0, 0)));
-  // One-sided rectangles, not closed prisms: the obstacles report a sharp edge to every grain
-  // near it, also to one over the neighbouring face (a prism's head edge, owned by its front
-  // face, would act as a bump under a grain still on the belt); a grain reaches these only from
-  // above.
-  add_quad(obs, {Vec3(0, -hw, 0), Vec3(m.length, -hw, 0), Vec3(m.length, hw, 0), Vec3(0, hw, 0)},
-           Vec3(0, 0, 1), belt);
-  if (m.wall_height > 0) {
-    const int walls = obs.add_group("side_walls", laws.index(m.wall_material));
-    for (const double side : {-1.0, 1.0}) {
-      const double y = side * hw;
-      const std::vector<Vec3> p{Vec3(m.slide_top_x(), y, -m.thickness),
-                                Vec3(m.length, y, -m.thickness), Vec3(m.length, y, m.wall_height),
-                                Vec3(m.slide_end_x, y, m.slide_drop + m.wall_height),
-                                Vec3(m.slide_top_x(), y, m.slide_top_z() + m.wall_height)};
-      add_polygon(obs, p, Vec3(0, -side, 0), walls);
-    }
+  // the belt's top run: a plate of zero half-thickness (its rim a sharp edge) in z = 0
+  obs.add_plate(Vec3(0, -hw, 0), m.length * ex, m.width * ey, 0.0, belt);
+  if (m.pulley_radius > 0) {
+    // the head pulley: a cylinder under the head end, tangent to the belt at x = L, turning so
+    // that its top moves at the belt's speed (omega = V / R about +y)
+    const double r = m.pulley_radius;
+    const int pulley = obs.add_group(
+        "pulley", laws.index(m.belt_material),
+        std::make_unique<nscd::RotationDriver>(Vec3(0, m.speed / r, 0), Vec3(m.length, 0, -r)));
+    obs.add_cylinder(Vec3(m.length, 0, -r), ey, m.width, r, true, pulley);
   }
-  const int slide = obs.add_group("slide", laws.index(m.slide_material));
   const double a = rad(m.slide_angle);
   const Vec3 up_slope(-std::cos(a) * m.slide_length, 0, std::sin(a) * m.slide_length);
   const Vec3 normal(std::sin(a), 0, std::cos(a));
-  const Vec3 lower(m.slide_end_x, -hw, m.slide_drop), across(0, m.width, 0);
-  add_quad(obs, {lower, lower + across, lower + across + up_slope, lower + up_slope}, normal,
-           slide);
+  if (m.wall_height > 0) {
+    // one-sided walls facing the belt (a grain never reaches their outside): over the belt from
+    // the slide's lower edge to the head end, from the belt's underside to `height`; along the
+    // slide, `height` above it (normal to it); under the slide's lower edge, down to the belt's
+    // underside
+    const int walls = obs.add_group("side_walls", laws.index(m.wall_material));
+    for (const double side : {-1.0, 1.0}) {
+      const double y = side * hw;
+      // its front side edge1 x edge2 must face the belt (-side y)
+      auto wall = [&](const Vec3& o, const Vec3& e1, const Vec3& e2) {
+        if (e1.cross(e2).y() * side < 0)
+          obs.add_wall(o, e1, e2, walls);
+        else
+          obs.add_wall(o, e2, e1, walls);
+      };
+      wall(Vec3(m.slide_end_x, y, -m.thickness), (m.length - m.slide_end_x) * ex,
+           (m.wall_height + m.thickness) * ez);
+      wall(Vec3(m.slide_end_x, y, m.slide_drop), up_slope, m.wall_height * normal);
+      wall(Vec3(m.slide_top_x(), y, -m.thickness), (m.slide_end_x - m.slide_top_x()) * ex,
+           (m.slide_drop + m.thickness) * ez);
+    }
+  }
+  // the slide: a plate of zero half-thickness from its lower edge up the incline
+  const int slide = obs.add_group("slide", laws.index(m.slide_material));
+  obs.add_plate(Vec3(m.slide_end_x, -hw, m.slide_drop), m.width * ey, up_slope, 0.0, slide);
+  // the splitter blade: a plate of half-thickness t/2 at x = L + distance, across the bins; its
+  // rounded top reaches the splitter's edge height
   const int splitter = obs.add_group("splitter", laws.index(m.splitter_material));
-  const double bw = m.width + 2 * m.margin;
-  add_prism(obs, Vec3(m.splitter_x() - 0.5 * m.splitter_thickness, -0.5 * bw, m.bins_floor),
-            {Vec3(m.splitter_thickness, 0, 0), Vec3(0, bw, 0),
-             Vec3(0, 0, m.splitter_height - m.bins_floor)},
-            splitter);
+  const double bw = m.width + 2 * m.margin, h = 0.5 * m.splitter_thickness;
+  obs.add_plate(Vec3(m.splitter_x(), -0.5 * bw, m.bins_floor), bw * ey,
+                (m.splitter_height - h - m.bins_floor) * ez, h, splitter);
 }
 
 void build_feeder(const FeederGeometry& f, nscd::GrainSystem& sys) {
@@ -284,38 +276,43 @@ void build_feeder(const FeederGeometry& f, nscd::GrainSystem& sys) {
   if (f.corners)
     vib->set_corner_amplitudes(Vec3(f.back_x, -hw, f.z), Vec3(1, 0, 0), f.end_x - f.back_x,
                                Vec3(0, 1, 0), f.width, f.corner_amplitudes);
+  // two-sided plates of zero half-thickness, moved by the drivers: the feeder's floor and walls
+  // (vibrating), the container's four walls (lifted); two-sided, so a grain in front of the
+  // container cannot enter it through its front wall
   const int feeder = obs.add_group("feeder", sys.laws().index(f.material), std::move(vib));
-  const Vec3 b0(f.back_x, -hw, f.z), b1(f.back_x, hw, f.z), e0(f.end_x, -hw, f.z),
-      e1(f.end_x, hw, f.z);
+  const Vec3 b0(f.back_x, -hw, f.z), along(f.end_x - f.back_x, 0, 0), across(0, f.width, 0);
   const Vec3 up(0, 0, f.wall_height);
-  add_quad(obs, {b0, e0, e1, b1}, Vec3(0, 0, 1), feeder);
-  add_quad(obs, {b0, e0, e0 + up, b0 + up}, Vec3(0, 1, 0), feeder);
-  add_quad(obs, {b1, e1, e1 + up, b1 + up}, Vec3(0, -1, 0), feeder);
-  add_quad(obs, {b0, b1, b1 + up, b0 + up}, Vec3(1, 0, 0), feeder);
+  obs.add_plate(b0, along, across, 0.0, feeder);
+  obs.add_plate(b0, along, up, 0.0, feeder);
+  obs.add_plate(b0 + across, along, up, 0.0, feeder);
+  obs.add_plate(b0, across, up, 0.0, feeder);
   const int box = obs.add_group("container", sys.laws().index(f.container_material),
                                 std::make_unique<nscd::TranslationDriver>(
                                     Vec3(0, 0, f.lift_speed), f.lift_start, f.lift_end));
   const double cw = hw - 0.001, z0 = f.z + f.gap, z1 = z0 + f.height;
   const Vec3 c00(f.container_x0, -cw, z0), c10(f.container_x1, -cw, z0),
-      c01(f.container_x0, cw, z0), c11(f.container_x1, cw, z0), h(0, 0, z1 - z0);
-  add_quad(obs, {c00, c10, c10 + h, c00 + h}, Vec3(0, 1, 0), box);
-  add_quad(obs, {c01, c11, c11 + h, c01 + h}, Vec3(0, -1, 0), box);
-  add_quad(obs, {c00, c01, c01 + h, c00 + h}, Vec3(1, 0, 0), box);
-  add_quad(obs, {c10, c11, c11 + h, c10 + h}, Vec3(-1, 0, 0), box);
+      c01(f.container_x0, cw, z0), h(0, 0, z1 - z0);
+  const Vec3 cx(f.container_x1 - f.container_x0, 0, 0), cy(0, 2 * cw, 0);
+  obs.add_plate(c00, cx, h, 0.0, box);
+  obs.add_plate(c01, cx, h, 0.0, box);
+  obs.add_plate(c00, cy, h, 0.0, box);
+  obs.add_plate(c10, cy, h, 0.0, box);
 }
 
 void write_machine_vtk(const nscd::Obstacles& obstacles, const std::string& path) {
+  const cases::ObstacleSurface surface = cases::obstacle_surface(obstacles, obstacles.time());
   std::ofstream out(path);
   out.precision(9);
-  const auto& v = obstacles.vertices();
-  const auto& t = obstacles.triangles();
+  const std::size_t n = surface.triangles.size();
   out << "# vtk DataFile Version 3.0\nsortflow belt_sorter machine\nASCII\nDATASET POLYDATA\n";
-  out << "POINTS " << v.size() << " double\n";
-  for (const Vec3& p : v) out << p.x() << " " << p.y() << " " << p.z() << "\n";
-  out << "POLYGONS " << t.size() << " " << 4 * t.size() << "\n";
-  for (const auto& tri : t) out << "3 " << tri.v[0] << " " << tri.v[1] << " " << tri.v[2] << "\n";
-  out << "CELL_DATA " << t.size() << "\nSCALARS group int 1\nLOOKUP_TABLE default\n";
-  for (const auto& tri : t) out << tri.group << "\n";
+  out << "POINTS " << 3 * n << " double\n";
+  for (const auto& tri : surface.triangles)
+    for (const Vec3& p : tri) out << p.x() << " " << p.y() << " " << p.z() << "\n";
+  out << "POLYGONS " << n << " " << 4 * n << "\n";
+  for (std::size_t k = 0; k < n; ++k)
+    out << "3 " << 3 * k << " " << 3 * k + 1 << " " << 3 * k + 2 << "\n";
+  out << "CELL_DATA " << n << "\nSCALARS group int 1\nLOOKUP_TABLE default\n";
+  for (const int g : surface.group) out << g << "\n";
 }
 
 }  // namespace sortflow::belt_sorter

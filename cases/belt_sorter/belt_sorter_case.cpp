@@ -12,6 +12,7 @@
 #include "cases/belt_sorter/sorter_sinks.h"
 #include "cases/belt_sorter/transport_metrics.h"
 #include "cases/belt_sorter/vibrating_feed.h"
+#include "cases/common/obstacle_writer.h"
 #include "cases/common/run_output.h"
 #include "contact_nscd/grain_scene.h"
 #include "contact_nscd/nscd_keys.h"
@@ -129,6 +130,8 @@ class SorterRun {
         clock_(c.real("output.interval")) {
     if (c.boolean("output.grains"))
       grains_ = std::make_unique<cases::GrainFieldWriter>(ctx.out_dir);
+    // the surfaces where the drivers have them at each output (the feeder, the container)
+    obstacles_ = std::make_unique<cases::ObstacleSurfaceWriter>(ctx.out_dir);
     if (c.boolean("output.tracks"))
       tracks_ = std::make_unique<CsvWriter>(
           ctx.out_dir / "tracks.csv", std::vector<std::string>{"t", "id", "class", "x", "y", "z"});
@@ -168,6 +171,7 @@ class SorterRun {
   TransportMetrics metrics_;
   OutputClock clock_;
   std::unique_ptr<cases::GrainFieldWriter> grains_;
+  std::unique_ptr<cases::ObstacleSurfaceWriter> obstacles_;
   std::unique_ptr<CsvWriter> tracks_;
   PhaseTimers timers_;
 };
@@ -176,6 +180,7 @@ void SorterRun::output(double t) {
   auto _ = timers_.scope("output");
   sinks_.check(sys_, t, fed());
   if (grains_) grains_->write(sys_, t);
+  obstacles_->write(sys_.obstacles(), t);
   if (!tracks_) return;
   const nscd::Grains& g = sys_.grains();
   for (Index i = 0; i < g.size(); ++i)
@@ -270,9 +275,8 @@ int SorterRun::run() {
   std::printf("%s", timers_.table(progress.elapsed()).c_str());
   write_metrics(n_steps * dt, progress.elapsed());
   std::printf(
-      "belt_sorter: %ld contact warnings; output in %s (grains.xdmf, machine.vtk, stream.csv, "
-      "bins.csv, "
-      "metrics.csv, ...); plots: sortflow post %s\n",
+      "belt_sorter: %ld contact warnings; output in %s (grains.xdmf, obstacles.xdmf, machine.vtk, "
+      "stream.csv, bins.csv, metrics.csv, ...); plots: sortflow post %s\n",
       warnings, ctx_.out_dir.c_str(), ctx_.out_dir.c_str());
   return 0;
 }

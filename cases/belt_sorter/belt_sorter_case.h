@@ -11,7 +11,9 @@
 // members.xdmf for clusters), the tracks and the mass ledger (fed = in machine + binned +
 // missing, checked). Keys: `sortflow check CASE --keys`.
 //
-// Output folder: grains.h5/.xdmf, machine.vtk (the machine's surfaces), classes.csv (class index,
+// Output folder: grains.h5/.xdmf, obstacles.h5/.xdmf (the machine's surfaces at every output,
+// the feeder and container where their drivers have them), machine.vtk (the surfaces at
+// t = 0), classes.csv (class index,
 // name, mass fraction: the class columns of the other files), stream.csv, bins.csv,
 // ledger.csv, mass_flow.csv, lateral.csv, neighbour.csv, sections.csv, tracks.csv (t, id,
 // class, x, y, z every output.interval), metrics.csv (read by `sortflow sweep`); the plots of

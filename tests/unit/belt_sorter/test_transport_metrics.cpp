@@ -77,7 +77,6 @@ TEST_CASE("vibrating feeder: each plate corner moves with its own amplitude", "[
   build_feeder(f, sys);
   auto& obs = sys.obstacles();
   const double f_hz = f.frequency, t = 0.25 / f_hz;  // a quarter period: sin = 1
-  const std::vector<Vec3> rest = obs.vertices();
   obs.update(t);
   const double a = f.angle * std::acos(-1.0) / 180;
   const Vec3 e(std::cos(a), 0, std::sin(a));
@@ -92,13 +91,19 @@ TEST_CASE("vibrating feeder: each plate corner moves with its own amplitude", "[
                                     {Vec3(f.end_x, -hw, f.z), 3.0e-4},
                                     {Vec3(f.back_x, hw, f.z), 3.2e-4},
                                     {Vec3(f.end_x, hw, f.z), 4.0e-4}};
+  // The feeder is made of finite plates: their corners (finite_samples) moved by the group's
+  // displacement, each corner of the floor by its own amplitude (to rounding, 1e-12 m).
+  const int feeder = obs.group_index("feeder");
   int found = 0;
-  for (std::size_t k = 0; k < rest.size(); ++k)
-    for (const auto& c : corners)
-      if ((rest[k] - c.x).norm() < 1e-12) {
-        ++found;
-        CHECK((obs.vertices()[k] - rest[k] - c.amplitude * e).norm() < 1e-12);
-      }
+  for (std::size_t k = 0; k < obs.finites().size(); ++k) {
+    if (obs.finites()[k].group != feeder) continue;
+    for (const Vec3& p : obs.finite_samples(k))
+      for (const auto& c : corners)
+        if ((p - c.x).norm() < 1e-12) {
+          ++found;
+          CHECK((obs.displacement(feeder, p) - c.amplitude * e).norm() < 1e-12);
+        }
+  }
   CHECK(found >= 4);
   // A point between the corners: the bilinear mean (driver's own amplitude()).
   const auto* drv = dynamic_cast<const nscd::OscillationDriver*>(
