@@ -27,7 +27,7 @@ TIME_LIMIT = 120  # s per mutant: `check` meshes the .geo, a few seconds on this
 
 CASES = sorted((SRC / "cases/examples").glob("*.toml")) + [
     SRC / "cases/jig" / f for f in ("demo.toml", "quarter.toml", "full.toml")
-]
+] + [SRC / "cases/belt_sorter/demo.toml"]
 
 # A value line `key = value` (not a table header, not a comment), and its value.
 VALUE_LINE = re.compile(r"^(\s*)([A-Za-z0-9_\-\"\.]+)\s*=\s*(.+?)\s*(#.*)?$")
