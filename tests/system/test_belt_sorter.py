@@ -54,7 +54,7 @@ def demo():
     check(p.returncode == 0, "demo run exits 0")
     if p.returncode != 0:
         return
-    for f in ["grains.xdmf", "grains.h5", "machine.vtk", "stream.csv", "bins.csv", "ledger.csv", "mass_flow.csv",
+    for f in ["grains.xdmf", "grains.h5", "obstacles.xdmf", "obstacles.h5", "machine.vtk", "stream.csv", "bins.csv", "ledger.csv", "mass_flow.csv",
               "lateral.csv", "neighbour.csv", "sections.csv", "tracks.csv", "metrics.csv", "case.resolved.toml"]:
         check((OUT / f).exists(), f"{f} written")
     m = metrics()
