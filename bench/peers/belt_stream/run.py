@@ -73,59 +73,70 @@ def rayleigh_time(r, rho):
 
 
 
-def get(table, dotted, default):
-    """A case key by dotted name, or its default (the documented one of cases/belt_sorter)."""
+def get(table, dotted, default=None):
+    """A key of the resolved case by dotted name (`sortflow check` fills in every default, so the
+    peer repeats none of cases/belt_sorter's); `default` only for keys a case may lack."""
     node = table
     for part in dotted.split("."):
         if not isinstance(node, dict) or part not in node:
+            if default is None:
+                raise SystemExit("belt_stream: the resolved case has no %s" % dotted)
             return default
         node = node[part]
     return node
+
+
+def resolved_case(path):
+    """The case with every default filled in, as `sortflow check CASE` prints it."""
+    p = subprocess.run([str(sortflow_exe()), "check", str(path)], check=True, capture_output=True, text=True)
+    return tomllib.loads(p.stdout)
+
+
+def sortflow_exe():
+    return Path(os.environ.get("SORTFLOW", REPO / "build" / "sortflow"))
 
 
 class Machine:
     """The numbers of cases/belt_sorter/belt_machine.h and mass_flow_feed.h, with their defaults."""
 
     def __init__(self, case, end):
-        self.L = get(case, "belt.length", 0.4)
-        self.W = get(case, "belt.width", 0.16)
-        self.V = get(case, "belt.speed", 1.3)
-        self.thick = get(case, "belt.thickness", 0.01)
-        self.wall_h = get(case, "belt.side_wall_height", 0.03)
-        self.slide_len = get(case, "slide.length", 0.15)
-        self.slide_angle = math.radians(get(case, "slide.angle", 35.0))
-        self.slide_end_x = get(case, "slide.end_x", 0.03)
-        self.slide_drop = get(case, "slide.drop", 0.01)
-        self.split_dist = get(case, "splitter.distance", 0.2)
-        self.split_h = get(case, "splitter.height", -0.15)
-        self.bins_len = get(case, "bins.length", 0.8)
-        self.bins_floor = get(case, "bins.floor", -0.4)
-        self.margin = get(case, "machine.margin", 0.05)
-        self.rate = get(case, "feed.rate", 20.0) * 1e-3  # kg/s
-        self.t_start = get(case, "feed.t_start", 0.0)
-        self.t_end = min(get(case, "feed.t_end", 1e300), end)
-        self.inlet_lo = get(case, "feed.inlet_lo", None)
-        self.inlet_hi = get(case, "feed.inlet_hi", None)
-        self.v0 = get(case, "feed.velocity", [0.0, 0.0, 0.0])
-        self.gravity = get(case, "grains.gravity", [0.0, 0.0, -9.81])
-        if self.inlet_lo is None or self.inlet_hi is None:
-            raise SystemExit("belt_stream: the case has no feed.inlet_lo / feed.inlet_hi")
+        self.L = get(case, "belt.length")
+        self.W = get(case, "belt.width")
+        self.V = get(case, "belt.speed")
+        self.thick = get(case, "belt.thickness")
+        self.wall_h = get(case, "belt.side_wall_height")
+        self.slide_len = get(case, "slide.length")
+        self.slide_angle = math.radians(get(case, "slide.angle"))
+        self.slide_end_x = get(case, "slide.end_x")
+        self.slide_drop = get(case, "slide.drop")
+        self.split_dist = get(case, "splitter.distance")
+        self.split_h = get(case, "splitter.height")
+        self.bins_len = get(case, "bins.length")
+        self.bins_floor = get(case, "bins.floor")
+        self.margin = get(case, "machine.margin")
+        self.rate = get(case, "feed.rate") * 1e-3  # kg/s
+        self.t_start = get(case, "feed.t_start")
+        self.t_end = min(get(case, "feed.t_end"), end)
+        self.inlet_lo = get(case, "feed.inlet_lo")
+        self.inlet_hi = get(case, "feed.inlet_hi")
+        self.v0 = get(case, "feed.velocity")
+        self.gravity = get(case, "grains.gravity")
         self.materials = case.get("materials", {})
         self.classes = []
         for name, k in case.get("classes", {}).items():
             if "shape" in k or "shape" in self.materials.get(k["material"], {}):
                 raise SystemExit("belt_stream: class %s has a shape; the peer runs spheres only" % name)
-            d = k.get("diameter", [0.004, 0.008])
-            if k.get("distribution", "uniform") != "uniform":
+            d = k["diameter"]
+            if k["distribution"] != "uniform":
                 raise SystemExit("belt_stream: class %s: only uniform diameters are mapped" % name)
             self.classes.append((name, k["material"], k["mass_fraction"], d[0], d[1]))
         if not self.classes:
             raise SystemExit("belt_stream: the case has no [classes.*]")
         self.obstacle_materials = {
-            "belt": get(case, "belt.material", "belt"),
-            "walls": get(case, "belt.wall_material", "steel"),
-            "slide": get(case, "slide.material", "steel"),
-            "splitter": get(case, "splitter.material", "steel"),
+            "belt": get(case, "belt.material"),
+            "walls": get(case, "belt.wall_material"),
+            "slide": get(case, "slide.material"),
+            "splitter": get(case, "splitter.material"),
         }
 
     def slide_top(self):
@@ -201,7 +212,7 @@ def liggghts_input(case, m, end, ranks, work):
 
     r_min = min(c[3] for c in m.classes) / 2
     r_max = max(c[4] for c in m.classes) / 2
-    rho_min = min(get(case, "materials.%s.density" % c[1], 2500.0) for c in m.classes)
+    rho_min = min(get(case, "materials.%s.density" % c[1]) for c in m.classes)
     dt = RAYLEIGH_FRACTION * rayleigh_time(r_min, rho_min)
     for name, quads in m.meshes().items():
         write_stl(work / ("%s.stl" % name), name, quads)
@@ -214,7 +225,7 @@ def liggghts_input(case, m, end, ranks, work):
         w = [c ** 3 for c in centres]
         for i, c in enumerate(centres):
             tname = "t%d_%d" % (k, i)
-            rho = get(case, "materials.%s.density" % mat, 2500.0)
+            rho = get(case, "materials.%s.density" % mat)
             templates.append("fix %s all particletemplate/sphere %d atom_type %d density constant %.6g "
                              "radius constant %.6g" % (tname, next(primes), tid[mat], rho, c / 2))
             fractions.append((tname, frac * w[i] / sum(w)))
@@ -289,7 +300,7 @@ def run_liggghts(case, m, end, ranks, work):
 def run_sortflow(case_path, end, threads, work):
     """sortflow on the same stream; like the LIGGGHTS side it writes no time series (one output
     at the end: output.interval = end), so both time the transport alone."""
-    exe = Path(os.environ.get("SORTFLOW", REPO / "build" / "sortflow"))
+    exe = sortflow_exe()
     out = work / ("sortflow_t%d" % threads)
     env = dict(os.environ, OMP_NUM_THREADS=str(threads))
     cmd = [str(exe), "run", str(case_path), "--out", str(out), "--set", "time.end=%g" % end,
@@ -310,8 +321,8 @@ def main():
     ap.add_argument("--work", default=str(REPO / "build" / "peers" / "belt_stream"))
     ap.add_argument("--liggghts-only", action="store_true")
     a = ap.parse_args()
-    case = tomllib.loads(Path(a.case).read_text())
-    end = a.end if a.end is not None else get(case, "time.end", 4.0)
+    case = resolved_case(a.case)
+    end = a.end if a.end is not None else get(case, "time.end")
     m = Machine(case, end)
     work = Path(a.work)
     print("belt stream: %s, %.3g s simulated, feed %.3g g/s over [%.3g, %.3g] s"
