@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Plots of a belt_sorter run (docs/CASES.md, belt_sorter): trajectories, lateral distribution,
-mass flow.
+mass flow and, with a valve bar, the sorting.
 
 Usage: plot_belt_sorter.py RUN_DIR
 
@@ -10,8 +10,15 @@ Reads what the belt_sorter runner writes into RUN_DIR:
   mass_flow.csv   t_start, t_end, n, mass_flow (g/s at the detection line)
   metrics.csv     key, value (the averages; mass_flow_mean_g_s, lateral_mean_m, lateral_std_m)
   case.resolved.toml  the machine's dimensions
+  sorting.csv, particles.csv, valves.csv  (with a valve bar, valves.count > 0)
 and writes trajectories.png (side view x-z, coloured by class, with the belt, slide and
-splitter), lateral.png (histogram with its normal fit) and mass_flow.png.
+splitter), lateral.png (histogram with its normal fit) and mass_flow.png; with a valve bar
+also sorting.png (TNR, TPR, not-ejected and by-catch per prediction model) and
+valve_windows.png (per model, a top view of the stream at the valve bar over a 0.25 s
+stretch: time t along the transport -- at the bar, t maps to x = -u t in the stream's frame --
+and y across; each valve opening a shaded box of its valve's span, each detected grain an
+ellipse of its extents at its true crossing, coloured accept/reject, a thick black edge when
+deflected).
 """
 import csv
 import math
@@ -114,6 +121,78 @@ def mass_flow(run, m):
     plt.close(fig)
 
 
+def read_rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def sorting(run):
+    t = read_rows(run / "sorting.csv")
+    models = [r["model"] for r in t]
+    keys = [("TNR", "TNR"), ("TPR", "TPR"), ("not_ejected", "not ejected"), ("by_catch", "by-catch")]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    w = 0.8 / len(models)
+    for j, r in enumerate(t):
+        vals = [float(r[k]) if r[k] not in ("", "nan") else math.nan for k, _ in keys]
+        ax.bar(np.arange(len(keys)) + (j - 0.5 * (len(models) - 1)) * w, vals, width=w, label=r["model"])
+    ax.set_xticks(np.arange(len(keys)))
+    ax.set_xticklabels([k for _, k in keys])
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("fraction")
+    ax.set_title("sorting per prediction model (geometric ejection, the same stream)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(run / "sorting.png", dpi=130)
+    plt.close(fig)
+
+
+def valve_windows(run, c, span=0.25):
+    from matplotlib.patches import Ellipse, Rectangle
+    parts, valves = read_rows(run / "particles.csv"), read_rows(run / "valves.csv")
+    models = list(dict.fromkeys(r["model"] for r in parts))
+    if not models:
+        return
+    v = c.get("valves", {})
+    n = int(v.get("count", 1))
+    width = v.get("width", 0) or c.get("belt", {}).get("width", 0.16)
+    pitch = width / n
+    speed = c.get("belt", {}).get("speed", 1.3)
+    tt = sorted(float(r["t_true"]) for r in parts if r["t_true"] not in ("", "nan"))
+    if not tt:
+        return
+    t0 = tt[len(tt) // 2] - 0.5 * span
+    fig, axes = plt.subplots(len(models), 1, figsize=(10, 2.6 * len(models)), sharex=True, squeeze=False)
+    for ax, model in zip(axes[:, 0], models):
+        for r in valves:
+            if r["model"] != model:
+                continue
+            a, b = float(r["t_on"]), float(r["t_off"])
+            if b < t0 or a > t0 + span:
+                continue
+            y = float(r["y_centre"])
+            ax.add_patch(Rectangle((a, 1e3 * (y - 0.5 * pitch)), b - a, 1e3 * pitch, color="tab:orange", alpha=0.35,
+                                   lw=0))
+        for r in parts:
+            if r["model"] != model or r["t_true"] in ("", "nan"):
+                continue
+            t = float(r["t_true"])
+            if t < t0 or t > t0 + span:
+                continue
+            rej = r["reject"] == "1"
+            ax.add_patch(Ellipse((t, 1e3 * float(r["y_true"])), float(r["extent_along"]) / speed,
+                                 1e3 * float(r["extent_across"]), facecolor="tab:red" if rej else "tab:green",
+                                 edgecolor="k", lw=1.5 if r["deflected"] == "1" else 0.0, alpha=0.8))
+        ax.set_xlim(t0, t0 + span)
+        ax.set_ylim(-500 * width, 500 * width)
+        ax.set_ylabel("y (mm)")
+        ax.set_title(f"{model}: valve openings (orange) over the grains at the bar "
+                     "(red reject, green accept, black edge: deflected)", fontsize=9)
+    axes[-1, 0].set_xlabel("t at the valve bar (s)")
+    fig.tight_layout()
+    fig.savefig(run / "valve_windows.png", dpi=130)
+    plt.close(fig)
+
+
 def main():
     run = pathlib.Path(sys.argv[1])
     c = case(run)
@@ -122,7 +201,12 @@ def main():
     trajectories(run, c)
     lateral(run, m)
     mass_flow(run, m)
-    print("wrote %s" % ", ".join(str(run / f) for f in ("trajectories.png", "lateral.png", "mass_flow.png")))
+    written = ["trajectories.png", "lateral.png", "mass_flow.png"]
+    if (run / "sorting.csv").exists():
+        sorting(run)
+        valve_windows(run, c)
+        written += ["sorting.png", "valve_windows.png"]
+    print("wrote %s" % ", ".join(str(run / f) for f in written))
 
 
 if __name__ == "__main__":

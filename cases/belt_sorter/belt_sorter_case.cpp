@@ -10,6 +10,7 @@
 #include "cases/belt_sorter/belt_machine.h"
 #include "cases/belt_sorter/mass_flow_feed.h"
 #include "cases/belt_sorter/sorter_sinks.h"
+#include "cases/belt_sorter/sorting.h"
 #include "cases/belt_sorter/transport_metrics.h"
 #include "cases/belt_sorter/vibrating_feed.h"
 #include "cases/common/obstacle_writer.h"
@@ -49,6 +50,7 @@ void declare_sorter(CaseSchema& s) {
   declare_feed_keys(s);
   declare_vibrating_feed_keys(s);
   declare_metrics_keys(s);
+  declare_sorting_keys(s);  // the camera, the valve bar, the ejection (sorting.h)
   s.add("time.dt").real().positive().def(1e-3).unit("s").doc("time step (grain sub-steps inside)");
   s.add("time.end").real().positive().def(4.0).unit("s").doc("end time");
   nscd::declare_nscd_keys(s, "nscd.", nscd::NscdKeyDefaults::dry());
@@ -105,6 +107,7 @@ void check_sorter(const Case& c) {
   else
     check_inlet(c, m);
   read_metrics(c, m);
+  read_sorting(c, m);
   // The sorter's state (feed, sinks, metrics) is not saved yet: asking for checkpoints is an
   // error rather than a run that silently writes none (docs/RESTART.md lists the runners).
   for (const char* k : {"checkpoint.every_steps", "checkpoint.every_wall_seconds"})
@@ -133,6 +136,8 @@ class SorterRun {
         sinks_(ctx.out_dir, machine_),
         metrics_(ctx.out_dir, machine_, read_metrics(c, machine_)),
         clock_(c.real("output.interval")) {
+    if (auto spec = read_sorting(c, machine_))
+      sorting_ = std::make_unique<Sorting>(ctx.out_dir, machine_, std::move(*spec));
     if (c.boolean("output.grains"))
       grains_ = std::make_unique<cases::GrainFieldWriter>(ctx.out_dir);
     // the surfaces where the drivers have them at each output (the feeder, the container)
@@ -175,6 +180,7 @@ class SorterRun {
   SorterSinks sinks_;
   TransportMetrics metrics_;
   OutputClock clock_;
+  std::unique_ptr<Sorting> sorting_;  ///< valves.count > 0: detection, valves, sorting metrics
   std::unique_ptr<cases::GrainFieldWriter> grains_;
   std::unique_ptr<cases::ObstacleSurfaceWriter> obstacles_;
   std::unique_ptr<CsvWriter> tracks_;
@@ -223,6 +229,10 @@ void SorterRun::write_metrics(double t_end, double wall) {
                                  {"missing_n", double(sinks_.missing().n)},
                                  {"missing_g", 1e3 * sinks_.missing().mass},
                                  {"machine_n", double(sys_.grains().size())}});
+  if (sorting_) {
+    const auto sorted = sorting_->finish();
+    values.insert(values.end(), sorted.begin(), sorted.end());
+  }
   values.push_back({"run_wall_s", wall});
   std::ofstream m(ctx_.out_dir / "metrics.csv");
   m.precision(10);
@@ -267,6 +277,7 @@ int SorterRun::run() {
     {
       auto _ = timers_.scope("metrics and sinks");
       metrics_.observe(sys_, t, cls);
+      if (sorting_) sorting_->observe(sys_, t, cls);  // before the sinks remove grains
       sinks_.apply(sys_, t, cls);
     }
     if (clock_.due(t) || step == n_steps) output(t);
