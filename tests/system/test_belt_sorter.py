@@ -5,7 +5,12 @@ demo:  cases/belt_sorter/demo.toml run in full (4 s, 3 s of feed at 20 g/s): the
        exist; the mass ledger balances at every output (counts exactly, masses to 1e-9 of the
        fed mass: the CSV's 10 digits); the fed mass is the set rate x 3 s to within one grain;
        the grains reach the belt end at about belt speed and fly into the accept bin; `sortflow
-       post` writes its plots.
+       post` writes its plots. Its sorting (a camera at the belt end, brick the reject class, 16
+       valves 80 mm after the belt end, geometric ejection, the three prediction models on the
+       one stream): the comparison table and the per-particle, valve and class files; checks
+       from closed forms (the ideal model ejects every reject grain; line-scan's mean timing
+       error is D |1/v_x - 1/V| over the stream's velocities; area-scan's errors are below
+       line-scan's; the air consumption is the valve timelines' open time).
 sweep: `sortflow sweep demo.toml --vary belt.speed=1.1,1.3,1.5 --jobs 2` (1.5 s each, 1 s of feed):
        three rows in summary.csv with the sorter's metrics; the grains reach the belt end at
        about each belt speed.
@@ -55,7 +60,8 @@ def demo():
     if p.returncode != 0:
         return
     for f in ["grains.xdmf", "grains.h5", "obstacles.xdmf", "obstacles.h5", "machine.vtk", "stream.csv", "bins.csv", "ledger.csv", "mass_flow.csv",
-              "lateral.csv", "neighbour.csv", "sections.csv", "tracks.csv", "metrics.csv", "case.resolved.toml"]:
+              "lateral.csv", "neighbour.csv", "sections.csv", "tracks.csv", "metrics.csv", "case.resolved.toml",
+              "sorting.csv", "sorting_classes.csv", "particles.csv", "valves.csv"]:
         check((OUT / f).exists(), f"{f} written")
     m = metrics()
     # Mass conservation at every output: fed = in machine + accept + reject + missing.
@@ -111,10 +117,64 @@ def demo():
           "20 lateral bins holding every crossing")
     check(all(math.isfinite(m[k]) for k in ["lateral_std_m", "neighbour_distance_mean_m", "v_section_1",
                                             "v_section_4"]), "finite lateral, neighbour and section metrics")
+    sorting(m, V)
     p = run([EXE, "post", str(OUT)])
     check(p.returncode == 0, "sortflow post exits 0")
-    for f in ["trajectories.png", "lateral.png", "mass_flow.png"]:
+    for f in ["trajectories.png", "lateral.png", "mass_flow.png", "sorting.png", "valve_windows.png"]:
         check((OUT / f).exists(), f"post wrote {f}")
+
+
+def sorting(m, V):
+    """The demo's sorting: brick (class 1) is the reject class; valves 80 mm after the belt end."""
+    D = 0.08
+    table = {r["model"]: r for r in rows("sorting.csv")}
+    check(list(table) == ["line_scan", "area_scan", "ideal"], f"one row per model in sorting.csv ({list(table)})")
+    stream = rows("stream.csv")
+    n_brick = sum(int(float(r["class"])) == 1 for r in stream)
+    for name, r in table.items():
+        # The camera's line is the stream's (both at the belt end, the same crossing rule).
+        check(int(r["n_detected"]) == len(stream) and int(r["n_reject"]) == n_brick,
+              f"{name}: detects every grain of the stream ({r['n_detected']} of {len(stream)}), {n_brick} bricks")
+        check(0.0 <= float(r["TNR"]) <= 1.0 and 0.0 <= float(r["TPR"]) <= 1.0, f"{name}: TNR {float(r['TNR']):.3f}, "
+                                                                               f"TPR {float(r['TPR']):.3f}")
+        check(f"tnr_{name}" in m and f"by_catch_{name}" in m, f"{name}: its rates in metrics.csv")
+        # Air: the valves' open time summed over valves.csv's merged, disjoint openings.
+        ops = [o for o in rows("valves.csv") if o["model"] == name]
+        air = sum(float(o["t_off"]) - float(o["t_on"]) for o in ops)
+        # (the CSVs' 10 digits: each t_on, t_off < 4 s to 5e-10 s, so n openings sum to n 1e-9 s)
+        err = abs(air - float(r["air_nozzle_s"]))
+        check(err <= len(ops) * 1e-9 + 1e-9 * air, f"{name}: air {air:.4g} nozzle-s = valves.csv's (off by {err:.1e})")
+        by_valve = {}
+        for o in ops:
+            by_valve.setdefault(o["valve"], []).append((float(o["t_on"]), float(o["t_off"])))
+        overlap = [v for v, iv in by_valve.items() if any(a[1] >= b[0] for a, b in zip(sorted(iv), sorted(iv)[1:]))]
+        check(not overlap, f"{name}: each valve's openings are merged (disjoint; overlapping at valves {overlap[:3]})")
+    # The ideal model's window is centred on the true crossing (t_true, y_true) and covers the
+    # valve holding y_true; at t_true the centre is on the bar, inside that valve's zone, and the
+    # valve is open (the 2 ms delay is far shorter than the ~60 ms flight from the camera): every
+    # reject grain reaching the bar is ejected.
+    ideal = table["ideal"]
+    check(float(ideal["not_ejected"]) == 0.0 and float(ideal["t_error_mean_abs"]) == 0.0,
+          f"ideal: no reject grain left ({ideal['not_ejected']}), no prediction error")
+    # Line-scan's timing error is the flight time's: D/v_x - D/V for a grain flying at v_x (its x
+    # speed is constant in free flight), so its mean |error| is D |1/v_x - 1/V| over the stream's
+    # v_x at the belt end, but for the grains a collision in flight changes (a few of 200: 10 %).
+    line, area = table["line_scan"], table["area_scan"]
+    expect = sum(abs(D / float(r["vx"]) - D / V) for r in stream) / len(stream)
+    check(abs(float(line["t_error_mean_abs"]) / expect - 1) < 0.1,
+          f"line_scan: mean timing error {1e3 * float(line['t_error_mean_abs']):.3f} ms, D|1/vx - 1/V| gives "
+          f"{1e3 * expect:.3f} ms (10 %)")
+    # Area-scan measures v_x and v_y over the last 30 mm of the belt and predicts ballistic flight:
+    # its errors come only from collisions and from the speed changing on the belt's last 30 mm,
+    # far below line-scan's, which ignores both the speed spread and the cross motion.
+    check(float(area["t_error_mean_abs"]) < 0.2 * float(line["t_error_mean_abs"]) and
+          float(area["y_error_mean_abs"]) < 0.5 * float(line["y_error_mean_abs"]),
+          f"area_scan's mean errors ({1e3 * float(area['t_error_mean_abs']):.3f} ms, "
+          f"{1e3 * float(area['y_error_mean_abs']):.3f} mm) below line_scan's "
+          f"({1e3 * float(line['t_error_mean_abs']):.3f} ms, {1e3 * float(line['y_error_mean_abs']):.3f} mm)")
+    parts = [r for r in rows("particles.csv") if r["model"] == "ideal"]
+    check(len(parts) == len(stream) and all(r["bin"] in ("0", "1") for r in parts),
+          f"particles.csv: a row per detected grain and model, each in a bin")
 
 
 def sweep():
@@ -156,7 +216,11 @@ def vibrating():
 def bad():
     cases = [("belt.length=0", "belt.length"), ("splitter.distance=2.0", "splitter.distance"),
              ("classes.brick.mass_fraction=0.6", "mass_fraction"), ("classes.brick.material=clay", "clay"),
-             ("classes.brick.shape=lump", "classes.brick.shape"), ("splitter.height=0.1", "splitter.height")]
+             ("classes.brick.shape=lump", "classes.brick.shape"), ("splitter.height=0.1", "splitter.height"),
+             ("valves.count=-1", "valves.count"), ('detection.reject=["clay"]', "detection.reject"),
+             ('prediction.models=["psychic"]', "prediction.models"), ("valves.distance=0.7", "valves.distance"),
+             ("detection.offset=0.1", "valves.distance"), ("ejection.zone_length=0", "ejection.zone_length"),
+             ("valves.min_duration=-0.001", "valves.min_duration")]
     for override, key in cases:
         p = run([EXE, "check", str(DEMO), "--set", override], timeout=60)
         check(p.returncode == 2 and key in p.stderr, f"--set {override}: exit 2 naming {key} (got {p.returncode})")
