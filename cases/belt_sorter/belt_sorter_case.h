@@ -18,6 +18,9 @@
 // ledger.csv, mass_flow.csv, lateral.csv, neighbour.csv, sections.csv, tracks.csv (t, id,
 // class, x, y, z every output.interval), metrics.csv (read by `sortflow sweep`); the plots of
 // `sortflow post` (post/plot_belt_sorter.py). --smoke: at most 0.5 s.
+// With a valve bar (valves.count > 0) the sorting (sorting.h) observes every step before the
+// sinks and adds sorting.csv, sorting_classes.csv, particles.csv, valves.csv and its metrics.csv
+// keys at the end.
 #pragma once
 
 namespace sortflow::belt_sorter {
