@@ -137,7 +137,8 @@ class SorterRun {
         metrics_(ctx.out_dir, machine_, read_metrics(c, machine_)),
         clock_(c.real("output.interval")) {
     if (auto spec = read_sorting(c, machine_))
-      sorting_ = std::make_unique<Sorting>(ctx.out_dir, machine_, std::move(*spec));
+      sorting_ = std::make_unique<Sorting>(ctx.out_dir, machine_, std::move(*spec), sys_,
+                                           nscd::vec3(c.reals("grains.gravity")));
     if (c.boolean("output.grains"))
       grains_ = std::make_unique<cases::GrainFieldWriter>(ctx.out_dir);
     // the surfaces where the drivers have them at each output (the feeder, the container)
@@ -268,10 +269,14 @@ int SorterRun::run() {
       auto _ = timers_.scope("feed");
       if (!batch_ || step == 1) feed_.feed(sys_, batch_ ? 1.0 : t0);
     }
-    apply_gravity(sys_.grains(), gravity);
     {
       auto _ = timers_.scope("nscd step");
-      sys_.step(dt);
+      if (sorting_ && sorting_->physical()) {
+        sorting_->step(t0, dt);  // the jets' drag, gravity and buoyancy, then the NSCD step
+      } else {
+        apply_gravity(sys_.grains(), gravity);
+        sys_.step(dt);
+      }
     }
     warnings += cases::report_contact_warnings(sys_.diagnostics(), step, t);
     {

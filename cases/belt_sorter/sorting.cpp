@@ -6,6 +6,9 @@
 #include <fstream>
 #include <limits>
 
+#include "coupling/drag_law.h"
+#include "coupling/one_way_field.h"
+
 namespace sortflow::belt_sorter {
 
 namespace {
@@ -85,9 +88,33 @@ void declare_sorting_keys(CaseSchema& s) {
       .doc("window margin on both sides of the grain's extent across the transport");
   s.add("ejection.kind")
       .string()
-      .choices({"geometric"})
+      .choices({"geometric", "physical"})
       .def_str("geometric")
-      .doc("geometric: a grain whose centre enters an open valve's zone is ejected");
+      .doc(
+          "geometric: a grain whose centre enters an open valve's zone is ejected; physical: "
+          "the jets of ejection.field act on the grains");
+  s.add("ejection.field")
+      .string()
+      .doc("physical: the nozzle's jet field (jet_field.h5 of a fluid run with a [jet]); required");
+  s.add("ejection.model")
+      .string()
+      .def_str("area_scan")
+      .doc("physical: the prediction model whose windows switch the jets (not ideal)");
+  s.add("ejection.nozzle_z")
+      .real()
+      .def(-0.05)
+      .unit("m")
+      .doc("physical: the height of the nozzles' exits");
+  s.add("ejection.axis")
+      .reals()
+      .lengths({3})
+      .def("[0.0, 0.0, 1.0]")
+      .doc("physical: the jets' direction");
+  s.add("ejection.drag_law")
+      .string()
+      .choices(coupling::drag_laws().names())
+      .def_str("difelice")
+      .doc("physical: the drag law of the grains in the air");
   s.add("ejection.zone_length")
       .real()
       .positive()
@@ -133,6 +160,29 @@ std::optional<SortingSpec> read_sorting(const Case& c, const BeltMachine& m) {
   s.bar.margin_across = c.real("valves.margin_across");
   s.ejection.zone_length = c.real("ejection.zone_length");
   s.ejection.zone_width = c.real("ejection.zone_width");
+  s.physical = c.string("ejection.kind") == "physical";
+  if (s.physical) {
+    if (!c.has("ejection.field")) c.fail("ejection.kind", "physical needs ejection.field");
+    s.jets.field = c.file_path("ejection.field").string();
+    try {
+      if (!coupling::read_jet_frame(s.jets.field))
+        c.fail("ejection.field", "has no /jet frame (a fluid run with a [jet] writes it)");
+    } catch (const InputError& e) {
+      c.fail("ejection.field", e.what());
+    }
+    s.jets.model = c.string("ejection.model");
+    if (!prediction_models().contains(s.jets.model))
+      c.fail("ejection.model",
+             "names an unknown model (valid: " + quoted_list(prediction_models().names()) + ")");
+    if (s.jets.model == "ideal")
+      c.fail("ejection.model", "cannot drive the valves during the run (it needs the future)");
+    s.jets.nozzle_z = c.real("ejection.nozzle_z");
+    const auto a = c.reals("ejection.axis");
+    s.jets.axis = Vec3(a[0], a[1], a[2]);
+    if (!(s.jets.axis.norm() > 0)) c.fail("ejection.axis", "must not be zero");
+    s.jets.drag_law = c.string("ejection.drag_law");
+    s.models = {s.jets.model};  // the other models cannot be judged on the deflected stream
+  }
   s.detection.bar_distance = s.bar.distance;
   s.detection.zone_half_length = 0.5 * s.ejection.zone_length;
   if (s.bar.distance <= s.detection.offset)
@@ -185,15 +235,48 @@ ModelOutcome evaluate_model(const std::string& model, const SortingSpec& spec, c
   for (const Detection& d : ds) {
     const Deflection f = ejection.judge(d.path, out.timeline);
     out.deflections.push_back(f);
-    out.total.add(d.reject, f.deflected, d.free_bin);
+    out.total.add(d.reject, f.deflected, d.free_bin, spec.physical);
     if (d.cls >= 0 && d.cls < int(out.per_class.size()))
-      out.per_class[d.cls].add(d.reject, f.deflected, d.free_bin);
+      out.per_class[d.cls].add(d.reject, f.deflected, d.free_bin, spec.physical);
   }
   return out;
 }
 
-Sorting::Sorting(const std::filesystem::path& dir, const BeltMachine& machine, SortingSpec spec)
-    : dir_(dir), machine_(machine), spec_(std::move(spec)), detector_(machine_, spec_.detection) {}
+ValveWindow window_of(const PredictionModel& predictor, const ValveBarSpec& bar,
+                      const Detection& d) {
+  if (!d.reject) return {};
+  return deflection_window(bar, predictor.predict(d), d.t, d.extent_across, d.extent_along);
+}
+
+Sorting::Sorting(const std::filesystem::path& dir, const BeltMachine& machine, SortingSpec spec,
+                 nscd::GrainSystem& sys, const Vec3& gravity)
+    : dir_(dir), machine_(machine), spec_(std::move(spec)), detector_(machine_, spec_.detection) {
+  if (!spec_.physical) return;
+  PredictionSetup setup;
+  setup.belt_speed = machine_.speed;
+  setup.x_detection = detector_.x_detection();
+  setup.x_bar = detector_.x_bar();
+  driver_ = prediction_models().get(spec_.jets.model)(setup);
+  live_ = ValveTimeline(spec_.bar.count);
+  jets_ =
+      std::make_unique<PhysicalEjection>(coupling::OneWayField::load(spec_.jets.field), spec_.bar,
+                                         detector_.x_bar(), spec_.jets, sys, gravity);
+}
+
+void Sorting::observe(const nscd::GrainSystem& sys, double t,
+                      const std::function<int(Index)>& class_of) {
+  detector_.observe(sys, t, class_of);
+  if (!jets_) return;
+  const auto& ds = detector_.detections();
+  bool added = false;
+  for (; n_scheduled_ < ds.size(); ++n_scheduled_) {
+    const ValveWindow w = window_of(*driver_, spec_.bar, ds[n_scheduled_]);
+    if (w.empty()) continue;
+    live_.add(w);
+    added = true;
+  }
+  if (added) live_.merge();
+}
 
 std::vector<std::pair<std::string, double>> Sorting::finish() {
   std::vector<ModelOutcome> outcomes;
@@ -213,9 +296,10 @@ std::vector<std::pair<std::string, double>> Sorting::finish() {
   std::vector<std::pair<std::string, double>> values{{"detected_n", double(ds.size())}};
   std::printf(
       "belt_sorter: sorting %zu detected grains with %d valves at %.3g m after the belt end "
-      "(geometric ejection)\n  %-10s %6s %6s %6s %6s %7s %7s %11s %8s %7s %9s %10s\n",
-      ds.size(), spec_.bar.count, spec_.bar.distance, "model", "TN", "FP", "TP", "FN", "TNR", "TPR",
-      "not_ejected", "by_catch", "missing", "openings", "air (n s)");
+      "(%s ejection)\n  %-10s %6s %6s %6s %6s %7s %7s %11s %8s %7s %9s %10s\n",
+      ds.size(), spec_.bar.count, spec_.bar.distance, spec_.physical ? "physical" : "geometric",
+      "model", "TN", "FP", "TP", "FN", "TNR", "TPR", "not_ejected", "by_catch", "missing",
+      "openings", "air (n s)");
   for (const ModelOutcome& o : outcomes) {
     for (std::size_t k = 0; k < ds.size(); ++k) {
       const Detection& d = ds[k];

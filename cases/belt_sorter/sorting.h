@@ -38,6 +38,7 @@
 #include "cases/belt_sorter/belt_machine.h"
 #include "cases/belt_sorter/detection.h"
 #include "cases/belt_sorter/ejection.h"
+#include "cases/belt_sorter/physical_ejection.h"
 #include "cases/belt_sorter/prediction.h"
 #include "cases/belt_sorter/sorting_metrics.h"
 #include "cases/belt_sorter/valve_bar.h"
@@ -52,6 +53,8 @@ struct SortingSpec {
   EjectionSpec ejection;
   std::vector<std::string> models{"line_scan", "area_scan", "ideal"};
   std::vector<std::string> class_names;
+  bool physical = false;  ///< ejection.kind = "physical": the jets act on the grains
+  PhysicalEjectionSpec jets;
 };
 
 /// The keys of [detection], [prediction], [valves], [ejection].
@@ -73,17 +76,25 @@ struct ModelOutcome {
   long n_errors = 0;                                 ///< grains with both arrivals
 };
 
-/// Evaluates `model` on the detections of `det` with the bar and ejection of `spec`.
+/// Evaluates `model` on the detections of `det` with the bar and ejection of `spec` (with
+/// spec.physical, the grains' bins are their real ones).
 ModelOutcome evaluate_model(const std::string& model, const SortingSpec& spec, const BeltMachine& m,
                             const Detector& det);
+/// A reject grain's window by `predictor` (empty for an accept grain).
+ValveWindow window_of(const PredictionModel& predictor, const ValveBarSpec& bar,
+                      const Detection& d);
 
 class Sorting {
  public:
-  Sorting(const std::filesystem::path& dir, const BeltMachine& machine, SortingSpec spec);
-  /// After a step ending at t (s), before the sinks (detection.h).
-  void observe(const nscd::GrainSystem& sys, double t, const std::function<int(Index)>& class_of) {
-    detector_.observe(sys, t, class_of);
-  }
+  /// `sys` and `gravity` for the physical ejection's one-way coupling.
+  Sorting(const std::filesystem::path& dir, const BeltMachine& machine, SortingSpec spec,
+          nscd::GrainSystem& sys, const Vec3& gravity);
+  /// After a step ending at t (s), before the sinks (detection.h); with the physical
+  /// ejection, the driving model's windows of the new detections join the live timeline.
+  void observe(const nscd::GrainSystem& sys, double t, const std::function<int(Index)>& class_of);
+  /// The physical ejection: the jets and the grains take their step from t0 (s) here.
+  bool physical() const { return jets_ != nullptr; }
+  void step(double t0, double dt) { jets_->step(live_, t0, dt); }
   /// Evaluates every model, writes the files and prints the comparison table; returns the
   /// metrics.csv keys.
   std::vector<std::pair<std::string, double>> finish();
@@ -94,6 +105,10 @@ class Sorting {
   BeltMachine machine_;
   SortingSpec spec_;
   Detector detector_;
+  std::unique_ptr<PhysicalEjection> jets_;
+  std::unique_ptr<PredictionModel> driver_;  ///< the physical ejection's model
+  ValveTimeline live_{0};                    ///< its windows so far, merged
+  std::size_t n_scheduled_ = 0;              ///< detections whose window is in live_
 };
 
 }  // namespace sortflow::belt_sorter

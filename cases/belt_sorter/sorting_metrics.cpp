@@ -10,8 +10,8 @@ double ratio(long a, long b) {
 }
 }  // namespace
 
-void SortingCounts::add(bool reject, bool deflected, Bin free_bin) {
-  const Bin b = final_bin(deflected, free_bin);
+void SortingCounts::add(bool reject, bool deflected, Bin free_bin, bool physical) {
+  const Bin b = physical ? free_bin : final_bin(deflected, free_bin);
   (reject ? n_reject : n_accept) += 1;
   if (deflected) (reject ? deflected_reject : deflected_accept) += 1;
   if (b == Bin::missing) {

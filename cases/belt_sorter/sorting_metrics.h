@@ -2,7 +2,9 @@
 //
 // Every detected grain ends in a bin: the reject bin if the valves deflected it (ejection.h),
 // else the bin of its free flight (accept, reject, missing, or still in the machine at the
-// end). With the reject material as the "negatives" (what the valves must eject):
+// end); with the physical ejection the bin its simulated flight, jets included, reached
+// ("deflected" then means its centre entered an open valve's zone). With the reject material as the
+// "negatives" (what the valves must eject):
 //   TN  reject material in the reject bin     FP  reject material in the accept bin
 //   TP  accept material in the accept bin     FN  accept material in the reject bin
 //   TNR = TN / (TN + FP)  (reject material correctly deflected)
@@ -26,8 +28,9 @@ struct SortingCounts {
   long deflected_reject = 0, deflected_accept = 0;
   long tn = 0, fp = 0, tp = 0, fn = 0, missing = 0, in_machine = 0;
   /// Counts one grain of a reject (or accept) class, deflected or not, whose free flight
-  /// reached `free_bin`.
-  void add(bool reject, bool deflected, Bin free_bin);
+  /// reached `free_bin` (`physical`: the jets acted on the simulated grain, so `free_bin` is
+  /// where it really went and a deflection does not move it).
+  void add(bool reject, bool deflected, Bin free_bin, bool physical = false);
   double tnr() const;
   double tpr() const;
   double not_ejected() const;

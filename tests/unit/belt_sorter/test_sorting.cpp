@@ -12,6 +12,7 @@
 
 #include "cases/belt_sorter/detection.h"
 #include "cases/belt_sorter/ejection.h"
+#include "cases/belt_sorter/physical_ejection.h"
 #include "cases/belt_sorter/prediction.h"
 #include "cases/belt_sorter/sorting.h"
 #include "cases/belt_sorter/sorting_metrics.h"
@@ -239,4 +240,53 @@ TEST_CASE("prediction models are registry entries", "[belt_sorter][sorting]") {
     CHECK(prediction_models().contains(name));
   CHECK(prediction_models().names().size() == 3);
   CHECK_THROWS_AS(prediction_models().get("psychic"), std::out_of_range);
+}
+
+TEST_CASE("physical ejection: a closed valve's jet exerts no force", "[belt_sorter][sorting]") {
+  // One nozzle's field: an axisymmetric x-r box [0, 0.1] x [0, 0.005] m, the nozzle at the
+  // origin, a uniform 20 m/s along the axis. Two valves (pitch 20 mm, nozzles at y = -10 and
+  // +10 mm) at x_b = 0.45 m, 50 mm below the belt, blowing up (+z).
+  Mesh mesh = make_box_mesh(2, {10, 2, 0}, Vec3(0.1, 0.005, 0.0));
+  std::vector<Vec3> u(mesh.n_nodes(), Vec3(20.0, 0.0, 0.0));
+  coupling::OneWayField field(std::move(mesh), std::move(u));
+  coupling::JetFrame frame;
+  frame.density = 1.225;
+  frame.viscosity = 1.79e-5;
+  field.set_jet_frame(frame);
+  ValveBarSpec bar;
+  bar.count = 2;
+  bar.width = 0.04;
+  PhysicalEjectionSpec spec;
+  spec.nozzle_z = -0.05;
+  spec.axis = Vec3(0, 0, 1);
+  // A brick sphere of 6 mm at rest 20 mm above valve 1's nozzle, on its axis; no gravity, so
+  // the only force is the air's drag (and buoyancy, zero without gravity).
+  nscd::GrainSystem sys(3);
+  sys.laws().add_material({"brick", 2541.0});
+  sys.grains().add(Vec3(0.45, 0.01, -0.03), 0.003, 2541.0, 0);
+  PhysicalEjection jets(std::move(field), bar, 0.45, spec, sys, Vec3::Zero());
+  REQUIRE(jets.field().n_copies() == 2);
+  ValveTimeline tl(2);
+  tl.add({0, 0, 0.1, 0.2});  // valve 0 (the other nozzle, 20 mm away: beyond its 5 mm jet)
+  tl.add({1, 1, 0.3, 0.4});  // valve 1, under the grain
+  tl.merge();
+  const double dt = 1e-4;
+  // Closed, or only the other valve open: the air at the grain is at rest and so is the grain:
+  // the slip is zero and the drag exactly zero.
+  for (const double t0 : {0.0, 0.15 - dt}) {
+    jets.step(tl, t0, dt);
+    CHECK(jets.coupling().drag_force()[0] == Vec3::Zero());
+    CHECK(sys.grains().v[0] == Vec3::Zero());
+  }
+  // Valve 1 open at the end of the step: the jet pushes the grain up, along its axis only.
+  jets.step(tl, 0.35 - dt, dt);
+  const Vec3 f = jets.coupling().drag_force()[0];
+  CHECK(f.z() > 0);
+  CHECK(std::abs(f.x()) <= 1e-12 * f.z());
+  CHECK(std::abs(f.y()) <= 1e-12 * f.z());
+  CHECK(sys.grains().v[0].z() > 0);
+  // Closed again after the opening: no jet, the grain now moves up through still air, so the
+  // drag opposes its motion.
+  jets.step(tl, 0.5 - dt, dt);
+  CHECK(jets.coupling().drag_force()[0].z() < 0);
 }
