@@ -71,7 +71,7 @@ add_test(NAME system_gate_column
 set_tests_properties(system_gate_column PROPERTIES LABELS system TIMEOUT 900)
 # the belt sorter: its demo in full (files, mass ledger, feed rate, belt speed at the head end,
 # bins, plots), a belt-speed sweep, and bad input refused with key and line
-foreach(what demo sweep vibrating bad)
+foreach(what demo sweep vibrating bad physical)
   add_test(NAME system_belt_sorter_${what}
            COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_belt_sorter.py $<TARGET_FILE:sortflow>
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/belt_sorter_${what} ${what})

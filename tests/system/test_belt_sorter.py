@@ -17,8 +17,12 @@ sweep: `sortflow sweep demo.toml --vary belt.speed=1.1,1.3,1.5 --jobs 2` (1.5 s 
 vibrating: cases/belt_sorter/demo_vibrating.toml (a 40 g batch on a vibrating feeder, 4 s): the
        ledger balances, the batch is fed to within one grain, grains reach the accept bin.
 bad:   bad input is refused with exit 2 naming the key and the line, before computing.
+physical: the demo with the physical ejection: the coarse nozzle field of docs/CASES.md §2.7
+       (about 3 s), 16 copies 30 mm above the belt's plane blowing down, switched by area_scan's
+       windows: the ledger balances, the bins are the real ones, the grains the jets hit leave
+       with a downward velocity gain of the size the jet's impulse allows.
 
-Usage: test_belt_sorter.py SORTFLOW_EXE SOURCE_DIR OUT_DIR demo|sweep|vibrating|bad
+Usage: test_belt_sorter.py SORTFLOW_EXE SOURCE_DIR OUT_DIR demo|sweep|vibrating|bad|physical
 """
 import csv
 import math
@@ -236,6 +240,51 @@ def bad():
           f"in a file: exit 2 naming the sum, the file and line {line}")
 
 
-{"demo": demo, "sweep": sweep, "vibrating": vibrating, "bad": bad}[WHAT]()
+def physical():
+    shutil.rmtree(OUT, ignore_errors=True)
+    p = run([EXE, "run", str(SRC / "cases" / "examples" / "nozzle_jet.toml"), "--quiet", "--out", str(OUT / "jet"),
+             "--set", "mesh.parameters.h=0.2", "--set", "mesh.parameters.far=10", "--set", "time.pseudo_growth=1.2",
+             "--set", "time.dt_max=1e-3", "--set", "time.end=0.02"])
+    field = OUT / "jet" / "jet_field.h5"
+    check(p.returncode == 0 and field.exists(), "the coarse nozzle field exported")
+    if not field.exists():
+        return
+    run_dir = OUT / "run"
+    p = run([EXE, "run", str(DEMO), "--quiet", "--out", str(run_dir), "--set", "ejection.kind=physical", "--set",
+             f"ejection.field={field}", "--set", "ejection.nozzle_z=0.03", "--set", "ejection.axis=[0.0, 0.0, -1.0]"])
+    check(p.returncode == 0, "physical demo exits 0")
+    if p.returncode != 0:
+        return
+    m = metrics(run_dir)
+    ledger = rows("ledger.csv", run_dir)
+    bad_n = [r["t"] for r in ledger if int(float(r["fed_n"])) != sum(int(float(r[k])) for k in
+                                                                      ("machine_n", "accept_n", "reject_n", "missing_n"))]
+    check(not bad_n, f"counts balance at every output (failing at {bad_n[:3]})")
+    table = rows("sorting.csv", run_dir)
+    check([r["model"] for r in table] == ["area_scan"], "one row: the model driving the jets")
+    # The bins are the machine's: TN + FN (grains in the reject bin) is the machine's reject count.
+    r = table[0]
+    check(int(r["TN"]) + int(r["FN"]) == int(m["reject_n"]), f"TN + FN = the reject bin's {m['reject_n']:.0f}")
+    # The grains the jets hit (their centre in an open valve's zone) against the others, by their
+    # vertical velocity when they reach a bin. The free flight gives both the same (the
+    # geometric demo: -1.75 m/s for each class). A jet pointing down adds to the hit grains'
+    # downward velocity: the jet_deflection case's 5 mm beech sphere gains 1.67 m/s crossing the
+    # axis 50 mm from the nozzle at 2.1 m/s; a 6 mm brick grain (5.3 times the mass, 1.44 times
+    # the area) crossing ~45 mm from the nozzle at 1.25 m/s (1.7 times the exposure) gains at
+    # most ~1.67 x 1.44 x 1.7 / 5.3 = 0.77 m/s, and less off the axis and while its valve is
+    # shut: a gain in (0.05, 1.0) m/s. Still air slows every grain alike by ~0.01 m/s.
+    parts = {x["id"]: x for x in rows("particles.csv", run_dir)}
+    hit, free = [], []
+    for b in rows("bins.csv", run_dir):
+        pid = str(int(float(b["id"])))
+        if pid in parts:
+            (hit if parts[pid]["deflected"] == "1" else free).append(float(b["vz"]))
+    check(len(hit) > 0 and len(free) > 0, f"{len(hit)} grains hit, {len(free)} not")
+    if hit and free:
+        gain = sum(free) / len(free) - sum(hit) / len(hit)
+        check(0.05 < gain < 1.0, f"the jets add {gain:.3f} m/s downward to the grains they hit (0.05 to 1.0)")
+
+
+{"demo": demo, "sweep": sweep, "vibrating": vibrating, "bad": bad, "physical": physical}[WHAT]()
 if failures:
     sys.exit("%d check(s) failed" % len(failures))
