@@ -224,7 +224,7 @@ def bad():
              ("valves.count=-1", "valves.count"), ('detection.reject=["clay"]', "detection.reject"),
              ('prediction.models=["psychic"]', "prediction.models"), ("valves.distance=0.7", "valves.distance"),
              ("detection.offset=0.1", "valves.distance"), ("ejection.zone_length=0", "ejection.zone_length"),
-             ("valves.min_duration=-0.001", "valves.min_duration")]
+             ("valves.min_duration=-0.001", "valves.min_duration"), ("ejection.kind=physical", "ejection.field")]
     for override, key in cases:
         p = run([EXE, "check", str(DEMO), "--set", override], timeout=60)
         check(p.returncode == 2 and key in p.stderr, f"--set {override}: exit 2 naming {key} (got {p.returncode})")
