@@ -269,14 +269,14 @@ int SorterRun::run() {
       auto _ = timers_.scope("feed");
       if (!batch_ || step == 1) feed_.feed(sys_, batch_ ? 1.0 : t0);
     }
+    const bool jets = sorting_ && sorting_->physical();
+    if (!jets) apply_gravity(sys_.grains(), gravity);
     {
       auto _ = timers_.scope("nscd step");
-      if (sorting_ && sorting_->physical()) {
+      if (jets)
         sorting_->step(t0, dt);  // the jets' drag, gravity and buoyancy, then the NSCD step
-      } else {
-        apply_gravity(sys_.grains(), gravity);
+      else
         sys_.step(dt);
-      }
     }
     warnings += cases::report_contact_warnings(sys_.diagnostics(), step, t);
     {

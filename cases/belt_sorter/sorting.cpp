@@ -314,7 +314,7 @@ std::vector<std::pair<std::string, double>> Sorting::finish() {
                 << (w.empty() ? -1 : w.first) << "," << (w.empty() ? -1 : w.last) << ","
                 << (w.empty() ? kNaN : w.t_on) << "," << (w.empty() ? kNaN : w.t_off) << ","
                 << int(f.deflected) << "," << f.valve << "," << (f.deflected ? f.t : kNaN) << ","
-                << int(final_bin(f.deflected, d.free_bin)) << "\n";
+                << int(spec_.physical ? d.free_bin : final_bin(f.deflected, d.free_bin)) << "\n";
     }
     for (int v = 0; v < o.timeline.n_valves(); ++v)
       for (const Opening& op : o.timeline.openings(v))

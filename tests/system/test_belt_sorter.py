@@ -279,6 +279,9 @@ def physical():
         pid = str(int(float(b["id"])))
         if pid in parts:
             (hit if parts[pid]["deflected"] == "1" else free).append(float(b["vz"]))
+    bins = {str(int(float(b["id"]))): str(int(float(b["bin"]))) for b in rows("bins.csv", run_dir)}
+    wrong = [i for i, x in parts.items() if bins.get(i, "2") != x["bin"]]
+    check(not wrong, f"particles.csv's bins are the machine's (bins.csv; differing for ids {wrong[:3]})")
     check(len(hit) > 0 and len(free) > 0, f"{len(hit)} grains hit, {len(free)} not")
     if hit and free:
         gain = sum(free) / len(free) - sum(hit) / len(hit)
