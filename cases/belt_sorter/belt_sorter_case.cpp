@@ -105,11 +105,6 @@ void check_sorter(const Case& c) {
   else
     check_inlet(c, m);
   read_metrics(c, m);
-  // The sorter's state (feed, sinks, metrics) is not saved yet: asking for checkpoints is an
-  // error rather than a run that silently writes none (docs/RESTART.md lists the runners).
-  for (const char* k : {"checkpoint.every_steps", "checkpoint.every_wall_seconds"})
-    if (c.has(k) && c.real(k) > 0)
-      c.fail(k, "the belt_sorter runner does not write checkpoints yet (0 or omit it)");
 }
 
 /// Gravity as the only external force of the step.
@@ -121,25 +116,37 @@ void apply_gravity(nscd::Grains& g, const Vec3& gravity) {
 }
 
 /// A run of the sorter: the system, the machine, the feed, the sinks, the metrics and outputs.
+///
+/// Checkpoints (docs/RESTART.md) keep the state of the transport apart from that of the output
+/// files: "sys/" (the GrainSystem), "feed/", "sinks/", "metrics/" and "run/" (step, output
+/// clock, warnings, wall time) are the simulation; "out/..." are the sizes of the files written
+/// so far, which a restart cuts back to and appends to. (The obstacle drivers are functions of
+/// time, built again from the case: the system's time, in "sys/", places them.)
 class SorterRun {
  public:
-  SorterRun(const Case& c, const RunContext& ctx)
+  /// restart: the checkpoint a restart continues (null: a new run).
+  SorterRun(const Case& c, const RunContext& ctx, std::unique_ptr<CheckpointReader> restart)
       : c_(c),
         ctx_(ctx),
+        ck_(std::move(restart)),
         sys_(3, nscd::read_nscd_keys(c, "nscd.", true)),
         machine_(sorter_machine(c)),
         batch_(vibrating(c)),
         feed_(build(c, sys_, machine_)),
-        sinks_(ctx.out_dir, machine_),
-        metrics_(ctx.out_dir, machine_, read_metrics(c, machine_)),
-        clock_(c.real("output.interval")) {
+        sinks_(ctx.out_dir, machine_, ck_.get(), "out/"),
+        metrics_(ctx.out_dir, machine_, read_metrics(c, machine_), ck_.get(), "out/"),
+        clock_(cases::output_clock(c, ck_.get())) {
+    if (ck_) restore_state(*ck_);
+    const CheckpointReader* ck = ck_.get();
     if (c.boolean("output.grains"))
-      grains_ = std::make_unique<cases::GrainFieldWriter>(ctx.out_dir);
+      grains_ = std::make_unique<cases::GrainFieldWriter>(ctx.out_dir, ck, "out/grains/");
     // the surfaces where the drivers have them at each output (the feeder, the container)
-    obstacles_ = std::make_unique<cases::ObstacleSurfaceWriter>(ctx.out_dir);
+    obstacles_ = ck ? std::make_unique<cases::ObstacleSurfaceWriter>(ctx.out_dir, *ck, "out/obstacles/")
+                    : std::make_unique<cases::ObstacleSurfaceWriter>(ctx.out_dir);
     if (c.boolean("output.tracks"))
-      tracks_ = std::make_unique<CsvWriter>(
-          ctx.out_dir / "tracks.csv", std::vector<std::string>{"t", "id", "class", "x", "y", "z"});
+      tracks_ = cases::csv_writer(ctx.out_dir / "tracks.csv",
+                                  std::vector<std::string>{"t", "id", "class", "x", "y", "z"}, ck,
+                                  "out/tracks/");
     write_machine_vtk(sys_.obstacles(), (ctx.out_dir / "machine.vtk").string());
     std::ofstream classes(ctx.out_dir / "classes.csv");
     classes << "class,name,mass_fraction\n";
@@ -162,12 +169,19 @@ class SorterRun {
   }
   int class_of(Index id) const { return feed_.class_of(id); }
   LedgerCounts fed() const { return {feed_.fed_count(), feed_.fed_mass()}; }
+  void restore_state(const CheckpointReader& ck);
+  /// The checkpoint of step `step`; `output_done`: the output clock wrote this step's outputs.
+  void checkpoint(CheckpointSchedule& schedule, long step, bool output_done, long warnings,
+                  double wall);
+  /// The wall time (s) of the run's parts before the restart.
+  double wall_before() const { return ck_ ? ck_->get<double>("run/wall") : 0.0; }
   void output(double t);
   void announce(long n_steps, double dt) const;
   void write_metrics(double t_end, double wall);
 
   const Case& c_;
   const RunContext& ctx_;
+  std::unique_ptr<CheckpointReader> ck_;  ///< the checkpoint continued, or null
   GrainSystem sys_;
   BeltMachine machine_;
   bool batch_;  ///< the vibrating feed: the whole batch at the first step
@@ -180,6 +194,30 @@ class SorterRun {
   std::unique_ptr<CsvWriter> tracks_;
   PhaseTimers timers_;
 };
+
+void SorterRun::restore_state(const CheckpointReader& ck) {
+  sys_.restore_state(ck, "sys/");
+  feed_.restore_state(ck, "feed/");
+  sinks_.restore_state(ck, "sinks/");
+  metrics_.restore_state(ck, "metrics/");
+}
+
+void SorterRun::checkpoint(CheckpointSchedule& schedule, long step, bool output_done,
+                           long warnings, double wall) {
+  auto _ = timers_.scope("checkpoint");
+  CheckpointWriter w = cases::begin_checkpoint(c_, ctx_, step, clock_);
+  sys_.save_state(w, "sys/");
+  feed_.save_state(w, "feed/");
+  sinks_.save_state(w, "sinks/", "out/");
+  metrics_.save_state(w, "metrics/", "out/");
+  w.put("run/warnings", warnings);
+  w.put("run/wall", wall);
+  w.put("run/output_done", output_done);
+  if (grains_) grains_->save_state(w, "out/grains/");
+  obstacles_->save_state(w, "out/obstacles/");
+  if (tracks_) tracks_->save_state(w, "out/tracks/");
+  schedule.write(w, step);
+}
 
 void SorterRun::output(double t) {
   auto _ = timers_.scope("output");
@@ -241,18 +279,27 @@ void SorterRun::write_metrics(double t_end, double wall) {
       std::printf("  %s = %.4g\n", k.c_str(), v);
 }
 
+/// The run's number of steps (--smoke: at most 0.5 s).
+long step_count(const Case& c, const RunContext& ctx) {
+  const double t_end = ctx.smoke ? std::min(0.5, c.real("time.end")) : c.real("time.end");
+  return static_cast<long>(std::llround(t_end / c.real("time.dt")));
+}
+
 int SorterRun::run() {
   const Vec3 gravity = nscd::vec3(c_.reals("grains.gravity"));
   const double dt = c_.real("time.dt");
-  const double t_end = ctx_.smoke ? std::min(0.5, c_.real("time.end")) : c_.real("time.end");
-  const long n_steps = static_cast<long>(std::llround(t_end / dt));
+  const long n_steps = step_count(c_, ctx_);
+  const long first = cases::first_step(ck_.get());
   announce(n_steps, dt);
   Progress progress(n_steps * dt, cases::log_every(c_, ctx_), ctx_.quiet);
-  clock_.due(0.0);
-  output(0.0);
-  long warnings = 0;
+  CheckpointSchedule checkpoints(c_, ctx_.out_dir);
+  if (!ck_) {
+    clock_.due(0.0);
+    output(0.0);
+  }
+  long warnings = ck_ ? ck_->get<long>("run/warnings") : 0;
   const auto cls = [this](Index id) { return class_of(id); };
-  for (long step = 1; step <= n_steps; ++step) {
+  for (long step = first; step <= n_steps; ++step) {
     const double t0 = (step - 1) * dt, t = step * dt;
     {
       auto _ = timers_.scope("feed");
@@ -269,16 +316,25 @@ int SorterRun::run() {
       metrics_.observe(sys_, t, cls);
       sinks_.apply(sys_, t, cls);
     }
-    if (clock_.due(t) || step == n_steps) output(t);
+    const bool due = clock_.due(t);
+    if (due) output(t);
     progress.update(step, t, dt,
                     {{"in machine", double(sys_.grains().size())},
                      {"fed", double(feed_.fed_count())},
                      {"binned", double(sinks_.accept().n + sinks_.reject().n)},
                      {"missing", double(sinks_.missing().n)}});
+    // The checkpoint comes before the last step's extra output (written even when the clock is
+    // not due): a restart that extends the run (a later time.end) then continues the files as
+    // the longer run writes them, without that output.
+    if (checkpoints.due(step, step == n_steps))
+      checkpoint(checkpoints, step, due, warnings, wall_before() + progress.elapsed());
+    if (step == n_steps && !due) output(t);
   }
+  // A restart from the last step's checkpoint with the same end: only its extra output is left.
+  if (ck_ && first == n_steps + 1 && !ck_->get<bool>("run/output_done")) output(n_steps * dt);
   progress.finish(n_steps, n_steps * dt);
   std::printf("%s", timers_.table(progress.elapsed()).c_str());
-  write_metrics(n_steps * dt, progress.elapsed());
+  write_metrics(n_steps * dt, wall_before() + progress.elapsed());
   std::printf(
       "belt_sorter: %ld contact warnings; output in %s (grains.xdmf, obstacles.xdmf, machine.vtk, "
       "stream.csv, bins.csv, metrics.csv, ...); plots: sortflow post %s\n",
@@ -287,7 +343,13 @@ int SorterRun::run() {
 }
 
 int run_sorter(const Case& c, const RunContext& ctx) {
-  SorterRun run(c, ctx);
+  std::unique_ptr<CheckpointReader> ck = cases::restart_checkpoint(ctx);
+  // before any output file is opened (a restart cuts them back to the checkpoint)
+  if (ck && cases::first_step(ck.get()) > step_count(c, ctx) + 1)
+    c.fail("time.end", "ends the run before the checkpoint's time (" +
+                           std::to_string(ck->get<long>("run/step") * c.real("time.dt")) +
+                           " s): a restart may only extend it");
+  SorterRun run(c, ctx, std::move(ck));
   return run.run();
 }
 
@@ -302,6 +364,9 @@ void register_belt_sorter_case() {
        check_sorter,
        run_sorter,
        "plot_belt_sorter.py",
+       {},
+       // a restart may change only restart_free_keys() (time.end, the output pacing): the whole
+       // transport is in the checkpoint, so every other key is physics
        {}});
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <sstream>
 
 #include "contact_nscd/grain_scene.h"
 #include "contact_nscd/shape_keys.h"
@@ -106,6 +107,44 @@ int MassFlowFeed::feed(GrainSystem& sys, double t) {
     next_ = draw();
   }
   return n;
+}
+
+void MassFlowFeed::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  std::ostringstream rng;
+  rng << rng_;  // the standard's text form of the engine: its whole state, exactly
+  ck.put(prefix + "rng", rng.str());
+  ck.put(prefix + "next/cls", next_.cls);
+  ck.put(prefix + "next/shape", next_.shape);
+  ck.put(prefix + "next/radius", next_.radius);
+  ck.put(prefix + "next/mass", next_.mass);
+  ck.put(prefix + "next/q", next_.q);
+  ck.put(prefix + "fed_mass", fed_mass_);
+  ck.put(prefix + "fed_count", fed_count_);
+  ck.put(prefix + "class_mass", class_mass_);
+  ck.put(prefix + "class_of", class_of_);
+}
+
+void MassFlowFeed::restore_state(const CheckpointReader& ck, const std::string& prefix) {
+  std::vector<double> class_mass;
+  ck.get(prefix + "class_mass", class_mass);
+  if (class_mass.size() != classes_.size())
+    throw InputError("checkpoint " + ck.path().string() + ": its feed has " +
+                     std::to_string(class_mass.size()) + " classes, the case " +
+                     std::to_string(classes_.size()));
+  std::istringstream rng(ck.text(prefix + "rng"));
+  rng >> rng_;
+  if (!rng)
+    throw InputError("checkpoint " + ck.path().string() + ": " + prefix +
+                     "rng is not a generator's state");
+  ck.get(prefix + "next/cls", next_.cls);
+  ck.get(prefix + "next/shape", next_.shape);
+  ck.get(prefix + "next/radius", next_.radius);
+  ck.get(prefix + "next/mass", next_.mass);
+  ck.get(prefix + "next/q", next_.q);
+  ck.get(prefix + "fed_mass", fed_mass_);
+  ck.get(prefix + "fed_count", fed_count_);
+  class_mass_ = std::move(class_mass);
+  ck.get(prefix + "class_of", class_of_);
 }
 
 // ---- keys -----------------------------------------------------------------------------

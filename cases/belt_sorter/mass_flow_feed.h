@@ -13,6 +13,11 @@
 // while the inlet has room: the fed mass is R t to within one grain (at 20 g/s over 10 s of 4-8 mm
 // brick, 0.7 g in 200 g: 0.35 %).
 //
+// Restarts (docs/RESTART.md): save_state / restore_state keep the generator's state, the grain
+// drawn next (the pending insertion: class, shape, size, mass, orientation), the fed counts and
+// masses (total and per class) and the class of every grain id fed; the classes and the inlet are
+// built again from the case.
+//
 // Diameter distributions (a number distribution of the sphere diameter, m): "uniform" in
 // [d_min, d_max]; "normal" of mean and standard deviation, truncated to [d_min, d_max] (redrawn).
 //
@@ -36,6 +41,7 @@
 
 #include "contact_nscd/grain_system.h"
 #include "core/case_file.h"
+#include "core/checkpoint.h"
 #include "core/case_schema.h"
 #include "core/types.h"
 
@@ -78,6 +84,10 @@ class MassFlowFeed {
   }
   /// The largest bounding radius of any grain the feed makes (m).
   double max_radius() const { return max_radius_; }
+  /// The feed's state under `prefix` (see the header comment).
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  /// The state saved by save_state; InputError naming the checkpoint if its classes differ.
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   struct Next {

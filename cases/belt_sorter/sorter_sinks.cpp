@@ -2,17 +2,47 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "core/input_error.h"
 
 namespace sortflow::belt_sorter {
 
-SorterSinks::SorterSinks(const std::filesystem::path& dir, const BeltMachine& machine)
+namespace {
+
+/// A CSV file, new or (ck not null) continuing the one saved under `prefix`.
+CsvWriter csv(const std::filesystem::path& path, const std::vector<std::string>& columns,
+              const CheckpointReader* ck, const std::string& prefix) {
+  return ck ? CsvWriter(path, columns, *ck, prefix) : CsvWriter(path, columns);
+}
+
+}  // namespace
+
+SorterSinks::SorterSinks(const std::filesystem::path& dir, const BeltMachine& machine,
+                         const CheckpointReader* ck, const std::string& files)
     : machine_(machine),
-      bins_(dir / "bins.csv", {"id", "class", "t", "bin", "x", "y", "z", "vx", "vy", "vz", "mass"}),
-      ledger_(dir / "ledger.csv",
-              {"t", "fed_n", "fed_g", "machine_n", "machine_g", "accept_n", "accept_g", "reject_n",
-               "reject_g", "missing_n", "missing_g", "balance_g"}) {}
+      bins_(csv(dir / "bins.csv",
+                {"id", "class", "t", "bin", "x", "y", "z", "vx", "vy", "vz", "mass"}, ck,
+                files + "bins/")),
+      ledger_(csv(dir / "ledger.csv",
+                  {"t", "fed_n", "fed_g", "machine_n", "machine_g", "accept_n", "accept_g",
+                   "reject_n", "reject_g", "missing_n", "missing_g", "balance_g"},
+                  ck, files + "ledger/")) {}
+
+void SorterSinks::save_state(CheckpointWriter& ck, const std::string& prefix,
+                             const std::string& files) const {
+  ck.put(prefix + "accept", accept_);
+  ck.put(prefix + "reject", reject_);
+  ck.put(prefix + "missing", missing_);
+  bins_.save_state(ck, files + "bins/");
+  ledger_.save_state(ck, files + "ledger/");
+}
+
+void SorterSinks::restore_state(const CheckpointReader& ck, const std::string& prefix) {
+  ck.get(prefix + "accept", accept_);
+  ck.get(prefix + "reject", reject_);
+  ck.get(prefix + "missing", missing_);
+}
 
 Index SorterSinks::apply(nscd::GrainSystem& sys, double t,
                          const std::function<int(Index)>& class_of) {

@@ -10,14 +10,20 @@
 //
 // bins.csv: id, class (index of [classes.*] in file order), t (s), bin (0 accept, 1 reject,
 // -1 missing), x, y, z (m), vx, vy, vz (m/s), mass (g): the state at removal.
+//
+// Restarts (docs/RESTART.md): the counters are the sinks' state (save_state / restore_state);
+// bins.csv and ledger.csv are continued by the constructor given the checkpoint (kept apart, so
+// that a run may also take the state and start new files).
 #pragma once
 
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <string>
 
 #include "cases/belt_sorter/belt_machine.h"
 #include "contact_nscd/grain_system.h"
+#include "core/checkpoint.h"
 #include "core/output.h"
 
 namespace sortflow::belt_sorter {
@@ -33,7 +39,10 @@ struct LedgerCounts {
 
 class SorterSinks {
  public:
-  SorterSinks(const std::filesystem::path& dir, const BeltMachine& machine);
+  /// ck: a restart's checkpoint, whose bins.csv and ledger.csv (saved under `files`) are
+  /// continued; null: new files.
+  SorterSinks(const std::filesystem::path& dir, const BeltMachine& machine,
+              const CheckpointReader* ck = nullptr, const std::string& files = "");
   /// Records and removes the grains in a bin or out of the machine at time t (s); `class_of`
   /// maps a grain id to its class. Returns how many were removed.
   Index apply(nscd::GrainSystem& sys, double t, const std::function<int(Index)>& class_of);
@@ -42,6 +51,10 @@ class SorterSinks {
   const LedgerCounts& accept() const { return accept_; }
   const LedgerCounts& reject() const { return reject_; }
   const LedgerCounts& missing() const { return missing_; }
+  /// The counters under `prefix`, the files' sizes under `files`.
+  void save_state(CheckpointWriter& ck, const std::string& prefix, const std::string& files) const;
+  /// The counters saved by save_state.
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   const BeltMachine& machine_;

@@ -112,17 +112,54 @@ double normal_share(double a, double b, double mu, double sigma) {
   return 0.5 * (std::erf((b - mu) / s) - std::erf((a - mu) / s));
 }
 
+namespace {
+
+/// A CSV file, new or (ck not null) continuing the one saved under `prefix`.
+CsvWriter csv(const std::filesystem::path& path, const std::vector<std::string>& columns,
+              const CheckpointReader* ck, const std::string& prefix) {
+  return ck ? CsvWriter(path, columns, *ck, prefix) : CsvWriter(path, columns);
+}
+
+}  // namespace
+
 TransportMetrics::TransportMetrics(const std::filesystem::path& dir, const BeltMachine& machine,
-                                   const MetricsSpec& spec)
+                                   const MetricsSpec& spec, const CheckpointReader* ck,
+                                   const std::string& files)
     : m_(machine),
       spec_(spec),
       dir_(dir),
-      stream_(dir / "stream.csv",
-              {"id", "class", "t", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "qw", "qx",
-               "qy", "qz", "extent_across", "extent_along", "mass"}),
-      neighbour_(dir / "neighbour.csv", {"t", "n", "mean_min_distance"}),
-      sections_(dir / "sections.csv", {"t", "n_1", "vx_1", "vy_1", "n_2", "vx_2", "vy_2", "n_3",
-                                       "vx_3", "vy_3", "n_4", "vx_4", "vy_4"}) {}
+      stream_(csv(dir / "stream.csv",
+                  {"id", "class", "t", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "qw",
+                   "qx", "qy", "qz", "extent_across", "extent_along", "mass"},
+                  ck, files + "stream/")),
+      neighbour_(csv(dir / "neighbour.csv", {"t", "n", "mean_min_distance"}, ck,
+                     files + "neighbour/")),
+      sections_(csv(dir / "sections.csv",
+                    {"t", "n_1", "vx_1", "vy_1", "n_2", "vx_2", "vy_2", "n_3", "vx_3", "vy_3",
+                     "n_4", "vx_4", "vy_4"},
+                    ck, files + "sections/")) {}
+
+#define SORTFLOW_METRICS_STATE(X)                                                      \
+  X(prev_x_) X(flow_mass_) X(flow_n_) X(lateral_y_) X(next_frame_) X(window_mass_) \
+      X(n_stream_) X(vx_sum_) X(vx2_sum_) X(vy2_sum_) X(nd_sum_) X(nd_frames_) X(sec_vx_) X(sec_n_)
+#define SORTFLOW_CK_PUT(m) ck.put(prefix + #m, m);
+#define SORTFLOW_CK_GET(m) ck.get(prefix + #m, m);
+
+void TransportMetrics::save_state(CheckpointWriter& ck, const std::string& prefix,
+                                  const std::string& files) const {
+  SORTFLOW_METRICS_STATE(SORTFLOW_CK_PUT)
+  stream_.save_state(ck, files + "stream/");
+  neighbour_.save_state(ck, files + "neighbour/");
+  sections_.save_state(ck, files + "sections/");
+}
+
+void TransportMetrics::restore_state(const CheckpointReader& ck, const std::string& prefix) {
+  SORTFLOW_METRICS_STATE(SORTFLOW_CK_GET)
+}
+
+#undef SORTFLOW_CK_PUT
+#undef SORTFLOW_CK_GET
+#undef SORTFLOW_METRICS_STATE
 
 void TransportMetrics::observe(const nscd::GrainSystem& sys, double t,
                                const std::function<int(Index)>& class_of) {

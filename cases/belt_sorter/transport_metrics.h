@@ -22,6 +22,12 @@
 // metrics.csv (key,value; `sortflow sweep` collects it into its summary) adds to these the
 // time means over the averaging window.
 //
+// Restarts (docs/RESTART.md): the running accumulators (every grain's previous centre x, the
+// mass-flow bins, the lateral crossings, the sums of the means, the next frame's time) are the
+// metrics' state (save_state / restore_state); stream.csv, neighbour.csv and sections.csv are
+// continued by the constructor given the checkpoint; mass_flow.csv and lateral.csv are written
+// at the end from the accumulators.
+//
 // Keys [metrics] (unit, default): detection_offset (m, 0, in [-L, bins.length)),
 // lateral_offset (m, 0.05, in (0, L)), lateral_bins (20, >= 2), neighbour_window (m, 0.1, > 0),
 // frame_interval (s, 0.01, > 0), flow_interval (s, 0.1, > 0), average_start (s, 0),
@@ -39,6 +45,7 @@
 #include "contact_nscd/grain_system.h"
 #include "core/case_file.h"
 #include "core/case_schema.h"
+#include "core/checkpoint.h"
 #include "core/output.h"
 
 namespace sortflow::belt_sorter {
@@ -61,14 +68,21 @@ double normal_share(double a, double b, double mu, double sigma);
 
 class TransportMetrics {
  public:
+  /// ck: a restart's checkpoint, whose CSV files (saved under `files`) are continued; null:
+  /// new files.
   TransportMetrics(const std::filesystem::path& dir, const BeltMachine& machine,
-                   const MetricsSpec& spec);
+                   const MetricsSpec& spec, const CheckpointReader* ck = nullptr,
+                   const std::string& files = "");
   /// After a step ending at time t (s); `class_of` maps a grain id to its class.
   void observe(const nscd::GrainSystem& sys, double t, const std::function<int(Index)>& class_of);
   /// Writes mass_flow.csv and lateral.csv for a run ending at t_end and returns the summary
   /// values (metrics.csv keys).
   std::vector<std::pair<std::string, double>> finish(double t_end);
   long n_stream() const { return n_stream_; }
+  /// The accumulators under `prefix`, the CSV files' sizes under `files`.
+  void save_state(CheckpointWriter& ck, const std::string& prefix, const std::string& files) const;
+  /// The accumulators saved by save_state.
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   void frame(const nscd::GrainSystem& sys, double t);

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/input_error.h"
+
 namespace sortflow::cases {
 
 namespace {
@@ -96,6 +98,42 @@ ObstacleSurfaceWriter::ObstacleSurfaceWriter(const std::filesystem::path& dir)
   h5file_ = H5Fcreate(h5_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (h5file_ < 0) throw std::runtime_error("cannot create " + h5_.string());
   write_xdmf();
+}
+
+ObstacleSurfaceWriter::ObstacleSurfaceWriter(const std::filesystem::path& dir, const CheckpointReader& ck,
+                                             const std::string& prefix)
+    : h5_(dir / "obstacles.h5"), xdmf_(dir / "obstacles.xdmf") {
+  std::vector<double> times;
+  std::vector<std::uint64_t> counts;
+  ck.get(prefix + "times", times);
+  ck.get(prefix + "triangles", counts);
+  if (times.size() != counts.size())
+    throw InputError("checkpoint " + ck.path().string() + ": " + prefix + "times and " + prefix +
+                     "triangles differ in length");
+  for (std::size_t i = 0; i < times.size(); ++i) steps_.emplace_back(times[i], counts[i]);
+  h5file_ = H5Fopen(h5_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (h5file_ < 0)
+    throw std::runtime_error("cannot reopen " + h5_.string() +
+                             " to continue it (missing, or damaged beyond its last step)");
+  // the groups written after the checkpoint (or torn by a kill) go
+  for (std::size_t k = steps_.size();; ++k) {
+    const std::string g = step_name(k);
+    if (H5Lexists(static_cast<hid_t>(h5file_), g.c_str(), H5P_DEFAULT) <= 0) break;
+    check(H5Ldelete(static_cast<hid_t>(h5file_), g.c_str(), H5P_DEFAULT), "delete");
+  }
+  check(H5Fflush(static_cast<hid_t>(h5file_), H5F_SCOPE_GLOBAL), "flush");
+  write_xdmf();
+}
+
+void ObstacleSurfaceWriter::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  std::vector<double> times;
+  std::vector<std::uint64_t> counts;
+  for (const auto& [t, n] : steps_) {
+    times.push_back(t);
+    counts.push_back(n);
+  }
+  ck.put(prefix + "times", times);
+  ck.put(prefix + "triangles", counts);
 }
 
 ObstacleSurfaceWriter::~ObstacleSurfaceWriter() {

@@ -8,13 +8,18 @@
 //   planes           not drawn (they are infinite), nor 2D segments.
 // Per vertex: `group`, the obstacle group's index (the order of [obstacles.*] in the case).
 // Any runner with a GrainSystem can write it (the grains runner does, every output.interval).
+// Restarts (docs/RESTART.md): save_state stores the steps written (time, triangle count); the
+// resume constructor reopens obstacles.h5, removes its groups step_N written after the
+// checkpoint (or torn by a kill) and appends from there, as core/output.h's writers do.
 #pragma once
 
 #include <array>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "contact_nscd/obstacles.h"
+#include "core/checkpoint.h"
 
 namespace sortflow::cases {
 
@@ -29,12 +34,19 @@ ObstacleSurface obstacle_surface(const nscd::Obstacles& obs, double t);
 class ObstacleSurfaceWriter {
  public:
   explicit ObstacleSurfaceWriter(const std::filesystem::path& dir);
+  /// A restart: continues the series saved under `prefix` in `ck` (std::runtime_error naming
+  /// obstacles.h5 if it is gone or cannot be reopened).
+  ObstacleSurfaceWriter(const std::filesystem::path& dir, const CheckpointReader& ck, const std::string& prefix);
   ~ObstacleSurfaceWriter();
   ObstacleSurfaceWriter(const ObstacleSurfaceWriter&) = delete;
   ObstacleSurfaceWriter& operator=(const ObstacleSurfaceWriter&) = delete;
   /// Append the surfaces at time t (nothing is written when there are none to draw).
   void write(const nscd::Obstacles& obs, double t);
   std::filesystem::path xdmf_path() const { return xdmf_; }
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  /// Whether `ck` holds a series saved under `prefix` (checkpoints written before this writer
+  /// had a state do not).
+  static bool saved_in(const CheckpointReader& ck, const std::string& prefix) { return ck.has(prefix + "times"); }
 
  private:
   void write_xdmf() const;

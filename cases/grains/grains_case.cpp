@@ -110,10 +110,14 @@ class GrainOutputs {
   GrainOutputs(const Case& c, const RunContext& ctx, const GrainSystem& sys, const CheckpointReader* ck)
       : dim_(sys.dim()) {
     if (c.boolean("output.grains")) grains_ = std::make_unique<GrainFieldWriter>(ctx.out_dir, ck, "out/grains/");
-    // obstacles.xdmf is not continued by a restart (the writer keeps no checkpoint state yet):
-    // the first run's file stays as it was written, a restart does not append to it
-    if (!ck && c.boolean("output.obstacles") && !obstacle_surface(sys.obstacles(), 0.0).triangles.empty())
-      obstacles_ = std::make_unique<ObstacleSurfaceWriter>(ctx.out_dir);
+    // obstacles.xdmf, continued by a restart (a checkpoint written before the writer had a state
+    // leaves the first run's file as it was)
+    if (c.boolean("output.obstacles") && !obstacle_surface(sys.obstacles(), 0.0).triangles.empty()) {
+      if (!ck)
+        obstacles_ = std::make_unique<ObstacleSurfaceWriter>(ctx.out_dir);
+      else if (ObstacleSurfaceWriter::saved_in(*ck, "out/obstacles/"))
+        obstacles_ = std::make_unique<ObstacleSurfaceWriter>(ctx.out_dir, *ck, "out/obstacles/");
+    }
     if (c.boolean("output.contacts"))
       contacts_ = csv_writer(
           ctx.out_dir / "contacts.csv",
@@ -128,6 +132,7 @@ class GrainOutputs {
 
   void save_state(CheckpointWriter& ck) const {
     if (grains_) grains_->save_state(ck, "out/grains/");
+    if (obstacles_) obstacles_->save_state(ck, "out/obstacles/");
     if (contacts_) contacts_->save_state(ck, "out/contacts/");
     csv_->save_state(ck, "out/csv/");
   }
