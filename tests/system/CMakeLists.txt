@@ -79,7 +79,7 @@ foreach(what demo sweep vibrating bad)
 endforeach()
 # checkpoints and restarts (docs/RESTART.md): a restart from the middle checkpoint gives every
 # output of the uninterrupted run bit for bit, per runner; refusals; a jig killed with SIGKILL
-foreach(what grains shapes coupled fluid jig refuse kill sweep)
+foreach(what grains shapes coupled fluid jig belt_sorter belt_sorter_vibrating refuse kill sweep)
   add_test(NAME system_restart_${what} COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_restart.py
            $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} ${what})
   set_tests_properties(system_restart_${what} PROPERTIES LABELS system TIMEOUT 900

@@ -10,6 +10,15 @@ shapes, values), the XDMF files character for character. The comparison is exact
 tolerance: the same build on the same machine and thread count repeats every floating-point
 operation, so any difference is a state the checkpoint missed.
 
+extended: a run to a shorter time.end restarted from its last checkpoint to the full time.end
+equals the full run, every output included (the grains runner's obstacles.h5/.xdmf of a lifted
+gate, the sorter's files after the last step's extra output).
+
+belt_sorter, belt_sorter_vibrating: the sorter's demo (mass-flow feed, restarted while it feeds)
+and its vibrating-feeder demo (restarted while the container is lifted off the plate), every
+output compared as above; the sorter also refuses a restart with a physics key changed or a
+time.end before the checkpoint (exit 2 naming the key, its files untouched).
+
 Also (WHAT = refuse): a restart with a physics key changed, a torn checkpoint and a missing one
 are refused with exit 2 naming the key or file; a restart may extend the run (time.end).
 
@@ -20,7 +29,8 @@ torn line, and `--restart` continues it; the final metrics equal the uninterrupt
 
 sweep: a sweep of two variants, one killed while it runs, is run again (see check_sweep).
 
-Usage: test_restart.py SORTFLOW_EXE SOURCE_DIR grains|shapes|coupled|fluid|jig|refuse|kill|sweep
+Usage: test_restart.py SORTFLOW_EXE SOURCE_DIR
+         grains|shapes|coupled|fluid|jig|belt_sorter|belt_sorter_vibrating|refuse|kill|sweep
 """
 import os
 import pathlib
@@ -105,6 +115,37 @@ def restart_matches(case, args, label, tmp):
     p = run([str(case), "--quiet", "--out", str(b), "--restart", str(middle), *args], tmp)
     check(p.returncode == 0, f"{label}: the restart from {middle.name} exits 0")
     same_outputs(a, b, f"{label} restarted from {middle.name}")
+
+
+def extension_matches(case, args, short_end, label, tmp):
+    """Run A to time.end; run B to short_end with checkpoints, then restart B to time.end from its
+    newest checkpoint (its last step): B's outputs must equal A's. A forgotten file shows as one
+    that stops at short_end."""
+    a, b = tmp / f"{label}_full", tmp / f"{label}_extended"
+    p = run([str(case), "--quiet", "--out", str(a), *args], tmp)
+    check(p.returncode == 0, f"{label}: the full run exits 0")
+    p = run([str(case), "--quiet", "--out", str(b), *args, "--set", f"time.end={short_end}"], tmp)
+    check(p.returncode == 0 and bool(checkpoints(b)), f"{label}: the run to time.end = {short_end} exits 0")
+    if not checkpoints(b):
+        return
+    last = checkpoints(b)[-1].name
+    p = run([str(case), "--quiet", "--out", str(b), *args, "--restart"], tmp)
+    check(p.returncode == 0, f"{label}: its restart from {last} to the full time.end exits 0")
+    same_outputs(a, b, f"{label} extended from time.end = {short_end}")
+
+
+def outputs_bytes(folder):
+    return {p.name: p.read_bytes() for p in folder.iterdir() if p.suffix in (".csv", ".h5", ".xdmf")}
+
+
+def check_sorter_refusals(case, args, folder, tmp):
+    """A restart of the sorter with a physics key changed, or ending before its checkpoint: exit 2
+    naming the key, before any output file is touched."""
+    before = outputs_bytes(folder)
+    for key, value in (("belt.speed", "1.25"), ("feed.rate", "10.0"), ("time.end", "0.5")):
+        p = run([str(case), "--quiet", "--out", str(folder), *args, "--set", f"{key}={value}", "--restart"], tmp)
+        check(p.returncode == 2 and key in p.stderr, f"belt_sorter: a restart with {key} = {value}: exit 2 naming it")
+    check(outputs_bytes(folder) == before, "belt_sorter: the refused restarts left every output file as it was")
 
 
 def example(name):
@@ -268,6 +309,10 @@ with tempfile.TemporaryDirectory() as tmp:
     tmp = pathlib.Path(tmp)
     if WHAT == "grains":  # spheres, position overlap correction (the grains runner's default)
         restart_matches(example("pile.toml"), ["--smoke", *keep_all(50)], "pile", tmp)
+        # a gate plate lifted by its driver from t = 0.2 s: obstacles.h5/.xdmf must continue
+        gate = ["--smoke", "--set", "output.interval=0.01", *keep_all(50)]
+        restart_matches(example("gate_column.toml"), gate, "gate_column", tmp)
+        extension_matches(example("gate_column.toml"), gate, 0.12, "gate_column", tmp)
     elif WHAT == "shapes":  # rigid clusters: the general path
         restart_matches(example("shapes_belt.toml"), ["--smoke", *keep_all(50)], "shapes_belt", tmp)
     elif WHAT == "coupled":
@@ -282,6 +327,15 @@ with tempfile.TemporaryDirectory() as tmp:
         restart_matches(example("jig_shapes.toml"),  # rigid clusters in the jig: the members' porosity
                         ["--smoke", "--set", f"jig.pile_dir={tmp / 'piles'}", "--set", "output.interval=0.01",
                          *keep_all(4)], "jig_shapes", tmp)
+    elif WHAT == "belt_sorter":  # the demo in full: feed to 3 s, restarted at 2 s while it feeds
+        demo = SRC / "cases" / "belt_sorter" / "demo.toml"
+        restart_matches(demo, keep_all(500), "sorter_demo", tmp)
+        # 2.0103 s: 2010 steps, its last step not an output time (the run's extra last output)
+        extension_matches(demo, keep_all(500), 2.0103, "sorter_demo", tmp)
+        check_sorter_refusals(demo, keep_all(500), tmp / "sorter_demo_b", tmp)
+    elif WHAT == "belt_sorter_vibrating":  # the batch settles, the container lifts from 0.2 s
+        restart_matches(SRC / "cases" / "belt_sorter" / "demo_vibrating.toml", keep_all(250), "sorter_vibrating",
+                        tmp)
     elif WHAT == "refuse":
         check_refusals(tmp)
     elif WHAT == "kill":
