@@ -18,6 +18,10 @@
 // ledger.csv, mass_flow.csv, lateral.csv, neighbour.csv, sections.csv, tracks.csv (t, id,
 // class, x, y, z every output.interval), metrics.csv (read by `sortflow sweep`); the plots of
 // `sortflow post` (post/plot_belt_sorter.py). --smoke: at most 0.5 s.
+//
+// [checkpoint] (docs/RESTART.md): the grains, the feed, the sinks' ledger, the metrics' running
+// sums and every output file's size are saved; `sortflow run CASE --restart` continues the run
+// bit for bit (a restart may extend time.end, not change the physics).
 #pragma once
 
 namespace sortflow::belt_sorter {
