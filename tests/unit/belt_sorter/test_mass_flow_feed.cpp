@@ -1,11 +1,15 @@
 // The mass-flow feed: over 10 s at 20 g/s the fed mass is the set rate to within one grain
 // (the spec asks 2 %), the mix holds its mass fractions to one grain, no grain is placed
-// overlapping another, the diameters stay in their range.
+// overlapping another, the diameters stay in their range; a restored state continues the feed
+// exactly.
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <filesystem>
+#include <vector>
 
 #include "cases/belt_sorter/mass_flow_feed.h"
+#include "core/checkpoint.h"
 
 using namespace sortflow;
 using namespace sortflow::belt_sorter;
@@ -96,4 +100,59 @@ TEST_CASE("mass-flow feed: diameters in range, normal distribution around its me
   // Truncation at +-2 sigma is symmetric about 6 mm: the sample mean's standard error is
   // ~0.9 sigma / sqrt(n) < 3e-5 m; 1e-4 m is > 3 standard errors.
   CHECK(std::abs(mean - 0.006) < 1e-4);
+}
+
+TEST_CASE("mass-flow feed: a restored state continues the feed exactly", "[belt_sorter]") {
+  // Feed A runs 0.5 s, saves its state and its grains; feed B (another seed, so nothing it holds
+  // of its own survives) restores both and continues beside A for 0.5 s more. Same operations
+  // from the same state: every grain and counter must be equal bit for bit (no tolerance).
+  FeedInlet in;
+  in.lo = Vec3(0, -0.06, 0.1);
+  in.hi = Vec3(0.05, 0.06, 0.14);
+  in.rate = 0.02;
+  const auto classes = [] {
+    return std::vector<FeedClass>{sphere_class("slb", 0, 2565, 0.3), sphere_class("brick", 1, 2541, 0.7, true)};
+  };
+  nscd::GrainSystem sa(3), sb(3);
+  for (auto* s : {&sa, &sb}) {
+    s->laws().add_material({"sand_lime_brick", 2565.0});
+    s->laws().add_material({"brick", 2541.0});
+  }
+  MassFlowFeed a(classes(), in, 7, sa), b(classes(), in, 8, sb);
+  const double dt = 1e-3;
+  const auto step = [&](MassFlowFeed& f, nscd::GrainSystem& s, int k) {
+    f.feed(s, k * dt);
+    nscd::Grains& g = s.grains();
+    for (Index i = 0; i < g.size(); ++i) g.x[i].z() -= 1.0 * dt;  // out of the inlet at 1 m/s
+    g.remove_if([&](Index i) { return g.x[i].z() + g.radius[i] < in.lo.z(); });
+  };
+  for (int k = 0; k <= 500; ++k) step(a, sa, k);
+  const auto file = std::filesystem::temp_directory_path() / "sortflow_test_feed_state.ckpt";
+  {
+    CheckpointWriter w;
+    a.save_state(w, "feed/");
+    sa.save_state(w, "sys/");
+    w.write(file);
+  }
+  const CheckpointReader r(file);
+  b.restore_state(r, "feed/");
+  sb.restore_state(r, "sys/");
+  std::filesystem::remove(file);
+  for (int k = 501; k <= 1000; ++k) {
+    step(a, sa, k);
+    step(b, sb, k);
+  }
+  // 20 g in 1 s of grains of ~0.3 g (6 mm at 2550 kg/m^3): ~65 grains, about half after the
+  // restore; the guard asks enough of them for the comparison to mean something.
+  REQUIRE(a.fed_count() > 40);
+  CHECK(b.fed_count() == a.fed_count());
+  CHECK(b.fed_mass() == a.fed_mass());
+  CHECK(b.class_mass() == a.class_mass());
+  const nscd::Grains &ga = sa.grains(), &gb = sb.grains();
+  REQUIRE(gb.size() == ga.size());
+  bool same = true;
+  for (Index i = 0; i < ga.size(); ++i)
+    same = same && ga.x[i] == gb.x[i] && ga.radius[i] == gb.radius[i] && ga.id[i] == gb.id[i] &&
+           b.class_of(gb.id[i]) == a.class_of(ga.id[i]);
+  CHECK(same);
 }
