@@ -141,8 +141,9 @@ class SorterRun {
     if (c.boolean("output.grains"))
       grains_ = std::make_unique<cases::GrainFieldWriter>(ctx.out_dir, ck, "out/grains/");
     // the surfaces where the drivers have them at each output (the feeder, the container)
-    obstacles_ = ck ? std::make_unique<cases::ObstacleSurfaceWriter>(ctx.out_dir, *ck, "out/obstacles/")
-                    : std::make_unique<cases::ObstacleSurfaceWriter>(ctx.out_dir);
+    obstacles_ =
+        ck ? std::make_unique<cases::ObstacleSurfaceWriter>(ctx.out_dir, *ck, "out/obstacles/")
+           : std::make_unique<cases::ObstacleSurfaceWriter>(ctx.out_dir);
     if (c.boolean("output.tracks"))
       tracks_ = cases::csv_writer(ctx.out_dir / "tracks.csv",
                                   std::vector<std::string>{"t", "id", "class", "x", "y", "z"}, ck,

@@ -100,8 +100,8 @@ ObstacleSurfaceWriter::ObstacleSurfaceWriter(const std::filesystem::path& dir)
   write_xdmf();
 }
 
-ObstacleSurfaceWriter::ObstacleSurfaceWriter(const std::filesystem::path& dir, const CheckpointReader& ck,
-                                             const std::string& prefix)
+ObstacleSurfaceWriter::ObstacleSurfaceWriter(const std::filesystem::path& dir,
+                                             const CheckpointReader& ck, const std::string& prefix)
     : h5_(dir / "obstacles.h5"), xdmf_(dir / "obstacles.xdmf") {
   std::vector<double> times;
   std::vector<std::uint64_t> counts;

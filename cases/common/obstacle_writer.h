@@ -36,7 +36,8 @@ class ObstacleSurfaceWriter {
   explicit ObstacleSurfaceWriter(const std::filesystem::path& dir);
   /// A restart: continues the series saved under `prefix` in `ck` (std::runtime_error naming
   /// obstacles.h5 if it is gone or cannot be reopened).
-  ObstacleSurfaceWriter(const std::filesystem::path& dir, const CheckpointReader& ck, const std::string& prefix);
+  ObstacleSurfaceWriter(const std::filesystem::path& dir, const CheckpointReader& ck,
+                        const std::string& prefix);
   ~ObstacleSurfaceWriter();
   ObstacleSurfaceWriter(const ObstacleSurfaceWriter&) = delete;
   ObstacleSurfaceWriter& operator=(const ObstacleSurfaceWriter&) = delete;
@@ -46,7 +47,9 @@ class ObstacleSurfaceWriter {
   void save_state(CheckpointWriter& ck, const std::string& prefix) const;
   /// Whether `ck` holds a series saved under `prefix` (checkpoints written before this writer
   /// had a state do not).
-  static bool saved_in(const CheckpointReader& ck, const std::string& prefix) { return ck.has(prefix + "times"); }
+  static bool saved_in(const CheckpointReader& ck, const std::string& prefix) {
+    return ck.has(prefix + "times");
+  }
 
  private:
   void write_xdmf() const;

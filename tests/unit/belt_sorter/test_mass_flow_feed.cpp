@@ -111,7 +111,8 @@ TEST_CASE("mass-flow feed: a restored state continues the feed exactly", "[belt_
   in.hi = Vec3(0.05, 0.06, 0.14);
   in.rate = 0.02;
   const auto classes = [] {
-    return std::vector<FeedClass>{sphere_class("slb", 0, 2565, 0.3), sphere_class("brick", 1, 2541, 0.7, true)};
+    return std::vector<FeedClass>{sphere_class("slb", 0, 2565, 0.3),
+                                  sphere_class("brick", 1, 2541, 0.7, true)};
   };
   nscd::GrainSystem sa(3), sb(3);
   for (auto* s : {&sa, &sb}) {
