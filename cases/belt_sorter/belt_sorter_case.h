@@ -21,6 +21,10 @@
 // With a valve bar (valves.count > 0) the sorting (sorting.h) observes every step before the
 // sinks and adds sorting.csv, sorting_classes.csv, particles.csv, valves.csv and its metrics.csv
 // keys at the end.
+//
+// [checkpoint] (docs/RESTART.md): the grains, the feed, the sinks' ledger, the metrics' running
+// sums and every output file's size are saved; `sortflow run CASE --restart` continues the run
+// bit for bit (a restart may extend time.end, not change the physics).
 #pragma once
 
 namespace sortflow::belt_sorter {
