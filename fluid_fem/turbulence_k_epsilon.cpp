@@ -212,6 +212,30 @@ void KEpsilon::set_state(const std::vector<double>& k, const std::vector<double>
   update_nu_t();
 }
 
+void KEpsilon::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  ck.put(prefix + "k", k_);
+  ck.put(prefix + "epsilon", eps_);
+  ck.put(prefix + "nu_t", nu_t_);
+  ck.put(prefix + "time", time_);
+  ck.put(prefix + "n_steps", n_steps_);
+}
+
+void KEpsilon::restore_state(const CheckpointReader& ck, const std::string& prefix) {
+  std::vector<double> k, eps, nu_t;
+  ck.get(prefix + "k", k);
+  ck.get(prefix + "epsilon", eps);
+  ck.get(prefix + "nu_t", nu_t);
+  const std::size_t n = mesh_.n_nodes();
+  if (k.size() != n || eps.size() != n || nu_t.size() != n)
+    throw InputError("checkpoint " + ck.path().string() + ": its k-epsilon fields have " + std::to_string(k.size()) +
+                     " nodes, this mesh " + std::to_string(n) + " (another mesh?)");
+  k_ = std::move(k);
+  eps_ = std::move(eps);
+  nu_t_ = std::move(nu_t);
+  ck.get(prefix + "time", time_);
+  ck.get(prefix + "n_steps", n_steps_);
+}
+
 void KEpsilon::update_nu_t() {
   nu_t_.resize(k_.size());
   const double cmu = opt_.constants.c_mu;

@@ -84,6 +84,7 @@
 #include <string>
 #include <vector>
 
+#include "core/checkpoint.h"
 #include "core/mesh.h"
 #include "core/types.h"
 
@@ -186,6 +187,16 @@ class KEpsilon {
   /// (m/s, n_nodes entries, the same on every rank). `picard` ≥ 1 re-linearisations per step
   /// (1: linearised implicit Euler).
   KEpsilonReport step(const std::vector<Vec3>& u, double dt, int picard = 1);
+  /// Checkpoints (core/checkpoint.h): what the next step() reads besides its arguments, k, ε
+  /// (time level n; the lagged and old levels, the inflow values and the scratch solutions are
+  /// set anew from them and u at the start of every step), ν_T, time and step count. A model
+  /// built again from the same mesh and options and restored steps bit for bit as the saved
+  /// one (the PETSc solvers keep nothing between steps: each solve sets its operator and
+  /// builds its preconditioner). restore_state: InputError naming the checkpoint if its node
+  /// count differs.
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
+
   /// Pseudo-time steps of dt with a frozen u until max(change_k, change_epsilon) ≤ tolerance
   /// (the stated steady residual: the relative nodal change per pseudo-step), at most
   /// max_steps; the report's `converged` says whether the tolerance was met.

@@ -68,9 +68,6 @@ void check_fluid_case(const Case& c) {
   check_fluid_boundaries(c, mesh);
   if (c.string("fluid.turbulence") == "k_epsilon")
     read_k_epsilon_options(c, c.string("fluid.geometry") == "axisymmetric");
-  // checkpoints (docs/RESTART.md): the k-epsilon fields are not saved yet
-  if (c.string("fluid.turbulence") == "k_epsilon" && checkpoint_settings(c).enabled())
-    c.fail("checkpoint.every_steps", "checkpoints of a fluid run with fluid.turbulence = \"k_epsilon\" are not available yet");
 }
 
 /// The outputs of a fluid run (written on rank 0 only).
@@ -189,6 +186,13 @@ class KEpsilonClosure {
   }
   const KEpsilon& model() const { return ke_; }
   const KEpsilonReport& report() const { return report_; }
+  /// Checkpoints: the model's state (the report is made anew by the next step).
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const { ke_.save_state(ck, prefix); }
+  /// The restored ν_T is also the fluid's (it is in the fluid's own checkpoint too).
+  void restore_state(const CheckpointReader& ck, const std::string& prefix, FluidSolver& fluid) {
+    ke_.restore_state(ck, prefix);
+    fluid.set_eddy_viscosity(ke_.nu_t());
+  }
 
  private:
   KEpsilonSettings settings_;
@@ -200,9 +204,12 @@ class KEpsilonClosure {
 /// solver built again; after each step, a checkpoint when one is due.
 class FluidCheckpoints {
  public:
-  FluidCheckpoints(const Case& c, const RunContext& ctx, FluidSolver& fluid)
-      : c_(c), ctx_(ctx), ck_(restart_checkpoint(ctx)), schedule_(c, ctx.out_dir) {
-    if (ck_) fluid.restore_state(*ck_, "fluid/");
+  /// ke: the k–ε closure of the run, or null.
+  FluidCheckpoints(const Case& c, const RunContext& ctx, FluidSolver& fluid, KEpsilonClosure* ke)
+      : c_(c), ctx_(ctx), ck_(restart_checkpoint(ctx)), schedule_(c, ctx.out_dir), ke_(ke) {
+    if (!ck_) return;
+    fluid.restore_state(*ck_, "fluid/");
+    if (ke_) ke_->restore_state(*ck_, "k_epsilon/", fluid);
   }
   /// The checkpoint the run continues from, or null.
   const CheckpointReader* restart() const { return ck_.get(); }
@@ -212,6 +219,7 @@ class FluidCheckpoints {
     auto _ = timers.scope("checkpoint");
     CheckpointWriter w = begin_checkpoint(c_, ctx_, step, clock);
     fluid.save_state(w, "fluid/");
+    if (ke_) ke_->save_state(w, "k_epsilon/");
     out.save_state(w);
     w.put("run/dt_now", dt_now);
     schedule_.write(w, step);
@@ -222,6 +230,7 @@ class FluidCheckpoints {
   const RunContext& ctx_;
   std::unique_ptr<CheckpointReader> ck_;
   CheckpointSchedule schedule_;
+  KEpsilonClosure* ke_;
 };
 
 int run_fluid(const Case& c, const RunContext& ctx) {
@@ -242,7 +251,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   std::unique_ptr<KEpsilonClosure> ke;
   if (fluid.problem().turbulence == Turbulence::k_epsilon) ke = std::make_unique<KEpsilonClosure>(c, mesh, fluid);
   const KEpsilon* ke_model = ke ? &ke->model() : nullptr;
-  FluidCheckpoints checkpoints(c, ctx, fluid);  // restart, checkpoints: docs/RESTART.md
+  FluidCheckpoints checkpoints(c, ctx, fluid, ke.get());  // restart, checkpoints: docs/RESTART.md
   const CheckpointReader* ck = checkpoints.restart();
   FluidOutputs out(c, ctx.out_dir, mesh, fluid, root, ck);
   const bool steady = c.string("time.scheme") == "steady";
