@@ -1,7 +1,7 @@
 sortflow_module(core
   SOURCES
     case_schema.cpp case_file.cpp checkpoint.cpp case_mesh.cpp expression.cpp runner.cpp
-    mesh.cpp mesh_gmsh.cpp point_locator.cpp output.cpp progress.cpp parallel.cpp
+    mesh.cpp mesh_gmsh.cpp point_locator.cpp output.cpp step_files.cpp progress.cpp parallel.cpp
   DEPS
     Eigen3::Eigen PkgConfig::TOMLPP PkgConfig::MUPARSER PkgConfig::HDF5 MPI::MPI_CXX gmsh::gmsh OpenMP::OpenMP_CXX
 )

@@ -19,13 +19,6 @@ void check(herr_t status, const std::string& what) {
   if (status < 0) throw std::runtime_error("HDF5 error: " + what);
 }
 
-long create_file(const std::filesystem::path& p) {
-  std::filesystem::create_directories(p.parent_path());
-  hid_t f = H5Fcreate(p.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw std::runtime_error("cannot create HDF5 file " + p.string());
-  return static_cast<long>(f);
-}
-
 void write_dataset(hid_t loc, const std::string& name, hid_t type, std::size_t rows, std::size_t cols,
                    const void* data) {
   hsize_t dims[2] = {rows, cols};
@@ -50,12 +43,6 @@ void ensure_space(const std::filesystem::path& file, std::uintmax_t bytes) {
     throw std::runtime_error("output folder " + dir.string() + " is full: " + std::to_string(info.available) +
                              " bytes free, the next step of " + file.filename().string() + " needs about " +
                              std::to_string(bytes) + " (the file is readable up to its last step)");
-}
-
-std::string group_name(std::size_t i) {
-  std::ostringstream os;
-  os << "step_" << std::setw(6) << std::setfill('0') << i;
-  return os.str();
 }
 
 std::string dims(std::size_t rows, int cols) {
@@ -124,45 +111,41 @@ std::vector<Step> decode_steps(const std::string& text) {
   return out;
 }
 
-/// Reopens the HDF5 file of an interrupted run and removes its groups step_<k>, k >= n (written
-/// after the checkpoint, or torn by a kill).
-long reopen_file(const std::filesystem::path& p, std::size_t n) {
-  hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  if (f < 0)
-    throw std::runtime_error("cannot reopen " + p.string() + " to continue it (missing, or damaged beyond its last step)");
-  for (std::size_t k = n;; ++k) {
-    const std::string g = group_name(k);
-    if (H5Lexists(f, g.c_str(), H5P_DEFAULT) <= 0) break;
-    check(H5Ldelete(f, g.c_str(), H5P_DEFAULT), "delete " + g);
-  }
-  check(H5Fflush(f, H5F_SCOPE_GLOBAL), "flush");
-  return static_cast<long>(f);
+/// Reports on stderr that a series could not be consolidated (a destructor must not throw).
+void report_unfinished(const StepFiles& files, const std::filesystem::path& xdmf, const std::exception& e) {
+  std::fprintf(stderr, "warning: %s not consolidated (%s); its steps stay in step files, listed by %s\n",
+               files.main_path().string().c_str(), e.what(), xdmf.string().c_str());
 }
 
 }  // namespace
 
 XdmfFieldWriter::XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename,
                                  const Mesh& mesh)
-    : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")), dim_(mesh.dim()),
-      n_nodes_(mesh.n_nodes()), n_cells_(mesh.n_cells()) {
-  h5file_ = create_file(h5_);
-  hid_t g = H5Gcreate2(as_hid(h5file_), "mesh", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  std::vector<double> xyz(3 * n_nodes_);
-  for (std::size_t i = 0; i < n_nodes_; ++i)
-    for (int k = 0; k < 3; ++k) xyz[3 * i + k] = mesh.node(i)[k];
-  write_dataset(g, "geometry", H5T_NATIVE_DOUBLE, n_nodes_, 3, xyz.data());
-  write_dataset(g, "topology", H5T_NATIVE_INT32, n_cells_, dim_ + 1, mesh.cells().data());
-  H5Gclose(g);
-  check(H5Fflush(as_hid(h5file_), H5F_SCOPE_GLOBAL), "flush");
+    : xdmf_(dir / (basename + ".xdmf")), files_(dir, basename), dim_(mesh.dim()), n_nodes_(mesh.n_nodes()),
+      n_cells_(mesh.n_cells()) {
+  write_mesh(mesh);
   write_xdmf();
 }
 
 XdmfFieldWriter::XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename, const Mesh& mesh,
                                  const CheckpointReader& ck, const std::string& prefix)
-    : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")), dim_(mesh.dim()),
-      n_nodes_(mesh.n_nodes()), n_cells_(mesh.n_cells()), steps_(decode_steps<Step>(ck.text(prefix + "steps"))) {
-  h5file_ = reopen_file(h5_, steps_.size());
+    : xdmf_(dir / (basename + ".xdmf")), steps_(decode_steps<Step>(ck.text(prefix + "steps"))),
+      files_(dir, basename, steps_.size()), dim_(mesh.dim()), n_nodes_(mesh.n_nodes()), n_cells_(mesh.n_cells()) {
+  write_mesh(mesh);  // the same mesh, built again from the case
   write_xdmf();
+}
+
+void XdmfFieldWriter::write_mesh(const Mesh& mesh) {
+  std::vector<double> xyz(3 * n_nodes_);
+  for (std::size_t i = 0; i < n_nodes_; ++i)
+    for (int k = 0; k < 3; ++k) xyz[3 * i + k] = mesh.node(i)[k];
+  files_.write_static([&](long file) {
+    hid_t g = H5Gcreate2(as_hid(file), "mesh", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g < 0) throw std::runtime_error("HDF5: cannot create group mesh");
+    write_dataset(g, "geometry", H5T_NATIVE_DOUBLE, n_nodes_, 3, xyz.data());
+    write_dataset(g, "topology", H5T_NATIVE_INT32, n_cells_, dim_ + 1, mesh.cells().data());
+    H5Gclose(g);
+  });
 }
 
 void XdmfFieldWriter::save_state(CheckpointWriter& ck, const std::string& prefix) const {
@@ -170,44 +153,50 @@ void XdmfFieldWriter::save_state(CheckpointWriter& ck, const std::string& prefix
 }
 
 XdmfFieldWriter::~XdmfFieldWriter() {
-  if (h5file_ >= 0) H5Fclose(as_hid(h5file_));
+  try {
+    finish();
+  } catch (const std::exception& e) {
+    report_unfinished(files_, xdmf_, e);
+  }
 }
+
+void XdmfFieldWriter::finish() { files_.finish([this] { write_xdmf(); }); }
 
 void XdmfFieldWriter::write(double time, const std::vector<FieldView>& fields) {
   std::uintmax_t bytes = 4096;
   for (const auto& f : fields) bytes += 8 * n_nodes_ * f.n_components;
-  ensure_space(h5_, bytes);
-  Step s{time, group_name(steps_.size()), {}};
-  hid_t g = H5Gcreate2(as_hid(h5file_), s.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  for (const auto& f : fields) {
-    write_dataset(g, f.name, H5T_NATIVE_DOUBLE, n_nodes_, f.n_components, f.data);
-    s.fields.push_back({f.name, f.n_components});
-  }
-  H5Gclose(g);
-  check(H5Fflush(as_hid(h5file_), H5F_SCOPE_GLOBAL), "flush");
+  ensure_space(files_.main_path(), bytes);
+  Step s{time, StepFiles::group_name(steps_.size()), {}};
+  files_.write_step(steps_.size(), [&](long g) {
+    for (const auto& f : fields) {
+      write_dataset(as_hid(g), f.name, H5T_NATIVE_DOUBLE, n_nodes_, f.n_components, f.data);
+      s.fields.push_back({f.name, f.n_components});
+    }
+  });
   steps_.push_back(std::move(s));
   write_xdmf();
 }
 
 void XdmfFieldWriter::write_xdmf() const {
-  const std::string h5name = h5_.filename().string();
+  const std::string mesh_file = files_.static_file();
   std::ostringstream os;
   os.precision(15);
   os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
      << "    <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (const auto& s : steps_) {
+  for (std::size_t k = 0; k < steps_.size(); ++k) {
+    const Step& s = steps_[k];
     os << "      <Grid Name=\"" << s.group << "\" GridType=\"Uniform\">\n"
        << "        <Time Value=\"" << s.time << "\"/>\n"
        << "        <Topology TopologyType=\"" << (dim_ == 2 ? "Triangle" : "Tetrahedron")
        << "\" NumberOfElements=\"" << n_cells_ << "\">\n"
        << "          <DataItem Dimensions=\"" << dims(n_cells_, dim_ + 1)
-       << "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << h5name << ":/mesh/topology</DataItem>\n"
+       << "\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">" << mesh_file << ":/mesh/topology</DataItem>\n"
        << "        </Topology>\n"
        << "        <Geometry GeometryType=\"XYZ\">\n"
        << "          <DataItem Dimensions=\"" << dims(n_nodes_, 3)
-       << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5name << ":/mesh/geometry</DataItem>\n"
+       << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << mesh_file << ":/mesh/geometry</DataItem>\n"
        << "        </Geometry>\n";
-    for (const auto& [name, nc] : s.fields) os << attribute(h5name, s.group, name, nc, n_nodes_);
+    for (const auto& [name, nc] : s.fields) os << attribute(files_.step_file(k), s.group, name, nc, n_nodes_);
     os << "      </Grid>\n";
   }
   os << "    </Grid>\n  </Domain>\n</Xdmf>\n";
@@ -215,16 +204,14 @@ void XdmfFieldWriter::write_xdmf() const {
 }
 
 XdmfPointWriter::XdmfPointWriter(const std::filesystem::path& dir, const std::string& basename)
-    : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")) {
-  h5file_ = create_file(h5_);
+    : xdmf_(dir / (basename + ".xdmf")), files_(dir, basename) {
   write_xdmf();
 }
 
 XdmfPointWriter::XdmfPointWriter(const std::filesystem::path& dir, const std::string& basename,
                                  const CheckpointReader& ck, const std::string& prefix)
-    : h5_(dir / (basename + ".h5")), xdmf_(dir / (basename + ".xdmf")),
-      steps_(decode_steps<Step>(ck.text(prefix + "steps"))) {
-  h5file_ = reopen_file(h5_, steps_.size());
+    : xdmf_(dir / (basename + ".xdmf")), steps_(decode_steps<Step>(ck.text(prefix + "steps"))),
+      files_(dir, basename, steps_.size()) {
   write_xdmf();
 }
 
@@ -233,40 +220,46 @@ void XdmfPointWriter::save_state(CheckpointWriter& ck, const std::string& prefix
 }
 
 XdmfPointWriter::~XdmfPointWriter() {
-  if (h5file_ >= 0) H5Fclose(as_hid(h5file_));
+  try {
+    finish();
+  } catch (const std::exception& e) {
+    report_unfinished(files_, xdmf_, e);
+  }
 }
+
+void XdmfPointWriter::finish() { files_.finish([this] { write_xdmf(); }); }
 
 void XdmfPointWriter::write(double time, const std::vector<Vec3>& positions,
                             const std::vector<FieldView>& fields) {
   std::uintmax_t bytes = 4096 + 28 * positions.size();
   for (const auto& f : fields) bytes += 8 * positions.size() * f.n_components;
-  ensure_space(h5_, bytes);
-  Step s{time, group_name(steps_.size()), positions.size(), {}};
-  hid_t g = H5Gcreate2(as_hid(h5file_), s.group.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  ensure_space(files_.main_path(), bytes);
+  Step s{time, StepFiles::group_name(steps_.size()), positions.size(), {}};
   std::vector<double> xyz(3 * positions.size());
   for (std::size_t i = 0; i < positions.size(); ++i)
     for (int k = 0; k < 3; ++k) xyz[3 * i + k] = positions[i][k];
-  write_dataset(g, "position", H5T_NATIVE_DOUBLE, positions.size(), 3, xyz.data());
   std::vector<std::int32_t> conn(positions.size());
   for (std::size_t i = 0; i < conn.size(); ++i) conn[i] = static_cast<std::int32_t>(i);
-  write_dataset(g, "connectivity", H5T_NATIVE_INT32, conn.size(), 1, conn.data());
-  for (const auto& f : fields) {
-    write_dataset(g, f.name, H5T_NATIVE_DOUBLE, positions.size(), f.n_components, f.data);
-    s.fields.push_back({f.name, f.n_components});
-  }
-  H5Gclose(g);
-  check(H5Fflush(as_hid(h5file_), H5F_SCOPE_GLOBAL), "flush");
+  files_.write_step(steps_.size(), [&](long g) {
+    write_dataset(as_hid(g), "position", H5T_NATIVE_DOUBLE, positions.size(), 3, xyz.data());
+    write_dataset(as_hid(g), "connectivity", H5T_NATIVE_INT32, conn.size(), 1, conn.data());
+    for (const auto& f : fields) {
+      write_dataset(as_hid(g), f.name, H5T_NATIVE_DOUBLE, positions.size(), f.n_components, f.data);
+      s.fields.push_back({f.name, f.n_components});
+    }
+  });
   steps_.push_back(std::move(s));
   write_xdmf();
 }
 
 void XdmfPointWriter::write_xdmf() const {
-  const std::string h5name = h5_.filename().string();
   std::ostringstream os;
   os.precision(15);
   os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
      << "    <Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (const auto& s : steps_) {
+  for (std::size_t k = 0; k < steps_.size(); ++k) {
+    const Step& s = steps_[k];
+    const std::string h5name = files_.step_file(k);
     os << "      <Grid Name=\"" << s.group << "\" GridType=\"Uniform\">\n"
        << "        <Time Value=\"" << s.time << "\"/>\n"
        << "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << s.n_points

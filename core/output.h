@@ -5,15 +5,19 @@
 //   mesh is written once; each output adds one group /step_NNNNNN with its fields.
 // XdmfPointWriter: grains as a Polyvertex point cloud in its own HDF5 + XDMF pair; the
 //   number of points may change from one output to the next.
-// Both rewrite the .xdmf atomically (write a temporary file, then rename) and flush the
-// HDF5 file after every output, so a killed run leaves a readable time series.
+// Both survive kill -9 at any moment (core/step_files.h): while a run goes, each output step
+// is a file of its own, <basename>.steps/step_NNNNNN.h5 (the mesh in static.h5), closed and
+// renamed into place before the .xdmf, rewritten atomically (temporary file + rename), lists
+// it; an HDF5 file is never changed once readable. finish() (called by the destructor at the
+// end of the run) consolidates the steps into the one file <basename>.h5, with the groups
+// /mesh and /step_NNNNNN, and points the .xdmf at it. Read a killed run through its .xdmf.
 //
 // CsvWriter: a CSV time series with a header line, flushed after each row.
 //
 // Restarts (core/checkpoint.h): each writer saves what it has written (save_state: the steps
 // of a time series, the bytes of a CSV) and its resume constructor reopens the files of an
-// interrupted run, drops what was written after the checkpoint (HDF5 groups step_N beyond
-// its count, CSV bytes beyond its size) and appends from there.
+// interrupted or finished run, drops what was written after the checkpoint (steps beyond its
+// count, CSV bytes beyond its size) and appends from there.
 #pragma once
 
 #include <cstdio>
@@ -25,6 +29,7 @@
 
 #include "core/checkpoint.h"
 #include "core/mesh.h"
+#include "core/step_files.h"
 #include "core/types.h"
 
 namespace sortflow {
@@ -43,6 +48,7 @@ class XdmfFieldWriter {
   /// Resumes the series of an interrupted run from the steps saved under `prefix` in `ck`.
   XdmfFieldWriter(const std::filesystem::path& dir, const std::string& basename, const Mesh& mesh,
                   const CheckpointReader& ck, const std::string& prefix);
+  /// finish(); an error is reported on stderr (the series then stays in step files).
   ~XdmfFieldWriter();
   void save_state(CheckpointWriter& ck, const std::string& prefix) const;
   XdmfFieldWriter(const XdmfFieldWriter&) = delete;
@@ -50,6 +56,10 @@ class XdmfFieldWriter {
 
   /// Append one time with nodal fields (each n_nodes * n_components values).
   void write(double time, const std::vector<FieldView>& fields);
+  /// The end of the series: consolidated into <basename>.h5 (std::runtime_error if that fails;
+  /// the step files and the .xdmf naming them then stay). No write() after.
+  void finish();
+  std::filesystem::path h5_path() const { return files_.main_path(); }
   std::size_t n_outputs() const { return steps_.size(); }
   std::filesystem::path xdmf_path() const { return xdmf_; }
 
@@ -60,11 +70,12 @@ class XdmfFieldWriter {
     std::vector<std::pair<std::string, int>> fields;
   };
   void write_xdmf() const;
-  std::filesystem::path h5_, xdmf_;
-  long h5file_ = -1;
+  void write_mesh(const Mesh& mesh);
+  std::filesystem::path xdmf_;
+  std::vector<Step> steps_;  ///< (before files_, which a resume sizes from it)
+  StepFiles files_;
   int dim_;
   std::size_t n_nodes_, n_cells_;
-  std::vector<Step> steps_;
 };
 
 class XdmfPointWriter {
@@ -73,10 +84,14 @@ class XdmfPointWriter {
   /// Resumes the series of an interrupted run from the steps saved under `prefix` in `ck`.
   XdmfPointWriter(const std::filesystem::path& dir, const std::string& basename, const CheckpointReader& ck,
                   const std::string& prefix);
+  /// finish(); an error is reported on stderr (the series then stays in step files).
   ~XdmfPointWriter();
   void save_state(CheckpointWriter& ck, const std::string& prefix) const;
   XdmfPointWriter(const XdmfPointWriter&) = delete;
   XdmfPointWriter& operator=(const XdmfPointWriter&) = delete;
+  /// As XdmfFieldWriter::finish.
+  void finish();
+  std::filesystem::path h5_path() const { return files_.main_path(); }
 
   /// Append one time: `positions` (3 per point) and per-point fields; `ids` and other
   /// integer data may be passed as doubles.
@@ -92,9 +107,9 @@ class XdmfPointWriter {
     std::vector<std::pair<std::string, int>> fields;
   };
   void write_xdmf() const;
-  std::filesystem::path h5_, xdmf_;
-  long h5file_ = -1;
-  std::vector<Step> steps_;
+  std::filesystem::path xdmf_;
+  std::vector<Step> steps_;  ///< (before files_, which a resume sizes from it)
+  StepFiles files_;
 };
 
 class CsvWriter {

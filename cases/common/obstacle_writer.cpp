@@ -65,11 +65,7 @@ void write_dataset(hid_t group, const char* name, hid_t type, hsize_t rows, hsiz
   H5Sclose(space);
 }
 
-std::string step_name(std::size_t i) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "step_%06zu", i);
-  return buf;
-}
+std::string step_name(std::size_t i) { return StepFiles::group_name(i); }
 
 }  // namespace
 
@@ -91,16 +87,20 @@ ObstacleSurface obstacle_surface(const nscd::Obstacles& obs, double t) {
 }
 
 ObstacleSurfaceWriter::ObstacleSurfaceWriter(const std::filesystem::path& dir)
-    : h5_(dir / "obstacles.h5"), xdmf_(dir / "obstacles.xdmf") {
-  std::filesystem::create_directories(dir);
-  h5file_ = H5Fcreate(h5_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (h5file_ < 0) throw std::runtime_error("cannot create " + h5_.string());
+    : xdmf_(dir / "obstacles.xdmf"), files_(dir, "obstacles") {
   write_xdmf();
 }
 
 ObstacleSurfaceWriter::~ObstacleSurfaceWriter() {
-  if (h5file_ >= 0) H5Fclose(static_cast<hid_t>(h5file_));
+  try {
+    finish();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "warning: %s not consolidated (%s); its steps stay in step files, listed by %s\n",
+                 files_.main_path().string().c_str(), e.what(), xdmf_.string().c_str());
+  }
 }
+
+void ObstacleSurfaceWriter::finish() { files_.finish([this] { write_xdmf(); }); }
 
 void ObstacleSurfaceWriter::write(const nscd::Obstacles& obs, double t) {
   const ObstacleSurface s = obstacle_surface(obs, t);
@@ -114,27 +114,24 @@ void ObstacleSurfaceWriter::write(const nscd::Obstacles& obs, double t) {
       group.push_back(s.group[k]);
       conn.push_back(static_cast<std::int32_t>(3 * k + c));
     }
-  const std::string name = step_name(steps_.size());
-  const hid_t g =
-      H5Gcreate2(static_cast<hid_t>(h5file_), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  write_dataset(g, "position", H5T_NATIVE_DOUBLE, 3 * n, 3, xyz.data());
-  write_dataset(g, "connectivity", H5T_NATIVE_INT32, n, 3, conn.data());
-  write_dataset(g, "group", H5T_NATIVE_DOUBLE, 3 * n, 1, group.data());
-  H5Gclose(g);
-  check(H5Fflush(static_cast<hid_t>(h5file_), H5F_SCOPE_GLOBAL), "flush");
+  files_.write_step(steps_.size(), [&](long group_id) {
+    const hid_t g = static_cast<hid_t>(group_id);
+    write_dataset(g, "position", H5T_NATIVE_DOUBLE, 3 * n, 3, xyz.data());
+    write_dataset(g, "connectivity", H5T_NATIVE_INT32, n, 3, conn.data());
+    write_dataset(g, "group", H5T_NATIVE_DOUBLE, 3 * n, 1, group.data());
+  });
   steps_.emplace_back(t, n);
   write_xdmf();
 }
 
 void ObstacleSurfaceWriter::write_xdmf() const {
-  const std::string h5 = h5_.filename().string();
   std::ostringstream os;
   os.precision(15);
   os << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
      << "    <Grid Name=\"obstacles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   for (std::size_t i = 0; i < steps_.size(); ++i) {
     const auto [t, n] = steps_[i];
-    const std::string path = h5 + ":/" + step_name(i) + "/";
+    const std::string path = files_.step_file(i) + ":/" + step_name(i) + "/";
     os << "      <Grid Name=\"" << step_name(i) << "\" GridType=\"Uniform\">\n"
        << "        <Time Value=\"" << t << "\"/>\n"
        << "        <Topology TopologyType=\"Triangle\" NumberOfElements=\"" << n << "\">\n"

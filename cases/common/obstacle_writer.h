@@ -8,6 +8,8 @@
 //   planes           not drawn (they are infinite), nor 2D segments.
 // Per vertex: `group`, the obstacle group's index (the order of [obstacles.*] in the case).
 // Any runner with a GrainSystem can write it (the grains runner does, every output.interval).
+// Like the other time series it survives kill -9 (core/step_files.h): step files in
+// obstacles.steps/ while the run goes, consolidated into obstacles.h5 when the writer ends.
 #pragma once
 
 #include <array>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "contact_nscd/obstacles.h"
+#include "core/step_files.h"
 
 namespace sortflow::cases {
 
@@ -29,17 +32,20 @@ ObstacleSurface obstacle_surface(const nscd::Obstacles& obs, double t);
 class ObstacleSurfaceWriter {
  public:
   explicit ObstacleSurfaceWriter(const std::filesystem::path& dir);
+  /// finish(); an error is reported on stderr (the series then stays in step files).
   ~ObstacleSurfaceWriter();
   ObstacleSurfaceWriter(const ObstacleSurfaceWriter&) = delete;
   ObstacleSurfaceWriter& operator=(const ObstacleSurfaceWriter&) = delete;
   /// Append the surfaces at time t (nothing is written when there are none to draw).
   void write(const nscd::Obstacles& obs, double t);
+  /// Consolidates the series into obstacles.h5 (StepFiles::finish); no write() after.
+  void finish();
   std::filesystem::path xdmf_path() const { return xdmf_; }
 
  private:
   void write_xdmf() const;
-  std::filesystem::path h5_, xdmf_;
-  long h5file_ = -1;
+  std::filesystem::path xdmf_;
+  StepFiles files_;
   std::vector<std::pair<double, std::size_t>> steps_;  ///< time, number of triangles
 };
 

@@ -122,11 +122,105 @@ TEST_CASE("grain point cloud: count changes between outputs", "[output]") {
   }
   std::string xd = slurp(w.xdmf_path());
   CHECK(xd.find("TopologyType=\"Polyvertex\" NumberOfElements=\"11\"") != std::string::npos);
+  CHECK(check_references(w.xdmf_path()) == 3 * 4);  // in the step files while running
+  CHECK(!std::filesystem::exists(dir / "grains.h5"));
+  w.finish();  // consolidated into grains.h5, the XDMF pointing at it
   CHECK(check_references(w.xdmf_path()) == 3 * 4);
+  CHECK(slurp(w.xdmf_path()).find("grains.steps") == std::string::npos);
+  CHECK(!std::filesystem::exists(dir / "grains.steps"));
   auto pos = read_doubles(dir / "grains.h5", "/step_000001/position");
   REQUIRE(pos.size() == 3 * 8);
   CHECK(pos[3 * 7] == 7.0);
   CHECK(pos[3 * 7 + 1] == 1.0);
+}
+
+namespace {
+
+/// The points of output k of the series below: k + 2 of them, x = k; three datasets the XDMF
+/// names (connectivity, position, radius).
+void write_points(XdmfPointWriter& w, int k) {
+  const std::vector<Vec3> x(k + 2, Vec3(k, 0, 0));
+  const std::vector<double> r(k + 2, 0.01 * k);
+  w.write(0.5 * k, x, {{"radius", 1, r.data()}});
+}
+
+bool has_group(const std::filesystem::path& h5, const std::string& g) {
+  hid_t f = H5Fopen(h5.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return false;
+  const bool yes = H5Lexists(f, g.c_str(), H5P_DEFAULT) > 0;
+  H5Fclose(f);
+  return yes;
+}
+
+}  // namespace
+
+// A writer leaked instead of destroyed stands for a run killed between two outputs (it holds
+// no open HDF5 file between outputs, so leaking it leaves what a SIGKILL leaves). The steps'
+// files and their consolidation: core/step_files.h.
+TEST_CASE("a killed series stays readable and resumes from its checkpoint", "[output]") {
+  auto dir = tmpdir("killed");
+  CheckpointWriter ck;
+  auto* w = new XdmfPointWriter(dir, "grains");
+  for (int k = 0; k < 4; ++k) {
+    write_points(*w, k);
+    if (k == 1) w->save_state(ck, "points/");
+  }
+  // killed: no grains.h5, every listed step in its step file; a kill inside the next output
+  // leaves a temporary file, one between its rename and the XDMF an unlisted step file
+  CHECK(!std::filesystem::exists(dir / "grains.h5"));
+  CHECK(check_references(dir / "grains.xdmf") == 4 * 3);
+  std::ofstream(dir / "grains.steps" / "step_000004.h5.tmp") << "torn";
+  std::filesystem::copy_file(dir / "grains.steps" / "step_000003.h5", dir / "grains.steps" / "step_000004.h5");
+  ck.write(dir / "c.ckpt");
+  const CheckpointReader in(dir / "c.ckpt");
+  {
+    XdmfPointWriter resumed(dir, "grains", in, "points/");
+    CHECK(resumed.n_outputs() == 2);
+    CHECK(check_references(dir / "grains.xdmf") == 2 * 3);
+    CHECK(!std::filesystem::exists(dir / "grains.steps" / "step_000002.h5"));  // after the checkpoint
+    CHECK(!std::filesystem::exists(dir / "grains.steps" / "step_000004.h5.tmp"));
+    write_points(resumed, 7);
+  }
+  CHECK(check_references(dir / "grains.xdmf") == 3 * 3);
+  CHECK(!std::filesystem::exists(dir / "grains.steps"));
+  CHECK(read_doubles(dir / "grains.h5", "/step_000001/position").size() == 3 * 3);
+  const auto p2 = read_doubles(dir / "grains.h5", "/step_000002/position");
+  REQUIRE(p2.size() == 3 * 9);
+  CHECK(p2[0] == 7.0);
+  CHECK(!has_group(dir / "grains.h5", "step_000003"));
+  (void)w;  // never destroyed, as in a killed process
+}
+
+TEST_CASE("a finished series is continued and consolidated again", "[output]") {
+  auto dir = tmpdir("extended");
+  CheckpointWriter ck;
+  {
+    XdmfPointWriter w(dir, "grains");
+    for (int k = 0; k < 3; ++k) {
+      write_points(w, k);
+      if (k == 1) w.save_state(ck, "points/");
+    }
+  }
+  ck.write(dir / "c.ckpt");
+  const CheckpointReader in(dir / "c.ckpt");
+  auto* w = new XdmfPointWriter(dir, "grains", in, "points/");
+  write_points(*w, 5);
+  // killed: steps 0, 1 read from the finished grains.h5 (unchanged), step 2 from its step file
+  const std::string x = slurp(dir / "grains.xdmf");
+  CHECK(x.find(">grains.h5:/step_000001/position<") != std::string::npos);
+  CHECK(x.find(">grains.steps/step_000002.h5:/step_000002/position<") != std::string::npos);
+  CHECK(check_references(dir / "grains.xdmf") == 3 * 3);
+  {
+    XdmfPointWriter again(dir, "grains", in, "points/");  // the restart of the killed restart
+    write_points(again, 6);
+    write_points(again, 7);
+  }
+  CHECK(check_references(dir / "grains.xdmf") == 4 * 3);
+  CHECK(read_doubles(dir / "grains.h5", "/step_000000/position").size() == 3 * 2);
+  CHECK(read_doubles(dir / "grains.h5", "/step_000002/position")[0] == 6.0);
+  CHECK(read_doubles(dir / "grains.h5", "/step_000003/position")[0] == 7.0);
+  CHECK(!std::filesystem::exists(dir / "grains.steps"));
+  (void)w;  // never destroyed, as in a killed process
 }
 
 TEST_CASE("CSV rows and output clock", "[output]") {
