@@ -79,13 +79,13 @@ foreach(what demo sweep vibrating bad)
 endforeach()
 # checkpoints and restarts (docs/RESTART.md): a restart from the middle checkpoint gives every
 # output of the uninterrupted run bit for bit, per runner; refusals; a jig killed with SIGKILL
-foreach(what grains shapes coupled fluid jig refuse kill sweep)
+foreach(what grains shapes coupled fluid k_epsilon jig refuse kill sweep)
   add_test(NAME system_restart_${what} COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_restart.py
            $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} ${what})
   set_tests_properties(system_restart_${what} PROPERTIES LABELS system TIMEOUT 900
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 endforeach()
-# The kill test is opt-in (label long) until the HDF5 output survives every kill: in one of the
-# first CI runs (16 kills) a SIGKILL during an output write left fluid.h5's metadata damaged for a
-# step the XDMF already listed (h5py: "free block size is zero?"), docs/RESTART.md "Killed runs".
+# The kill test (17 SIGKILLs, half of them inside an output write, about 3 minutes) is opt-in
+# (label long) for its length. It once found fluid.h5's metadata damaged for a listed step when the
+# series appended to one file; each step is its own file now (core/step_files.h).
 set_tests_properties(system_restart_kill PROPERTIES LABELS "system;long")

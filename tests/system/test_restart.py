@@ -2,7 +2,7 @@
 """Checkpoints and restarts (docs/RESTART.md): a run restarted from a checkpoint in its middle
 continues exactly as the uninterrupted run.
 
-For a runner (grains, shapes, coupled, fluid, jig): run a case with [checkpoint] every_steps = E
+For a runner (grains, shapes, coupled, fluid, k_epsilon: a fluid with the k-epsilon closure, jig): run a case with [checkpoint] every_steps = E
 (run A); copy A's folder to B and restart B from a checkpoint in the middle: its outputs are cut
 back to the checkpoint's records and continued. Every CSV must then equal A's byte for byte
 (metrics.csv without its wall time), every HDF5 dataset bit for bit (the same groups, names,
@@ -16,11 +16,14 @@ are refused with exit 2 naming the key or file; a restart may extend the run (ti
 kill: a short jig (its own small pile, deposited once into a temporary pile_dir) is killed with
 SIGKILL at random moments of its time loop (seeded) while it writes checkpoints every 7 steps; after each kill
 its HDF5 outputs open with h5py and every step the XDMF lists has its datasets, no CSV has a
-torn line, and `--restart` continues it; the final metrics equal the uninterrupted run's.
+torn line, and `--restart` continues it; the final outputs equal the uninterrupted run's.
+Half of the kills are timed inside an HDF5 output write: with SORTFLOW_TEST_OUTPUT_PAUSE_MS the
+writers pause between their HDF5 calls (core/step_files.cpp), and the kill falls at a random
+moment after a temporary HDF5 file has appeared (a step being written, or the consolidation).
 
 sweep: a sweep of two variants, one killed while it runs, is run again (see check_sweep).
 
-Usage: test_restart.py SORTFLOW_EXE SOURCE_DIR grains|shapes|coupled|fluid|jig|refuse|kill|sweep
+Usage: test_restart.py SORTFLOW_EXE SOURCE_DIR grains|shapes|coupled|fluid|k_epsilon|jig|refuse|kill|sweep
 """
 import os
 import pathlib
@@ -157,7 +160,7 @@ def readable(folder):
     """Every step listed in the XDMF files opens with h5py, with the datasets it names."""
     problems = []
     for x in folder.glob("*.xdmf"):
-        items = re.findall(r">([\w.]+\.h5):/([\w/]+)</DataItem>", x.read_text())
+        items = re.findall(r">([\w./]+\.h5):/([\w/]+)</DataItem>", x.read_text())
         try:
             files = {}
             for h5, path in items:
@@ -172,7 +175,7 @@ def readable(folder):
 
 def check_kill(tmp):
     demo = SRC / "cases" / "jig" / "demo.toml"
-    small = ["--set", "jig.mass_light=0.05", "--set", "jig.mass_heavy=0.09", "--set", "jig.cycles=0.3",
+    small = ["--set", "jig.mass_light=0.05", "--set", "jig.mass_heavy=0.09", "--set", "jig.cycles=1.0",
              "--set", f"jig.pile_dir={tmp / 'piles'}", "--set", "output.interval=0.02",
              "--set", "checkpoint.every_steps=7", "--set", "checkpoint.keep=2"]
     ref = tmp / "jig_ref"
@@ -183,43 +186,82 @@ def check_kill(tmp):
     out = tmp / "jig_killed"
     series = out / "jig_timeseries.csv"
     rng = random.Random(21)
-    kills, steps = 0, []
+    kills, steps, in_write = 0, [], 0
+    pause_ms = 40  # per pause; a step's file is written in three pauses
 
     def rows():
         return series.read_text().count("\n") if series.exists() else 0
 
-    for attempt in range(6):
-        # Each kill falls in the time loop: once the run has added a row to the time series
-        # (every jig.sample_every = 10 steps), at a random moment within about 20 steps.
+    def writing():  # a temporary HDF5 file: a step being written or the series consolidated
+        return any(out.glob("*.h5.tmp")) or any(out.glob("*.steps/*.h5.tmp"))
+
+    per_sample = None  # wall time of one row of the time series (10 steps), measured once
+    for attempt in range(16):
+        # Each kill falls in the time loop: once the run has got one row of the time series
+        # (every jig.sample_every = 10 steps) beyond where the last kill left it, at a random
+        # moment within about 15 steps, or (odd attempts) within one of the next two output
+        # writes, at a random moment of its three pauses.
+        mid_write = attempt % 2 == 1
         restart = bool(checkpoints(out))
         if not restart:  # no checkpoint yet: a new run (its files must not be taken for the old ones)
             shutil.rmtree(out, ignore_errors=True)
         base = max(rows(), 2)  # the header and the t = 0 row, or where the killed run had got to
         args = [EXE, "run", str(demo), "--quiet", "--out", str(out), *small] + (["--restart"] if restart else [])
-        proc = subprocess.Popen(args, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        env = dict(os.environ, SORTFLOW_TEST_OUTPUT_PAUSE_MS=str(pause_ms)) if mid_write else None
+        proc = subprocess.Popen(args, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
         t0 = time.time()
         while proc.poll() is None and rows() <= base and time.time() - t0 < 300:
             time.sleep(0.01)
         loop_start = time.time()
-        while proc.poll() is None and rows() <= base + 1 and time.time() - loop_start < 300:
-            time.sleep(0.01)
-        per_sample = time.time() - loop_start  # about 10 steps
-        time.sleep(rng.uniform(0.0, 2.0) * per_sample)
+        if mid_write:
+            for _ in range(rng.randint(0, 1)):  # not always the first write
+                while proc.poll() is None and not writing() and time.time() - loop_start < 300:
+                    time.sleep(0.002)
+                while proc.poll() is None and writing() and time.time() - loop_start < 300:
+                    time.sleep(0.002)
+            while proc.poll() is None and not writing() and time.time() - loop_start < 300:
+                time.sleep(0.002)
+            time.sleep(rng.uniform(0.0, 3.2) * pause_ms / 1000)
+        else:
+            if per_sample is None:
+                while proc.poll() is None and rows() <= base + 1 and time.time() - loop_start < 300:
+                    time.sleep(0.01)
+                per_sample = time.time() - loop_start
+            time.sleep(rng.uniform(0.0, 1.5) * per_sample)
         if proc.poll() is not None:
             break
+        caught = writing()
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         kills += 1
+        in_write += caught
         check(not torn_lines(out), f"kill {kills}: no torn CSV line {torn_lines(out)}")
         probs = readable(out)
         check(not probs, f"kill {kills}: every step the XDMF lists reads with h5py {probs}")
         steps.append(checkpoints(out)[-1].name if checkpoints(out) else "none")
     if proc.poll() is None:
         proc.wait()
-    check(kills >= 3, f"killed {kills} times (newest checkpoint after each kill: {', '.join(steps)})")
+    check(kills >= 16, f"killed {kills} times, {in_write} of them with a temporary HDF5 file being written "
+          f"(newest checkpoint after each kill: {', '.join(steps)})")
+    check(in_write >= 4, f"{in_write} kills fell inside an HDF5 write")
     check(len(set(steps) - {"none"}) >= 2, "the kills fell at two or more stages of the time loop")
     if proc.returncode != 0:
-        p = run([str(demo), "--quiet", "--out", str(out), *small] + (["--restart"] if checkpoints(out) else []), tmp)
+        # The last run is killed in the consolidation of its step files at the end (a temporary
+        # <series>.h5.tmp is there), then restarted from its last checkpoint to finish it.
+        args = [EXE, "run", str(demo), "--quiet", "--out", str(out), *small, "--restart"]
+        proc = subprocess.Popen(args, cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env=dict(os.environ, SORTFLOW_TEST_OUTPUT_PAUSE_MS=str(pause_ms)))
+        t0 = time.time()
+        while proc.poll() is None and not any(out.glob("*.h5.tmp")) and time.time() - t0 < 600:
+            time.sleep(0.002)
+        time.sleep(rng.uniform(0.0, 3.0) * pause_ms / 1000)
+        caught = proc.poll() is None and (any(out.glob("*.h5.tmp")) or any(out.glob("*.steps")))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        check(caught and proc.returncode == -signal.SIGKILL, "the last run killed while it consolidates its outputs")
+        probs = readable(out)
+        check(not probs and not torn_lines(out), f"then every step the XDMF lists reads with h5py {probs}")
+        p = run([str(demo), "--quiet", "--out", str(out), *small, "--restart"], tmp)
         check(p.returncode == 0, "the last run (a restart) runs to the end")
     same_outputs(ref, out, f"jig killed {kills} times and restarted")
 
@@ -275,6 +317,9 @@ with tempfile.TemporaryDirectory() as tmp:
                         "fluidised_bed", tmp)
     elif WHAT == "fluid":
         restart_matches(example("channel2d.toml"), ["--smoke", *keep_all(2)], "channel2d", tmp)
+    elif WHAT == "k_epsilon":  # the steady k-epsilon jet: k, eps, nu_T, the growing pseudo-time step
+        restart_matches(example("nozzle_jet.toml"), ["--smoke", "--set", "output.interval=1e-9", *keep_all(1)],
+                        "nozzle_jet", tmp)
     elif WHAT == "jig":
         restart_matches(SRC / "cases" / "jig" / "demo.toml",
                         ["--smoke", "--set", f"jig.pile_dir={tmp / 'piles'}", "--set", "output.interval=0.01",
