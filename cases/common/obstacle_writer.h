@@ -8,9 +8,11 @@
 //   planes           not drawn (they are infinite), nor 2D segments.
 // Per vertex: `group`, the obstacle group's index (the order of [obstacles.*] in the case).
 // Any runner with a GrainSystem can write it (the grains runner does, every output.interval).
+// Like the other time series it survives kill -9 (core/step_files.h): step files in
+// obstacles.steps/ while the run goes, consolidated into obstacles.h5 when the writer ends.
 // Restarts (docs/RESTART.md): save_state stores the steps written (time, triangle count); the
-// resume constructor reopens obstacles.h5, removes its groups step_N written after the
-// checkpoint (or torn by a kill) and appends from there, as core/output.h's writers do.
+// resume constructor keeps the checkpoint's steps and appends from there, as core/output.h's
+// writers do.
 #pragma once
 
 #include <array>
@@ -20,6 +22,7 @@
 
 #include "contact_nscd/obstacles.h"
 #include "core/checkpoint.h"
+#include "core/step_files.h"
 
 namespace sortflow::cases {
 
@@ -35,14 +38,17 @@ class ObstacleSurfaceWriter {
  public:
   explicit ObstacleSurfaceWriter(const std::filesystem::path& dir);
   /// A restart: continues the series saved under `prefix` in `ck` (std::runtime_error naming
-  /// obstacles.h5 if it is gone or cannot be reopened).
+  /// the file if one of its steps is gone).
   ObstacleSurfaceWriter(const std::filesystem::path& dir, const CheckpointReader& ck,
                         const std::string& prefix);
+  /// finish(); an error is reported on stderr (the series then stays in step files).
   ~ObstacleSurfaceWriter();
   ObstacleSurfaceWriter(const ObstacleSurfaceWriter&) = delete;
   ObstacleSurfaceWriter& operator=(const ObstacleSurfaceWriter&) = delete;
   /// Append the surfaces at time t (nothing is written when there are none to draw).
   void write(const nscd::Obstacles& obs, double t);
+  /// Consolidates the series into obstacles.h5 (StepFiles::finish); no write() after.
+  void finish();
   std::filesystem::path xdmf_path() const { return xdmf_; }
   void save_state(CheckpointWriter& ck, const std::string& prefix) const;
   /// Whether `ck` holds a series saved under `prefix` (checkpoints written before this writer
@@ -53,9 +59,9 @@ class ObstacleSurfaceWriter {
 
  private:
   void write_xdmf() const;
-  std::filesystem::path h5_, xdmf_;
-  long h5file_ = -1;
+  std::filesystem::path xdmf_;
   std::vector<std::pair<double, std::size_t>> steps_;  ///< time, number of triangles
+  StepFiles files_;  ///< after steps_: a restart's files_ keeps steps_.size() steps
 };
 
 }  // namespace sortflow::cases
