@@ -370,7 +370,7 @@ int run_coupled(const Case& c, const RunContext& ctx) {
 
 void register_coupled_case() {
   add_case_runner("coupled", {"grains in a fluid: sedimentation, fixed or fluidised beds (two-way coupled, docs/MODEL.md 3)",
-                            declare_coupled, check_coupled, run_coupled, "plot_run.py", {}});
+                            declare_coupled, check_coupled, run_coupled, "plot_run.py", {}, {}});
 }
 
 }  // namespace sortflow::cases

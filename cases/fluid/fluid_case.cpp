@@ -320,7 +320,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
 
 void register_fluid_case() {
   add_case_runner("fluid", {"fluid only: stabilised P1-P1 Navier-Stokes on a gmsh mesh (no grains)",
-                            declare_fluid_case, check_fluid_case, run_fluid, "plot_run.py", {}});
+                            declare_fluid_case, check_fluid_case, run_fluid, "plot_run.py", {}, {}});
 }
 
 }  // namespace sortflow::cases
