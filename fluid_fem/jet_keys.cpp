@@ -1,5 +1,6 @@
 #include "fluid_fem/jet_keys.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -63,6 +64,22 @@ void declare_jet_keys(CaseSchema& s) {
       .def_str("d")
       .when("nozzle", jet)
       .doc("[mesh.parameters] name given the equivalent exit diameter d_eq (\"\": none)");
+  s.add("jet.exit_profile")
+      .string()
+      .def_str("top_hat")
+      .choices({"top_hat", "rounded"})
+      .when("nozzle", jet)
+      .doc(
+          "exit velocity profile: top_hat (U_eq up to the lip) or rounded (a top hat whose edge "
+          "falls to 0 at the lip over exit_edge, centre speed raised to keep the momentum flux)");
+  s.add("jet.exit_edge")
+      .real()
+      .def(0.05)
+      .min(0.0, true)
+      .max(0.5)
+      .when("nozzle", jet)
+      .unit("d_eq")
+      .doc("rounded profile: width of the edge ramp, in equivalent exit diameters");
 }
 
 namespace {
@@ -96,6 +113,8 @@ std::optional<JetSettings> jet_from_case(const Case& c) {
   jet.exit_group = c.string("jet.exit_group");
   jet.diameter_parameter = c.string("jet.diameter_parameter");
   jet.exit = nozzle_exit(jet.supply);
+  jet.rounded = c.string("jet.exit_profile") == "rounded";
+  jet.edge_width = c.real("jet.exit_edge");
 
   std::vector<std::string> errors;
   const std::string b = "boundary." + jet.exit_group + ".";
@@ -139,6 +158,38 @@ void apply_jet(const JetSettings& jet, MeshSource& mesh) {
     mesh.parameters[jet.diameter_parameter] = jet.exit.equivalent_diameter;
 }
 
+RoundedExit rounded_exit(double diameter, double edge_width, double velocity) {
+  // the means of f and f² over the exit disk (weight 2r/R² dr), midpoint rule on 20,000 rings:
+  // f is piecewise quadratic, so the rule's error is O(1e-9), far below every use
+  const double R = 0.5 * diameter, delta = edge_width * diameter;
+  const int n = 20000;
+  double m1 = 0.0, m2 = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double r = (i + 0.5) * R / n, w = 2.0 * r / (R * R) * (R / n);
+    const double s = std::min(1.0, (R - r) / delta), f = s * (2.0 - s);
+    m1 += w * f;
+    m2 += w * f * f;
+  }
+  RoundedExit out;
+  out.radius = R;
+  out.edge = delta;
+  out.centre_velocity = velocity / std::sqrt(m2);
+  out.volume_flux_ratio = m1 / std::sqrt(m2);
+  return out;
+}
+
+std::string describe_exit_profile(const JetSettings& jet) {
+  if (!jet.rounded) return "";
+  const RoundedExit re =
+      rounded_exit(jet.exit.equivalent_diameter, jet.edge_width, jet.exit.equivalent_velocity);
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "jet: rounded exit profile, edge %.3g d_eq = %.4g mm: centre speed U_c = %.2f m/s "
+                "(momentum flux of U_eq over A_eq), volume flux %.4f U_eq A_eq\n",
+                jet.edge_width, 1e3 * re.edge, re.centre_velocity, re.volume_flux_ratio);
+  return buf;
+}
+
 void apply_jet(const JetSettings& jet, FluidProblem& pb) {
   BoundaryCondition* exit = nullptr;
   for (auto& bc : pb.boundaries)
@@ -146,6 +197,16 @@ void apply_jet(const JetSettings& jet, FluidProblem& pb) {
   if (!exit || exit->kind != BoundaryKind::inflow)
     throw std::invalid_argument("apply_jet: no inflow group '" + jet.exit_group + "'");
   exit->normal_velocity = Expression(jet.exit.equivalent_velocity);
+  if (jet.rounded) {
+    const RoundedExit re =
+        rounded_exit(jet.exit.equivalent_diameter, jet.edge_width, jet.exit.equivalent_velocity);
+    // r: the distance from the x axis (axisymmetric: y = r; 3D: the exit centred on the x axis)
+    const std::string r = pb.geometry == FlowGeometry::axisymmetric ? "y" : "sqrt(y^2+z^2)";
+    const std::string s = "min(1,max(0," + number(re.radius, "%.17g") + "-" + r + ")/" +
+                          number(re.edge, "%.17g") + ")";
+    exit->normal_velocity = Expression(number(re.centre_velocity, "%.17g") + "*" + s + "*(2-" + s + ")",
+                                       "jet.exit_profile", SourcePos{"[jet]", 0});
+  }
   exit->normal_velocity_table = TimeTable{};
   if (jet.density) pb.properties.density = *jet.density;
   if (jet.viscosity) pb.properties.viscosity = *jet.viscosity;

@@ -236,7 +236,7 @@ int run_fluid(const Case& c, const RunContext& ctx) {
   check_fluid_boundaries(c, mesh);
   FluidProblem problem = fluid_problem_from_case(c, mesh.dim());
   if (jet) apply_jet(*jet, problem);
-  if (jet && root) std::printf("%s", describe(jet->exit).c_str());
+  if (jet && root) std::printf("%s%s", describe(jet->exit).c_str(), describe_exit_profile(*jet).c_str());
   FluidSolver fluid(mesh, std::move(problem));
   set_initial_state(c, mesh, fluid);
   std::unique_ptr<KEpsilonClosure> ke;

@@ -275,6 +275,10 @@ def analyse(case):
     else:
         out["core95"] = float("nan")
     out["core_fit"] = out["x0"] + out["B"]
+    rel = uc / uc[0]  # the axis speed over its exit value (a top hat: 1 at the exit)
+    below = np.nonzero(rel < 0.95)[0]
+    out["core95_centre"] = (float(np.interp(0.95, [rel[below[0]], rel[below[0] - 1]],
+                                            [xd[below[0]], xd[below[0] - 1]])) if len(below) else float("nan"))
     cols, Q, Ju, J = section_fluxes(case, C, V, U, p)
     out["flux"] = [(s, float(np.interp(s, cols, Q)), float(np.interp(s, cols, Ju)),
                     float(np.interp(s, cols, J))) for s in FLUX_STATIONS]
@@ -313,6 +317,11 @@ def analyse_sortflow_field(run_dir, rho=1.20433):
     out["core95"] = (float(np.interp(0.95, [uc[below[0]], uc[below[0] - 1]], [xd[below[0]], xd[below[0] - 1]]))
                      if len(below) else float("nan"))
     out["core_fit"] = out["x0"] + out["B"]
+    # the same, relative to the axis speed at the exit (a rounded exit profile has U_c > U_e there)
+    rel = uc / uc[0]
+    below = np.nonzero(rel < 0.95)[0]
+    out["core95_centre"] = (float(np.interp(0.95, [rel[below[0]], rel[below[0] - 1]],
+                                            [xd[below[0]], xd[below[0] - 1]])) if len(below) else float("nan"))
     tri = mtri.Triangulation(X[:, 0], X[:, 1], T)
     iu, ip = mtri.LinearTriInterpolator(tri, U), mtri.LinearTriInterpolator(tri, p)
     r = np.linspace(0.0, X[:, 1].max() * (1 - 1e-9), 4001)
@@ -374,6 +383,7 @@ def run_sortflow(args):
     row("fit rms of U_e/u_c", "{:.2e}", lambda r: r["fit_rms"])
     row("potential core: u_c = 0.95 U_e (d)", "{:.2f}", lambda r: r["core95"])
     row("potential core: x0 + B d (d)", "{:.2f}", lambda r: r["core_fit"])
+    row("core: u_c = 0.95 u_c(0) (d)", "{:.2f}", lambda r: r["core95_centre"])
     for j, s in enumerate(FLUX_STATIONS):
         row(f"J/J_e at {s:g} d (u^2+p | u^2)", "{}",
             lambda r, j=j: f"{r['flux'][j][3]:.3f} | {r['flux'][j][2]:.3f}")
@@ -424,6 +434,7 @@ def main():
     row("fit rms of U_e/u_c", "{:.2e}", lambda r: r["fit_rms"])
     row("potential core: u_c = 0.95 U_e (d)", "{:.2f}", lambda r: r["core95"])
     row("potential core: x0 + B d (d)", "{:.2f}", lambda r: r["core_fit"])
+    row("core: u_c = 0.95 u_c(0) (d)", "{:.2f}", lambda r: r["core95_centre"])
     for j, s in enumerate(FLUX_STATIONS):
         row(f"J/J_e at {s:g} d (u^2+p | u^2)", "{}",
             lambda r, j=j: f"{r['flux'][j][3]:.3f} | {r['flux'][j][2]:.3f}")

@@ -228,3 +228,39 @@ TEST_CASE("[jet]: bad input names the key, value and line", "[unit][jet]") {
   CHECK(m[0].find("boundary.exit.normal_velocity") != std::string::npos);
   CHECK(m[0].find("vel.toml:7") != std::string::npos);
 }
+
+TEST_CASE("[jet]: the rounded exit keeps the momentum flux", "[unit][jet]") {
+  // Hand values (R = 1, δ = 0.1 R, f = s(2 − s) on the ramp): ⟨1 − f⟩ = 2δ(R/3 − δ/12) = 0.065,
+  // ⟨1 − f²⟩ = 2δ((R − δ)·7/15 + δ/3) = 0.0906667, so ⟨f⟩ = 0.935, ⟨f²⟩ = 0.9093333 and
+  // U_c/U_eq = 1/√⟨f²⟩ = 1.0486690, volume flux ⟨f⟩/√⟨f²⟩ = 0.9805055. The code's midpoint
+  // rule on 20,000 rings is within 1e-8 of these: tolerance 1e-7 relative.
+  const RoundedExit re = rounded_exit(2e-3, 0.05, 100.0);
+  CHECK(re.radius == Approx(1e-3).epsilon(1e-12));
+  CHECK(re.edge == Approx(1e-4).epsilon(1e-12));
+  CHECK(re.centre_velocity == Approx(100.0 / std::sqrt(1.0 - 0.2 * (0.9 * 7.0 / 15.0 + 0.1 / 3.0))).epsilon(1e-7));
+  CHECK(re.centre_velocity == Approx(104.86690).epsilon(1e-7));
+  CHECK(re.volume_flux_ratio == Approx(0.935 / std::sqrt(0.9093333333)).epsilon(1e-7));
+  // the case keys: the profile on the exit, r = y in the axisymmetric half-plane
+  const Case c = load("round.toml", base +
+                                        "[fluid]\ngeometry = \"axisymmetric\"\ngravity = [0.0, 0.0]\n"
+                                        "[jet]\nnozzle = \"isentropic\"\nsupply_pressure = 1.0e5\n"
+                                        "exit_diameter = 2.0e-3\nexit_profile = \"rounded\"\n");
+  const auto jet = jet_from_case(c);
+  REQUIRE(jet);
+  CHECK(jet->rounded);
+  CHECK(jet->edge_width == 0.05);
+  FluidProblem pb = fluid_problem_from_case(c, 2);
+  apply_jet(*jet, pb);
+  const double d = jet->exit.equivalent_diameter, U = jet->exit.equivalent_velocity, Uc = 1.0486690 * U;
+  const Expression& u = pb.boundaries[1].normal_velocity;
+  CHECK(u(0, 0, 0, 0) == Approx(Uc).epsilon(1e-7));
+  CHECK(u(0, 0.45 * d, 0, 0) == Approx(Uc).epsilon(1e-7));        // the edge starts at R − δ
+  CHECK(u(0, 0.475 * d, 0, 0) == Approx(0.75 * Uc).epsilon(1e-7));  // s = 1/2: f = 3/4
+  CHECK(std::abs(u(0, 0.5 * d, 0, 0)) < 1e-9 * U);                  // 0 at the lip
+  CHECK(describe_exit_profile(*jet).find("volume flux 0.9805 U_eq A_eq") != std::string::npos);
+  // the default is the top hat
+  const Case t = load("tophat.toml", base + "[jet]\nnozzle = \"isentropic\"\nsupply_pressure = 1.0e5\n"
+                                            "exit_diameter = 2.0e-3\n");
+  CHECK_FALSE(jet_from_case(t)->rounded);
+  CHECK(describe_exit_profile(*jet_from_case(t)).empty());
+}

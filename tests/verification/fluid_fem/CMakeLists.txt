@@ -31,3 +31,8 @@ add_test(NAME test_k_epsilon_mpi
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(test_k_epsilon_mpi PROPERTIES LABELS verification TIMEOUT 300
   ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+# the steady round air jet of cases/examples/nozzle_jet.toml, three closures (issue 18's
+# acceptance: B, potential core, momentum flux); opt-in, several minutes: ctest -L long
+add_test(NAME long_nozzle_jet COMMAND ${SORTFLOW_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_nozzle_jet.py
+         $<TARGET_FILE:sortflow> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/nozzle_jet)
+set_tests_properties(long_nozzle_jet PROPERTIES LABELS long TIMEOUT 3600)
