@@ -168,6 +168,13 @@ KEpsilon::KEpsilon(const Mesh& mesh, KEpsilonOptions options, MPI_Comm comm)
       for (int b = 0; b < nb; ++b) g.pos.push_back(high_->offset(cn[a], cn[b]));
   }
   g.dirichlet.assign(n, 0);
+  std::vector<char> on_wall(n, 0);  // a node of a wall group is no inflow node (the lip)
+  for (const auto& bc : opt_.boundaries)
+    if (bc.kind == KEpsilonBoundaryKind::wall) {
+      const BoundaryGroup& bg = *mesh_.boundary(bc.group);
+      for (std::size_t f = 0; f < bg.n_facets(); ++f)
+        for (int j = 0; j < d; ++j) on_wall[bg.facet_nodes[f * d + j]] = 1;
+    }
   for (const auto& bc : opt_.boundaries) {
     const BoundaryGroup& bg = *mesh_.boundary(bc.group);
     Geometry::Group grp;
@@ -180,7 +187,8 @@ KEpsilon::KEpsilon(const Mesh& mesh, KEpsilonOptions options, MPI_Comm comm)
       fc.mine = high_->owns(lowest_node(mesh_, bg.facet_cell[f]));
       grp.facets.push_back(fc);
       if (bc.kind == KEpsilonBoundaryKind::inflow)
-        for (int j = 0; j < d; ++j) grp.nodes.push_back(fc.nodes[j]);
+        for (int j = 0; j < d; ++j)
+          if (!on_wall[fc.nodes[j]]) grp.nodes.push_back(fc.nodes[j]);
     }
     std::sort(grp.nodes.begin(), grp.nodes.end());
     grp.nodes.erase(std::unique(grp.nodes.begin(), grp.nodes.end()), grp.nodes.end());

@@ -57,7 +57,10 @@
 // Boundaries, by physical group (every group of the mesh needs one):
 //   inflow   Dirichlet k = 1.5 (I U)², ε = C_μ^¾ k^{3/2} / ℓ (I intensity, ℓ length scale,
 //            U the reference velocity or, if not given, the group's bulk normal speed
-//            |∫u·n|/|Γ| of the current velocity), k at least k_a; or given k, ε values;
+//            |∫u·n|/|Γ| of the current velocity), k at least k_a; or given k, ε values.
+//            A node the group shares with a wall group (a nozzle's lip) is not an inflow node:
+//            there u = 0, and the exit's k, ε imposed at the corner where the entrained air
+//            turns into the jet kept the steady nozzle-jet loop cycling (docs/MODEL.md §1.3);
 //   wall     zero flux for k and ε (∂_n k = ∂_n ε = 0). Stated treatment for a free jet
 //            issuing from a plate: the plate sees only the slow entrainment flow, whose
 //            boundary layer neither feeds nor limits the jet; no wall functions (a
