@@ -89,7 +89,27 @@ void declare_jig(CaseSchema& s) {
   s.add("jig.pile_slop").real().range(0, 0.9).def(0.0).doc("NSCD held overlap of the deposition (fraction of tol)");
   s.add("jig.pile_requeue").real().range(0.05, 1).def(1.0).doc("NSCD requeue threshold of the deposition");
   s.add("jig.pile_rest_speed").real().positive().def(0.005).unit("m/s").doc(
-      "the deposition stops when the RMS grain speed falls below");
+      "pile_rest = \"rms_speed\": the deposition stops when the RMS grain speed falls below (after 0.2 s)");
+  // rms_speed by default: the energy criterion's fast settings give a looser pile than the
+  // time-limited one (docs/PERFORMANCE.md, the jig's deposition)
+  s.add("jig.pile_rest").string().choices({"rms_speed", "energy"}).def_str("rms_speed").doc(
+      "rest criterion of the deposition: kinetic energy per grain below pile_rest_energy m g tol for "
+      "pile_rest_time, or the RMS speed of earlier versions (their cached piles)");
+  s.add("jig.pile_rest_energy").real().positive().def(0.01).doc(
+      "at rest below this fraction of m g tol per grain (m the mean grain mass, tol = pile_tol)");
+  s.add("jig.pile_rest_time").real().non_negative().def(0.1).unit("s").doc(
+      "the kinetic energy must stay below the threshold this long");
+  s.add("jig.pile_settle_tol").real().non_negative().def(0.0).unit("m").doc(
+      "pile_rest = \"energy\": NSCD tolerance while the kinetic energy per grain exceeds m g pile_settle_tol, "
+      "then pile_tol (0 or <= pile_tol: off)");
+  s.add("jig.pile_max_time").real().positive().def(4.0).unit("s").doc(
+      "safety stop of the deposition (a warning: the pile is not at rest)");
+  s.add("jig.pile_dt").real().positive().def(2e-3).unit("s").doc("time step of the deposition");
+  s.add("jig.pile_overlap_correction").string().choices({"velocity", "position"}).def_str("velocity").doc(
+      "NSCD overlap correction of the deposition");
+  s.add("jig.pile_parallel_solve").string().choices({"serial", "regions"}).def_str("serial").doc(
+      "NSCD contact solve of the deposition: one thread, or 2 regions (from 8,192 rows; the same pile "
+      "on any number of threads)");
   s.add("jig.cycles").real().positive().def(21.0).doc("number of pulsation cycles to simulate");
   s.add("jig.stroke").real().positive().def(0.07).unit("m").doc("water elevation per cycle h");
   s.add("jig.period").real().positive().def(0.776).unit("s").doc("pulsation period T");
@@ -169,6 +189,14 @@ PileSpec pile_spec(const Case& c) {
   s.slop = c.real("jig.pile_slop");
   s.requeue = c.real("jig.pile_requeue");
   s.rest_speed = c.real("jig.pile_rest_speed");
+  s.rest = c.string("jig.pile_rest");
+  s.rest_energy = c.real("jig.pile_rest_energy");
+  s.rest_time = c.real("jig.pile_rest_time");
+  s.settle_tol = c.real("jig.pile_settle_tol");
+  s.max_time = c.real("jig.pile_max_time");
+  s.dt = c.real("jig.pile_dt");
+  s.overlap_correction = c.string("jig.pile_overlap_correction");
+  s.regions = c.string("jig.pile_parallel_solve") == "regions";
   s.light_shapes = nscd::material_shapes(c, c.string("jig.light"));
   s.heavy_shapes = nscd::material_shapes(c, c.string("jig.heavy"));
   if (s.has_clusters()) s.shapes = nscd::read_shapes(c);
@@ -397,7 +425,18 @@ void thin_smoke_bed(PileSpec& spec) {
   }
 }
 
-/// The initial pile: cached in jig.pile_dir (shared by the variants of a sweep), else deposited.
+/// deposition.csv: one row per step of a deposition (DepositStatus).
+void write_deposition_csv(const std::filesystem::path& path, const DepositReport& rep) {
+  std::ofstream out(path);
+  out.precision(8);
+  out << "step,t,v_rms,ke_per_grain,ke_rest,at_rest,substeps,pops,tol\n";
+  for (const auto& s : rep.history)
+    out << s.step << "," << s.t << "," << s.v_rms << "," << s.ke_per_grain << "," << s.ke_rest << "," << int(s.at_rest)
+        << "," << s.substeps << "," << s.pops << "," << s.tol << "\n";
+}
+
+/// The initial pile: cached in jig.pile_dir (shared by the variants of a sweep), else deposited
+/// (then its outcome printed, a warning if it stopped at jig.pile_max_time, deposition.csv).
 Pile initial_pile(const Case& c, const RunContext& ctx, const PileSpec& spec, bool root) {
   const std::filesystem::path dir = c.string("jig.pile_dir");
   if (root && !std::filesystem::exists(dir / pile_key(spec)))
@@ -405,14 +444,28 @@ Pile initial_pile(const Case& c, const RunContext& ctx, const PileSpec& spec, bo
                 static_cast<unsigned long long>(spec.seed), (dir / pile_key(spec)).c_str());
   const int every = std::max(1, static_cast<int>(std::lround(0.5 / spec.dt)));  // a line per 0.5 s
   Progress deposition(spec.max_time, every, ctx.quiet || !root);
-  long calls = 0;
-  double t_last = 0.0;
   bool generated = false;
-  Pile pile = cached_pile(dir, spec, &generated, [&](double t, double v) {
-    t_last = t;
-    deposition.update(++calls, t, spec.dt, {{"rms speed", v}});
-  });
-  if (generated) deposition.finish(calls, t_last);
+  DepositReport rep;
+  Pile pile = cached_pile(dir, spec, &generated, [&](const DepositStatus& s) {
+    deposition.update(s.step, s.t, spec.dt, {{"rms speed", s.v_rms}, {"ke per grain", s.ke_per_grain}});
+  }, &rep);
+  if (!generated || rep.history.empty()) return pile;
+  const DepositStatus& last = rep.last();
+  deposition.finish(last.step, last.t);
+  if (!root) return pile;
+  std::printf("jig: pile deposited in %.1f s wall: %zu grains, %ld steps (%.3f s), kinetic energy per grain %.3g J "
+              "(at rest below %.3g J), RMS speed %.3g m/s, height %.4f m, %s\n",
+              rep.wall_s, pile.size(), last.step, last.t, last.ke_per_grain, last.ke_rest, last.v_rms, pile.height(),
+              last.at_rest ? "at rest" : "NOT at rest");
+  if (!last.at_rest && spec.rest == "energy")
+    std::fprintf(stderr, "jig: warning: the deposition stopped at jig.pile_max_time = %g s without coming to rest "
+                 "(kinetic energy per grain %.3g J, threshold %.3g J held %g s)\n", spec.max_time,
+                 last.ke_per_grain, last.ke_rest, spec.rest_time);
+  else if (!last.at_rest)
+    std::fprintf(stderr, "jig: warning: the deposition stopped at jig.pile_max_time = %g s without coming to rest "
+                 "(RMS speed %.3g m/s, jig.pile_rest_speed %g m/s)\n", spec.max_time, last.v_rms, spec.rest_speed);
+  std::filesystem::create_directories(ctx.out_dir);
+  write_deposition_csv(ctx.out_dir / "deposition.csv", rep);
   return pile;
 }
 

@@ -1,6 +1,7 @@
 #include "cases/jig/jig_pile.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -11,6 +12,7 @@
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_scene.h"
 #include "contact_nscd/grain_system.h"
+#include "contact_nscd/nscd_keys.h"
 
 namespace sortflow::jig {
 
@@ -107,10 +109,38 @@ void setup_deposition(const PileSpec& spec, nscd::GrainSystem& sys) {
   for (const auto& s : spec.shapes) sys.add_shape(s);
 }
 
-/// Steps under gravity until at rest (RMS speed below spec.rest_speed after 0.2 s) or
-/// spec.max_time.
-void settle(const PileSpec& spec, nscd::GrainSystem& sys, const std::function<void(double, double)>& progress) {
+/// E_k = Σ (½ m |v|² + ½ ω·I ω) (J); a cluster's ω in its body frame against its principal
+/// moments.
+double kinetic_energy(const nscd::Grains& gr) {
+  double e = 0;
+  for (Index i = 0; i < gr.size(); ++i) {
+    e += 0.5 * gr.mass[i] * gr.v[i].squaredNorm();
+    if (gr.shape[i] < 0) {
+      if (gr.inv_inertia[i] > 0) e += 0.5 * gr.w[i].squaredNorm() / gr.inv_inertia[i];
+    } else {
+      const Vec3 wb = gr.q[i].conjugate() * gr.w[i];
+      for (int k = 0; k < 3; ++k)
+        if (gr.inv_inertia_body[i][k] > 0) e += 0.5 * wb[k] * wb[k] / gr.inv_inertia_body[i][k];
+    }
+  }
+  return e;
+}
+
+/// rest = "rms_speed" (earlier versions, unchanged): steps under gravity until the RMS speed
+/// is below spec.rest_speed after 0.2 s, or spec.max_time.
+/// rest = "energy": until E_k per grain has stayed below E_rest for spec.rest_time, or
+/// spec.max_time (jig_pile.h).
+void settle(const PileSpec& spec, nscd::GrainSystem& sys, const DepositProgress& progress, DepositReport& report) {
   const Vec3 gravity(0, -9.81, 0);
+  const bool energy = spec.rest == "energy";
+  DepositStatus st;
+  st.ke_rest = energy ? rest_energy_threshold(spec) : 0.0;
+  // the coarse tolerance of the collapse: E_rest scales with tol, so its switch energy is
+  // E_rest settle_tol / (tol rest_energy) = m̄ g settle_tol
+  bool coarse = energy && spec.settle_tol > spec.tol;
+  const double ke_switch = coarse ? st.ke_rest * spec.settle_tol / (spec.tol * spec.rest_energy) : 0.0;
+  if (coarse) sys.settings().tol = spec.settle_tol;
+  bool collapsing = false;  // the lattice starts at rest: switch once E_k has risen above and fallen below
   double t = 0, vrms = 1e9;
   while (t < spec.max_time) {
     auto& gr = sys.grains();
@@ -125,15 +155,55 @@ void settle(const PileSpec& spec, nscd::GrainSystem& sys, const std::function<vo
     // of 20,000 while the bulk has long stopped.
     double v2 = 0;
     for (Index i = 0; i < gr.size(); ++i) v2 += gr.v[i].squaredNorm();
-    vrms = std::sqrt(v2 / std::max<Index>(1, gr.size()));
-    if (progress) progress(t, vrms);
-    if (t > 0.2 && vrms < spec.rest_speed) break;
+    const double n = static_cast<double>(std::max<Index>(1, gr.size()));
+    vrms = std::sqrt(v2 / n);
+    ++st.step;
+    st.t = t;
+    st.v_rms = vrms;
+    st.ke_per_grain = kinetic_energy(gr) / n;
+    st.substeps = sys.diagnostics().n_substeps;
+    st.pops = sys.diagnostics().pops;
+    st.tol = sys.settings().tol;
+    if (coarse && st.ke_per_grain >= ke_switch) collapsing = true;
+    if (coarse && collapsing && st.ke_per_grain < ke_switch) {
+      coarse = false;
+      sys.settings().tol = spec.tol;
+    }
+    if (coarse) {
+      st.at_rest = false;
+    } else if (energy) {
+      if (st.ke_per_grain >= st.ke_rest) st.below_since = -1;
+      else if (st.below_since < 0) st.below_since = t - spec.dt;  // below from the step's start
+      st.at_rest = st.below_since >= 0 && t - st.below_since >= spec.rest_time - 1e-9;
+    } else {
+      st.at_rest = t > 0.2 && vrms < spec.rest_speed;
+    }
+    report.history.push_back(st);
+    if (progress) progress(st);
+    if (st.at_rest) break;
   }
 }
 
 }  // namespace
 
-Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)>& progress) {
+double rest_energy_threshold(const PileSpec& spec) {
+  std::vector<double> radius;
+  std::vector<int> species, shape;
+  draw_grains(spec, radius, species, shape);
+  double m = 0;
+  for (std::size_t i = 0; i < radius.size(); ++i) {
+    const double rho = species[i] ? spec.rho_heavy : spec.rho_light;
+    m += shape[i] < 0 ? rho * 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i] : rho * spec.shapes.at(shape[i]).volume;
+  }
+  return spec.rest_energy * m / std::max<std::size_t>(1, radius.size()) * 9.81 * spec.tol;
+}
+
+Pile deposit_pile(const PileSpec& spec, const DepositProgress& progress, DepositReport* report) {
+  if (spec.rest != "energy" && spec.rest != "rms_speed")
+    throw std::invalid_argument("pile rest criterion must be energy or rms_speed, got " + spec.rest);
+  if (spec.overlap_correction != "velocity" && spec.overlap_correction != "position")
+    throw std::invalid_argument("pile overlap correction must be velocity or position, got " + spec.overlap_correction);
+  const auto started = std::chrono::steady_clock::now();
   std::vector<double> radius;
   std::vector<int> species, shape;
   draw_grains(spec, radius, species, shape);
@@ -144,6 +214,11 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
   settings.tol = spec.tol;
   settings.slop = spec.slop;  // 0.5 and 0.2: the pile comes to rest (NscdSettings)
   settings.requeue = spec.requeue;
+  settings.overlap_correction = spec.overlap_correction;
+  if (spec.regions) {  // two regions whatever the threads: the same pile on any machine
+    settings.min_rows_parallel = nscd::kParallelSolveRows;
+    settings.n_regions = 2;
+  }
   if (n < 4000) settings.n_threads = 1;  // small piles: OpenMP regions cost more than they save
   nscd::GrainSystem sys(3, settings);
   setup_deposition(spec, sys);
@@ -160,7 +235,11 @@ Pile deposit_pile(const PileSpec& spec, const std::function<void(double, double)
       sys.add_cluster(sites.x[k], nscd::uniform_rotation(u1, u2, u3), shape[i], rho, species[i]);
     }
   }
-  settle(spec, sys, progress);
+  DepositReport local;
+  DepositReport& rep = report ? *report : local;
+  rep.history.clear();
+  settle(spec, sys, progress, rep);
+  rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   Pile pile;
   const auto& gr = sys.grains();
   for (Index i = 0; i < gr.size(); ++i) {
@@ -178,8 +257,14 @@ std::string pile_key(const PileSpec& s) {
   os.precision(10);
   os << s.width_x << "," << s.width_z << "," << s.d_min << "," << s.d_max << "," << s.rho_light << "," << s.rho_heavy
      << "," << s.mass_light << "," << s.mass_heavy << "," << s.configuration << "," << s.seed << "," << s.friction
-     << "," << s.dt << "," << s.max_time << "," << s.rest_speed << ",rms," << s.tol;
+     << "," << s.dt << "," << s.max_time;
+  // rms_speed: the text of earlier versions, so that their cached piles are found again
+  if (s.rest == "rms_speed") os << "," << s.rest_speed << ",rms," << s.tol;
+  else os << ",energy," << s.rest_energy << "," << s.rest_time << "," << s.tol;
+  if (s.rest == "energy" && s.settle_tol > s.tol) os << ",settle_tol," << s.settle_tol;
   if (s.slop != 0.0 || s.requeue != 1.0) os << ",slop," << s.slop << "," << s.requeue;
+  if (s.overlap_correction != "velocity") os << ",overlap," << s.overlap_correction;
+  if (s.regions) os << ",regions,2";
   for (int sp = 0; sp < 2 && s.has_clusters(); ++sp) {  // each species' shapes, member by member
     const nscd::MaterialShapes& ms = s.species_shapes(sp);
     os << (sp == 0 ? ",shapes_light" : ",shapes_heavy");
@@ -290,7 +375,7 @@ Pile load_pile(const std::filesystem::path& path, const std::vector<std::string>
 }
 
 Pile cached_pile(const std::filesystem::path& dir, const PileSpec& spec, bool* generated,
-                 const std::function<void(double, double)>& progress) {
+                 const DepositProgress& progress, DepositReport* report) {
   const auto path = dir / pile_key(spec);
   std::vector<std::string> names;
   for (const auto& s : spec.shapes) names.push_back(s.name);
@@ -298,7 +383,7 @@ Pile cached_pile(const std::filesystem::path& dir, const PileSpec& spec, bool* g
     if (generated) *generated = false;
     return load_pile(path, names);
   }
-  Pile p = deposit_pile(spec, progress);
+  Pile p = deposit_pile(spec, progress, report);
   save_pile(path, p, names);
   if (generated) *generated = true;
   return p;

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """System tests of the jig case: smoke runs of the real case files (demo, quarter, full), a
 sweep over C in {1, 600} x 2 seeds with --jobs 2 whose summary rows and plots are checked, and
-the jig with rigid clusters (cases/examples/jig_shapes.toml: its pile, cache and metrics).
+the jig with rigid clusters (cases/examples/jig_shapes.toml: its pile, cache and metrics), and
+the deposition's energy rest criterion.
 
 Usage: test_jig.py SORTFLOW_EXE SOURCE_DIR [smoke|sweep|shapes]
 """
@@ -80,8 +81,9 @@ def check_shapes(tmp, piles):
     p = run(base + ["--out", str(out)], tmp)
     check(p.returncode == 0, "jig_shapes: smoke run exits 0")
     check("depositing the initial pile" in p.stdout, "jig_shapes: the pile of clusters is deposited")
-    # The deposition stops at rest (RMS speed < jig.pile_rest_speed = 5 mm/s) or at its
-    # max_time of 4 s: its progress line ends before 4 s only if it came to rest.
+    # The deposition stops at rest (the default jig.pile_rest = "rms_speed": RMS speed <
+    # jig.pile_rest_speed = 5 mm/s) or at its max_time of 4 s: its progress line ends before 4 s
+    # only if it came to rest.
     times = [float(l.split("t = ")[1].split()[0]) for l in p.stdout.splitlines() if l.startswith("finished:")]
     check(len(times) == 2 and times[0] < 4.0, f"jig_shapes: the deposit comes to rest before 4 s (t = {times[:1]})")
     for f in ("grains.xdmf", "members.xdmf", "members.h5", "layers.csv", "jig_timeseries.csv", "metrics.csv"):
@@ -134,6 +136,33 @@ def check_shapes(tmp, piles):
           "jig_shapes: the sphere demo deposits its own pile (never the clusters')")
 
 
+def check_energy_rest(tmp, piles):
+    """The energy rest criterion through the case keys (the demo's thin smoke bed, held overlaps):
+    the deposition says it is at rest, and its deposition.csv shows the kinetic energy per grain
+    below the threshold over the last jig.pile_rest_time before the 4-s safety stop."""
+    out = tmp / "demo_energy"
+    keys = {"jig.pile_rest": "energy", "jig.pile_overlap_correction": "position", "jig.pile_slop": "0.5",
+            "jig.pile_requeue": "0.2", "jig.pile_rest_time": "0.1"}
+    sets = [a for k, v in keys.items() for a in ("--set", f"{k}={v}")]
+    p = run([EXE, "run", str(SRC / "cases/jig/demo.toml"), "--smoke", "--quiet", "--out", str(out),
+             "--set", f"jig.pile_dir={piles}", *sets], tmp)
+    check(p.returncode == 0, "demo, energy rest criterion: smoke run exits 0")
+    check("at rest" in p.stdout and "NOT at rest" not in p.stdout and "warning" not in p.stderr,
+          "demo, energy rest criterion: the deposition reports it is at rest, no warning")
+    f = out / "deposition.csv"
+    check(f.exists(), "demo, energy rest criterion: deposition.csv written")
+    if not f.exists():
+        return
+    rows = list(csv.DictReader(open(f)))
+    last = rows[-1]
+    check(last["at_rest"] == "1" and float(last["t"]) < 4.0 - 0.5,
+          f"demo, energy rest criterion: at rest well before the 4-s stop (t = {last['t']} s)")
+    # 0.1 s of 2-ms steps: the last 50 rows all below the threshold
+    hold = rows[-50:]
+    check(len(rows) > 50 and all(float(r["ke_per_grain"]) < float(r["ke_rest"]) for r in hold),
+          "demo, energy rest criterion: kinetic energy per grain below the threshold over the last 0.1 s")
+
+
 with tempfile.TemporaryDirectory() as tmp:
     tmp = pathlib.Path(tmp)
     piles = tmp / "piles"
@@ -165,6 +194,7 @@ with tempfile.TemporaryDirectory() as tmp:
         p = run([EXE, "post", str(tmp / "demo"), "--cycles", "0"], tmp)
         check(p.returncode == 0, "sortflow post on a jig folder runs the jig's plots with --cycles")
         check_contact_tables(tmp, piles)
+        check_energy_rest(tmp, piles)
     else:
         out = tmp / "sweep"
         p = run([EXE, "sweep", str(SRC / "cases/jig/demo.toml"), "--vary", "boundary.walls.penalty=1,600",

@@ -1,11 +1,15 @@
 // The jig pile's cache with rigid clusters (jig_pile.h): the key tells sphere and cluster piles
 // (and different shapes) apart, the cluster columns round-trip exactly, five-column sphere
-// files still load, and the draw reaches each species' mass with clusters.
+// files still load, and the draw reaches each species' mass with clusters. The deposition's
+// rest criteria: the earlier one keeps its pile names, the energy criterion stops a small pile
+// at rest before its time limit.
 #include <catch2/catch.hpp>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <stdexcept>
 
@@ -137,4 +141,82 @@ TEST_CASE("save_pile / load_pile: clusters round-trip, sphere files still load",
   std::getline(again, header);
   CHECK(header == "x,y,z,radius,species");
   std::filesystem::remove(old);
+}
+
+TEST_CASE("pile key: the rms_speed criterion keeps the key of earlier versions", "[jig][pile]") {
+  // Names of piles deposited by the version before the energy criterion (main fe86b80): the full
+  // and the quarter jig of cases/jig, seed 1. With rest = "rms_speed" and the other deposition
+  // settings at their earlier values the spec text, hence the name, is unchanged.
+  PileSpec full;
+  full.rest = "rms_speed";
+  CHECK(pile_key(full) == "pile_inverse_s1_e9c47c7d52d49588.csv");
+  PileSpec quarter = full;
+  quarter.width_x = quarter.width_z = 0.165;
+  quarter.mass_light = 3.598;
+  quarter.mass_heavy = 4.825;
+  CHECK(pile_key(quarter) == "pile_inverse_s1_6bebb73b38f82e8c.csv");
+  // every deposition setting of the energy criterion is in the key
+  PileSpec energy = full;
+  energy.rest = "energy";
+  const std::string k = pile_key(energy);
+  CHECK(k != pile_key(full));
+  for (auto change : std::vector<std::function<void(PileSpec&)>>{
+           [](PileSpec& s) { s.rest_energy = 0.02; }, [](PileSpec& s) { s.rest_time = 0.2; },
+           [](PileSpec& s) { s.overlap_correction = "position"; }, [](PileSpec& s) { s.regions = true; },
+           [](PileSpec& s) { s.dt = 4e-3; }, [](PileSpec& s) { s.max_time = 3.0; }}) {
+    PileSpec other = energy;
+    change(other);
+    CHECK(pile_key(other) != k);
+  }
+}
+
+TEST_CASE("deposit_pile: a small pile stops at rest before its time limit", "[jig][pile]") {
+  // About 150 beads (d in [9, 11] mm, glass below ceramic) in a 6 x 6 cm box, deposited with the
+  // settings the energy criterion is meant for (position correction, held overlaps 0.5, requeue
+  // 0.2: no push-out kicks, docs/PERFORMANCE.md contact_pile).
+  PileSpec s;
+  s.width_x = s.width_z = 0.06;
+  s.mass_light = 0.1;
+  s.mass_heavy = 0.15;
+  s.overlap_correction = "position";
+  s.slop = 0.5;
+  s.requeue = 0.2;
+  s.rest = "energy";
+  DepositReport rep;
+  const Pile p = deposit_pile(s, {}, &rep);
+  REQUIRE(!rep.history.empty());
+  const DepositStatus& last = rep.last();
+  // E_rest = 0.01 m g tol with the mean mass of the drawn beads
+  double m = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    m += (p.species[i] ? s.rho_heavy : s.rho_light) * 4.0 / 3.0 * M_PI * std::pow(p.radius[i], 3);
+  CHECK(last.ke_rest == Approx(0.01 * m / p.size() * 9.81 * s.tol).epsilon(1e-12));
+  CHECK(last.at_rest);
+  // a 6-layer pile falls ~3 cm and settles in well under a second; 4 s is the safety stop
+  CHECK(last.t < s.max_time - 1.0);
+  // the criterion: below E_rest over the last rest_time (50 steps of 2 ms), not only at the end
+  const std::size_t n_hold = static_cast<std::size_t>(std::lround(s.rest_time / s.dt));
+  REQUIRE(rep.history.size() > n_hold);
+  for (std::size_t k = rep.history.size() - n_hold; k < rep.history.size(); ++k)
+    CHECK(rep.history[k].ke_per_grain < last.ke_rest);
+  // and it was moving before (the lattice falls): above E_rest at some step
+  CHECK(std::any_of(rep.history.begin(), rep.history.end(), [&](const DepositStatus& d) { return d.ke_per_grain > 100 * last.ke_rest; }));
+  // a pile at rest on the floor: its height is that of its solid volume at a packing fraction
+  // between 0.45 (a box 6 beads wide, loose walls) and 0.66 (above random close packing), plus
+  // a bead for the rough top
+  double v = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) v += 4.0 / 3.0 * M_PI * std::pow(p.radius[i], 3);
+  const double h_solid = v / (s.width_x * s.width_z);
+  CHECK(p.height() > h_solid / 0.66);
+  CHECK(p.height() < h_solid / 0.45 + s.d_max);
+  for (std::size_t i = 0; i < p.size(); ++i) CHECK(p.x[i].y() > p.radius[i] - s.tol);
+}
+
+TEST_CASE("deposit_pile: unknown choices are refused", "[jig][pile]") {
+  PileSpec s;
+  s.rest = "speed";
+  CHECK_THROWS_AS(deposit_pile(s), std::invalid_argument);
+  s.rest = "energy";
+  s.overlap_correction = "both";
+  CHECK_THROWS_AS(deposit_pile(s), std::invalid_argument);
 }
