@@ -453,9 +453,12 @@ Pile initial_pile(const Case& c, const RunContext& ctx, const PileSpec& spec, bo
   const DepositStatus& last = rep.last();
   deposition.finish(last.step, last.t);
   if (!root) return pile;
+  char criterion[96];
+  if (spec.rest == "energy") std::snprintf(criterion, sizeof criterion, "at rest below %.3g J", last.ke_rest);
+  else std::snprintf(criterion, sizeof criterion, "at rest below %g m/s RMS", spec.rest_speed);
   std::printf("jig: pile deposited in %.1f s wall: %zu grains, %ld steps (%.3f s), kinetic energy per grain %.3g J "
-              "(at rest below %.3g J), RMS speed %.3g m/s, height %.4f m, %s\n",
-              rep.wall_s, pile.size(), last.step, last.t, last.ke_per_grain, last.ke_rest, last.v_rms, pile.height(),
+              "(%s), RMS speed %.3g m/s, height %.4f m, %s\n",
+              rep.wall_s, pile.size(), last.step, last.t, last.ke_per_grain, criterion, last.v_rms, pile.height(),
               last.at_rest ? "at rest" : "NOT at rest");
   if (!last.at_rest && spec.rest == "energy")
     std::fprintf(stderr, "jig: warning: the deposition stopped at jig.pile_max_time = %g s without coming to rest "
