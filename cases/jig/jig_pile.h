@@ -16,9 +16,10 @@
 // m̄ g tol is the energy a mean grain gains falling through the contact tolerance, the scale
 // below which the contact solve cannot tell a grain's motion from its own correction. With the
 // velocity-level push-out ("velocity" overlap correction) every overlap the tolerance leaves is
-// removed at a speed ~ tol/Δt, a kinetic energy ½ m̄ (tol/Δt)² ≈ 0.13 m̄ g tol per grain at
-// tol = 1e-5 m, Δt = 2 ms: such a pile never goes below 0.01 m̄ g tol (it ran to its 4-s limit);
-// the position-level correction with held overlaps does (docs/PERFORMANCE.md, the full jig).
+// removed at a speed ~ tol/Δt, a kinetic energy ½ m̄ (tol/Δt)² ≈ 0.13 m̄ g tol for each grain so
+// pushed at tol = 1e-5 m, Δt = 2 ms: the full pile agitated so ran to its 4-s limit; held
+// overlaps with the position-level correction reach 0.01 m̄ g tol, near their own floor (one
+// quarter seed of two did not by 4 s: docs/PERFORMANCE.md, the jig's deposition).
 // rest_time (0.1 s) is about twice the time a grain takes to fall by its diameter from rest
 // (√(2 d/g) = 45 ms at d = 1 cm): a grain that has begun to topple would gain more than E_rest
 // within it. settle_tol > tol (optional) lets the lattice collapse at a coarser tolerance, the
