@@ -19,7 +19,7 @@
 // removed at a speed ~ tol/Δt, a kinetic energy ½ m̄ (tol/Δt)² ≈ 0.13 m̄ g tol for each grain so
 // pushed at tol = 1e-5 m, Δt = 2 ms: the full pile agitated so ran to its 4-s limit; held
 // overlaps with the position-level correction reach 0.01 m̄ g tol, near their own floor (one
-// quarter seed of two did not by 4 s: docs/PERFORMANCE.md, the jig's deposition).
+// quarter seed of three did not by 4 s: docs/PERFORMANCE.md, the jig's deposition).
 // rest_time (0.1 s) is about twice the time a grain takes to fall by its diameter from rest
 // (√(2 d/g) = 45 ms at d = 1 cm): a grain that has begun to topple would gain more than E_rest
 // within it. settle_tol > tol (optional) lets the lattice collapse at a coarser tolerance, the
