@@ -107,13 +107,7 @@ void check_sorter(const Case& c) {
   else
     check_inlet(c, m);
   read_metrics(c, m);
-  // The sorting stage's state (detections, windows, metrics) is not saved yet: a run with a
-  // valve bar and checkpoints is refused rather than restarted without it.
-  if (read_sorting(c, m))
-    for (const char* k : {"checkpoint.every_steps", "checkpoint.every_wall_seconds"})
-      if (c.has(k) && c.real(k) > 0)
-        c.fail(k, "a belt_sorter run with a valve bar (valves.count > 0) does not write "
-                  "checkpoints yet (0 or omit it)");
+  read_sorting(c, m);  // the camera, the valve bar, the ejection
 }
 
 /// Gravity as the only external force of the step.
@@ -127,10 +121,11 @@ void apply_gravity(nscd::Grains& g, const Vec3& gravity) {
 /// A run of the sorter: the system, the machine, the feed, the sinks, the metrics and outputs.
 ///
 /// Checkpoints (docs/RESTART.md) keep the state of the transport apart from that of the output
-/// files: "sys/" (the GrainSystem), "feed/", "sinks/", "metrics/" and "run/" (step, output
-/// clock, warnings, wall time) are the simulation; "out/..." are the sizes of the files written
-/// so far, which a restart cuts back to and appends to. (The obstacle drivers are functions of
-/// time, built again from the case: the system's time, in "sys/", places them.)
+/// files: "sys/" (the GrainSystem), "feed/", "sinks/", "metrics/", "run/" (step, output clock,
+/// warnings, wall time) and, with a valve bar, "sorting/" (the camera's detections, the live
+/// valve timeline) are the simulation; "out/..." are the sizes of the files written so far,
+/// which a restart cuts back to and appends to. (The obstacle drivers are functions of time,
+/// built again from the case: the system's time, in "sys/", places them.)
 class SorterRun {
  public:
   /// restart: the checkpoint a restart continues (null: a new run).
@@ -150,6 +145,7 @@ class SorterRun {
     if (auto spec = read_sorting(c, machine_))
       sorting_ = std::make_unique<Sorting>(ctx.out_dir, machine_, std::move(*spec), sys_,
                                            nscd::vec3(c.reals("grains.gravity")));
+    if (ck_ && sorting_) sorting_->restore_state(*ck_, "sorting/");
     if (c.boolean("output.grains"))
       grains_ = std::make_unique<cases::GrainFieldWriter>(ctx.out_dir, ck, "out/grains/");
     // the surfaces where the drivers have them at each output (the feeder, the container)
@@ -224,6 +220,7 @@ void SorterRun::checkpoint(CheckpointSchedule& schedule, long step, bool output_
   feed_.save_state(w, "feed/");
   sinks_.save_state(w, "sinks/", "out/");
   metrics_.save_state(w, "metrics/", "out/");
+  if (sorting_) sorting_->save_state(w, "sorting/");
   w.put("run/warnings", warnings);
   w.put("run/wall", wall);
   w.put("run/output_done", output_done);

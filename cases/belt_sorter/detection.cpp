@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "cases/belt_sorter/transport_metrics.h"
+#include "core/input_error.h"
 
 namespace sortflow::belt_sorter {
 
@@ -113,6 +114,81 @@ void Detector::observe_grain(Index id, int cls, double t0, const Vec3& p0, doubl
 void Detector::leave(Index id, Bin bin) {
   if (id < Index(detection_of_.size()) && detection_of_[id] >= 0)
     detections_[detection_of_[id]].free_bin = bin;
+}
+
+namespace {
+/// A Detection without its path (raw bytes in the checkpoint); n_path: its path's segments.
+struct DetectionRecord {
+  Index id;
+  int cls;
+  bool reject, tracked, arrived;
+  double t;
+  Vec3 x, v;
+  double extent_across, extent_along, vx_measured, vy_measured, t_true, y_true, vx_true;
+  Bin free_bin;
+  long n_path;
+};
+}  // namespace
+
+void Detector::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  std::vector<DetectionRecord> records;
+  std::vector<PathSegment> paths;
+  for (const Detection& d : detections_) {
+    records.push_back({d.id, d.cls, d.reject, d.tracked, d.arrived, d.t, d.x, d.v,
+                       d.extent_across, d.extent_along, d.vx_measured, d.vy_measured, d.t_true,
+                       d.y_true, d.vx_true, d.free_bin, long(d.path.size())});
+    paths.insert(paths.end(), d.path.begin(), d.path.end());
+  }
+  ck.put(prefix + "detections", records);
+  ck.put(prefix + "paths", paths);
+  ck.put(prefix + "prev_t", prev_t_);
+  ck.put(prefix + "prev_x", prev_x_);
+  ck.put(prefix + "detection_of", detection_of_);
+  ck.put(prefix + "track_t", track_t_);
+  ck.put(prefix + "track_x", track_x_);
+}
+
+void Detector::restore_state(const CheckpointReader& ck, const std::string& prefix) {
+  std::vector<DetectionRecord> records;
+  std::vector<PathSegment> paths;
+  ck.get(prefix + "detections", records);
+  ck.get(prefix + "paths", paths);
+  ck.get(prefix + "prev_t", prev_t_);
+  ck.get(prefix + "prev_x", prev_x_);
+  ck.get(prefix + "detection_of", detection_of_);
+  ck.get(prefix + "track_t", track_t_);
+  ck.get(prefix + "track_x", track_x_);
+  const std::size_t n = prev_t_.size();
+  long n_path = 0;
+  for (const DetectionRecord& r : records) n_path += r.n_path;
+  if (prev_x_.size() != n || detection_of_.size() != n || track_t_.size() != n ||
+      track_x_.size() != n || n_path != long(paths.size()))
+    throw InputError("checkpoint " + ck.path().string() + ": " + prefix +
+                     " holds inconsistent per-grain or path sections");
+  detections_.clear();
+  std::size_t k = 0;
+  for (const DetectionRecord& r : records) {
+    Detection d;
+    d.id = r.id;
+    d.cls = r.cls;
+    d.reject = r.reject;
+    d.tracked = r.tracked;
+    d.arrived = r.arrived;
+    d.t = r.t;
+    d.x = r.x;
+    d.v = r.v;
+    d.extent_across = r.extent_across;
+    d.extent_along = r.extent_along;
+    d.vx_measured = r.vx_measured;
+    d.vy_measured = r.vy_measured;
+    d.t_true = r.t_true;
+    d.y_true = r.y_true;
+    d.vx_true = r.vx_true;
+    d.free_bin = r.free_bin;
+    d.path.assign(paths.begin() + k, paths.begin() + k + r.n_path);
+    k += r.n_path;
+    detections_.push_back(std::move(d));
+  }
 }
 
 }  // namespace sortflow::belt_sorter

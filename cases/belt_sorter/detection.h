@@ -35,6 +35,7 @@
 
 #include "cases/belt_sorter/belt_machine.h"
 #include "contact_nscd/grain_system.h"
+#include "core/checkpoint.h"
 #include "core/types.h"
 
 namespace sortflow::belt_sorter {
@@ -89,6 +90,10 @@ class Detector {
   const std::vector<Detection>& detections() const { return detections_; }
   double x_detection() const { return x_det_; }
   double x_bar() const { return x_bar_; }
+  /// The detections (their truth and paths included) and the per-grain state of the last step.
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  /// InputError naming the checkpoint if its sections do not fit together.
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   void grow(Index id);

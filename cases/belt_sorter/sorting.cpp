@@ -278,6 +278,18 @@ void Sorting::observe(const nscd::GrainSystem& sys, double t,
   if (added) live_.merge();
 }
 
+void Sorting::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  detector_.save_state(ck, prefix + "detector/");
+  live_.save_state(ck, prefix + "live/");
+  ck.put(prefix + "n_scheduled", n_scheduled_);
+}
+
+void Sorting::restore_state(const CheckpointReader& ck, const std::string& prefix) {
+  detector_.restore_state(ck, prefix + "detector/");
+  live_.restore_state(ck, prefix + "live/");
+  ck.get(prefix + "n_scheduled", n_scheduled_);
+}
+
 std::vector<std::pair<std::string, double>> Sorting::finish() {
   std::vector<ModelOutcome> outcomes;
   for (const std::string& model : spec_.models)

@@ -44,6 +44,7 @@
 #include "cases/belt_sorter/valve_bar.h"
 #include "core/case_file.h"
 #include "core/case_schema.h"
+#include "core/checkpoint.h"
 
 namespace sortflow::belt_sorter {
 
@@ -99,6 +100,12 @@ class Sorting {
   /// metrics.csv keys.
   std::vector<std::pair<std::string, double>> finish();
   const Detector& detector() const { return detector_; }
+  /// The detector's state and, with the physical ejection, the live timeline and how many
+  /// detections it holds (the jets keep nothing between steps: they are switched from the live
+  /// timeline before each step, and the coupling's time is set then). The files are written by
+  /// finish() only, so nothing of them is stored.
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   std::filesystem::path dir_;

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "core/input_error.h"
 
 namespace sortflow::belt_sorter {
 
@@ -68,6 +71,35 @@ long ValveTimeline::n_openings() const {
   long n = 0;
   for (const auto& v : open_) n += long(v.size());
   return n;
+}
+
+void ValveTimeline::save_state(CheckpointWriter& ck, const std::string& prefix) const {
+  std::vector<long> counts;
+  std::vector<Opening> all;
+  for (const auto& v : open_) {
+    counts.push_back(long(v.size()));
+    all.insert(all.end(), v.begin(), v.end());
+  }
+  ck.put(prefix + "counts", counts);
+  ck.put(prefix + "openings", all);
+}
+
+void ValveTimeline::restore_state(const CheckpointReader& ck, const std::string& prefix) {
+  std::vector<long> counts;
+  std::vector<Opening> all;
+  ck.get(prefix + "counts", counts);
+  ck.get(prefix + "openings", all);
+  long total = 0;
+  for (const long n : counts) total += n;
+  if (counts.size() != open_.size() || total != long(all.size()))
+    throw InputError("checkpoint " + ck.path().string() + ": " + prefix + " holds " +
+                     std::to_string(counts.size()) + " valves' openings, the bar has " +
+                     std::to_string(open_.size()));
+  std::size_t k = 0;
+  for (std::size_t v = 0; v < open_.size(); ++v) {
+    open_[v].assign(all.begin() + k, all.begin() + k + counts[v]);
+    k += counts[v];
+  }
 }
 
 }  // namespace sortflow::belt_sorter

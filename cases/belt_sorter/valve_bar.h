@@ -22,9 +22,11 @@
 // margin_across (m, 0.001, >= 0).
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "cases/belt_sorter/prediction.h"
+#include "core/checkpoint.h"
 
 namespace sortflow::belt_sorter {
 
@@ -74,6 +76,10 @@ class ValveTimeline {
   /// Total open time summed over the valves (nozzle-seconds) and the number of openings.
   double open_time() const;
   long n_openings() const;
+  /// Every valve's openings (a restart continues the live timeline, sorting.h).
+  void save_state(CheckpointWriter& ck, const std::string& prefix) const;
+  /// InputError naming the checkpoint if its valve count differs.
+  void restore_state(const CheckpointReader& ck, const std::string& prefix);
 
  private:
   std::vector<std::vector<Opening>> open_;

@@ -14,7 +14,7 @@ extended: a run to a shorter time.end restarted from its last checkpoint to the 
 equals the full run, every output included (the grains runner's obstacles.h5/.xdmf of a lifted
 gate, the sorter's files after the last step's extra output).
 
-belt_sorter, belt_sorter_vibrating: the sorter's demo (mass-flow feed, restarted while it feeds)
+belt_sorter, belt_sorter_vibrating: the sorter's demo (mass-flow feed and valve bar, restarted while it feeds)
 and its vibrating-feeder demo (restarted while the container is lifted off the plate), every
 output compared as above; the sorter also refuses a restart with a physics key changed or a
 time.end before the checkpoint (exit 2 naming the key, its files untouched).
@@ -329,13 +329,13 @@ with tempfile.TemporaryDirectory() as tmp:
                          *keep_all(4)], "jig_shapes", tmp)
     elif WHAT == "belt_sorter":  # the demo in full: feed to 3 s, restarted at 2 s while it feeds
         demo = SRC / "cases" / "belt_sorter" / "demo.toml"
-        # the transport only: a run with a valve bar refuses checkpoints until the sorting stage
-        # saves its state
-        transport = [*keep_all(500), "--set", "valves.count=0"]
-        restart_matches(demo, transport, "sorter_demo", tmp)
+        # with the demo's valve bar: the sorting stage's detections continue across the restart,
+        # so sorting.csv, sorting_classes.csv, particles.csv and valves.csv equal the full run's
+        sorter = keep_all(500)
+        restart_matches(demo, sorter, "sorter_demo", tmp)
         # 2.0103 s: 2010 steps, its last step not an output time (the run's extra last output)
-        extension_matches(demo, transport, 2.0103, "sorter_demo", tmp)
-        check_sorter_refusals(demo, transport, tmp / "sorter_demo_b", tmp)
+        extension_matches(demo, sorter, 2.0103, "sorter_demo", tmp)
+        check_sorter_refusals(demo, sorter, tmp / "sorter_demo_b", tmp)
     elif WHAT == "belt_sorter_vibrating":  # the batch settles, the container lifts from 0.2 s
         restart_matches(SRC / "cases" / "belt_sorter" / "demo_vibrating.toml", keep_all(250), "sorter_vibrating",
                         tmp)
