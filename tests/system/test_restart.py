@@ -14,9 +14,10 @@ extended: a run to a shorter time.end restarted from its last checkpoint to the 
 equals the full run, every output included (the grains runner's obstacles.h5/.xdmf of a lifted
 gate, the sorter's files after the last step's extra output).
 
-belt_sorter, belt_sorter_vibrating: the sorter's demo (mass-flow feed and valve bar, restarted while it feeds)
-and its vibrating-feeder demo (restarted while the container is lifted off the plate), every
-output compared as above; the sorter also refuses a restart with a physics key changed or a
+belt_sorter, belt_sorter_vibrating: the sorter's demo (mass-flow feed and valve bar, restarted
+while it feeds; again with the physical ejection on a coarse nozzle field) and its
+vibrating-feeder demo (restarted while the container is lifted off the plate), every output
+compared as above; the sorter also refuses a restart with a physics key changed or a
 time.end before the checkpoint (exit 2 naming the key, its files untouched).
 
 Also (WHAT = refuse): a restart with a physics key changed, a torn checkpoint and a missing one
@@ -336,6 +337,17 @@ with tempfile.TemporaryDirectory() as tmp:
         # 2.0103 s: 2010 steps, its last step not an output time (the run's extra last output)
         extension_matches(demo, sorter, 2.0103, "sorter_demo", tmp)
         check_sorter_refusals(demo, sorter, tmp / "sorter_demo_b", tmp)
+        # the physical ejection (the coarse nozzle field of test_belt_sorter.py's physical test): the
+        # jets switched from the live valve timeline, which the restart continues
+        p = run([str(example("nozzle_jet.toml")), "--quiet", "--out", str(tmp / "jet"), "--set", "mesh.parameters.h=0.2",
+                 "--set", "mesh.parameters.far=10", "--set", "time.pseudo_growth=1.2", "--set", "time.dt_max=1e-3",
+                 "--set", "time.end=0.02"], tmp)
+        field = tmp / "jet" / "jet_field.h5"
+        check(p.returncode == 0 and field.exists(), "sorter_physical: the coarse nozzle field exported")
+        if field.exists():
+            restart_matches(demo, [*sorter, "--set", "ejection.kind=physical", "--set", f"ejection.field={field}",
+                                   "--set", "ejection.nozzle_z=0.03", "--set", "ejection.axis=[0.0, 0.0, -1.0]"],
+                            "sorter_physical", tmp)
     elif WHAT == "belt_sorter_vibrating":  # the batch settles, the container lifts from 0.2 s
         restart_matches(SRC / "cases" / "belt_sorter" / "demo_vibrating.toml", keep_all(250), "sorter_vibrating",
                         tmp)
