@@ -449,7 +449,19 @@ Pile initial_pile(const Case& c, const RunContext& ctx, const PileSpec& spec, bo
   Pile pile = cached_pile(dir, spec, &generated, [&](const DepositStatus& s) {
     deposition.update(s.step, s.t, spec.dt, {{"rms speed", s.v_rms}, {"ke per grain", s.ke_per_grain}});
   }, &rep);
-  if (!generated || rep.history.empty()) return pile;
+  // The deposition's record lives beside the cached pile, so that every run (and every variant
+  // of a sweep, whichever of them deposited it) gets the same deposition.csv.
+  const std::filesystem::path record = dir / ("deposition_" + pile_key(spec));
+  const auto copy_record = [&] {
+    if (!root || !std::filesystem::exists(record)) return;
+    std::filesystem::create_directories(ctx.out_dir);
+    std::filesystem::copy_file(record, ctx.out_dir / "deposition.csv",
+                               std::filesystem::copy_options::overwrite_existing);
+  };
+  if (!generated || rep.history.empty()) {
+    copy_record();
+    return pile;
+  }
   const DepositStatus& last = rep.last();
   deposition.finish(last.step, last.t);
   if (!root) return pile;
@@ -467,8 +479,11 @@ Pile initial_pile(const Case& c, const RunContext& ctx, const PileSpec& spec, bo
   else if (!last.at_rest)
     std::fprintf(stderr, "jig: warning: the deposition stopped at jig.pile_max_time = %g s without coming to rest "
                  "(RMS speed %.3g m/s, jig.pile_rest_speed %g m/s)\n", spec.max_time, last.v_rms, spec.rest_speed);
-  std::filesystem::create_directories(ctx.out_dir);
-  write_deposition_csv(ctx.out_dir / "deposition.csv", rep);
+  std::filesystem::path tmp = record;
+  tmp += ".tmp";
+  write_deposition_csv(tmp, rep);
+  std::filesystem::rename(tmp, record);
+  copy_record();
   return pile;
 }
 
