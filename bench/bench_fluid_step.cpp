@@ -13,7 +13,8 @@
 // ILU factors, Krylov basis, the solver's arrays). Options: --size h,
 // --steps n, --warmup n, --assembly-repeats n (CPU-timed assemblies at the end, 10),
 // --newton one_step|converged (default one_step: one linearised
-// solve per step, MigFlow's default), --export-mesh PREFIX (write the mesh as PREFIX.xml in
+// solve per step, MigFlow's default), --penalty-form paper|isotropic (the walls' Nitsche form,
+// docs/MODEL.md §1.1; default paper, isotropic = the form before issue 22), --export-mesh PREFIX (write the mesh as PREFIX.xml in
 // dolfin's XML format and its boundary facets as PREFIX_facets.txt, "group n0 n1 n2" a line,
 // for bench/compare_fenics_step.py), and any -fluid_* PETSc option.
 #include <malloc.h>
@@ -107,6 +108,7 @@ struct Options {
   double size = 0.015;
   int steps = 20, warmup = 2, repeats = 10;
   bool one_step = true;
+  WallPenaltyForm penalty_form = WallPenaltyForm::paper;
   std::string export_prefix;
 };
 
@@ -125,12 +127,16 @@ Options parse_options(int argc, char** argv) {
       o.repeats = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--export-mesh") && i + 1 < argc)
       o.export_prefix = argv[++i];
+    else if (!std::strcmp(argv[i], "--penalty-form") && i + 1 < argc)
+      o.penalty_form = std::strcmp(argv[++i], "isotropic") ? WallPenaltyForm::paper
+                                                            : WallPenaltyForm::isotropic;
   }
   return o;
 }
 
-/// Water in the jig tank: bottom inflow 0.28 m/s, pressure top, Nitsche walls C = 1000.
-FluidProblem jig_tank_problem(bool one_step) {
+/// Water in the jig tank: bottom inflow 0.28 m/s, pressure top, Nitsche walls C = 1000 of
+/// the given penalty form.
+FluidProblem jig_tank_problem(bool one_step, WallPenaltyForm penalty_form) {
   FluidProblem pb;
   pb.properties.density = 1000.0;
   pb.properties.viscosity = 1e-3;
@@ -146,6 +152,7 @@ FluidProblem jig_tank_problem(bool one_step) {
   walls.group = "walls";
   walls.kind = BoundaryKind::wall;
   walls.penalty = 1000.0;
+  walls.penalty_form = penalty_form;
   pb.boundaries = {bottom, top, walls};
   return pb;
 }
@@ -253,7 +260,7 @@ int main(int argc, char** argv) {
   if (!o.export_prefix.empty() && root) export_mesh(mesh, o.export_prefix);
 
   t0 = std::chrono::steady_clock::now();
-  FluidSolver fluid(mesh, jig_tank_problem(o.one_step));
+  FluidSolver fluid(mesh, jig_tank_problem(o.one_step, o.penalty_form));
   malloc_trim(0);
   mem.setup = rss_bytes();  // + matrix (pattern, values), solver arrays
   const double t_setup = seconds_since(t0);

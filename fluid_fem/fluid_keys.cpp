@@ -65,12 +65,24 @@ void declare_boundary_keys(CaseSchema& s) {
       .positive()
       .def(100.0)
       .when("kind", nitsche)
-      .doc("Nitsche coefficient C in C mu/h_n (wall: the jig's penalisation, 1..1e6)");
+      .doc(
+          "Nitsche coefficient C in C mu/h_n, h_n = d|K|/|F| the height of the facet's cell "
+          "normal to the facet (wall: the jig's penalisation, 1..1e6)");
   s.add("boundary.*.normal_penalty")
       .real()
       .positive()
       .when("kind", nitsche)
-      .doc("C for the normal component (default: penalty)");
+      .doc(
+          "C_n for the normal component (default: wall 2 penalty with penalty_form = paper, "
+          "else penalty); not together with penalty_form");
+  s.add("boundary.*.penalty_form")
+      .string()
+      .choices({"paper", "isotropic"})
+      .def_str("paper")
+      .when("kind", {"wall"})
+      .doc(
+          "paper: C mu/h_n on u - u_w plus the same on its normal part (normal held with 2C, "
+          "tangential with C, the jig paper's form); isotropic: both with C");
   s.add("boundary.*.symmetric")
       .boolean()
       .def_bool(false)
@@ -227,6 +239,14 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
     if (bc.kind != BoundaryKind::pressure) {
       bc.penalty = c.real(k + "penalty");
       if (c.has(k + "normal_penalty")) bc.normal_penalty = c.real(k + "normal_penalty");
+    }
+    if (bc.kind == BoundaryKind::wall) {
+      if (c.given(k + "normal_penalty") && c.given(k + "penalty_form"))
+        c.fail(k + "penalty_form",
+               "cannot be combined with " + k +
+                   "normal_penalty, which sets the normal coefficient itself (give one of them)");
+      bc.penalty_form = c.string(k + "penalty_form") == "isotropic" ? WallPenaltyForm::isotropic
+                                                                     : WallPenaltyForm::paper;
     }
     if (bc.kind == BoundaryKind::wall || bc.kind == BoundaryKind::inflow)
       bc.symmetric = c.boolean(k + "symmetric");

@@ -5,7 +5,7 @@
 //   [fluid] density / viscosity / gravity / initial_velocity / initial_pressure / geometry
 //   (planar | axisymmetric) / turbulence (none | uniform | k_epsilon) / eddy_viscosity (uniform);
 //   [boundary.<group>] kind = wall | slip | inflow | pressure and per kind penalty,
-//   normal_penalty, symmetric, velocity (wall), normal_velocity / normal_velocity_table /
+//   normal_penalty, penalty_form (wall: paper | isotropic), symmetric, velocity (wall), normal_velocity / normal_velocity_table /
 //   tangential_velocity (inflow), pressure (pressure);
 //   [solver] newton = converged | one_step, newton_max_iterations, newton_rtol, newton_atol,
 //   line_search, max_step_reductions, petsc_options, pspg, supg, lsic, drag_in_tau,

@@ -59,14 +59,30 @@ const char* to_string(BoundaryKind kind);
 /// A vector field given as three expressions of (x, y, z, t) (2D: the third is ignored).
 using VectorExpression = std::vector<Expression>;
 
+/// How a `wall` splits its Nitsche penalty between the normal and the tangential part
+/// (docs/MODEL.md §1.1), both scaled by μ/h_n:
+///   paper      the jig paper's form: C (u − u_Γ)·w + C ((u − u_Γ)·n)(w·n), i.e. the tangential
+///              part held with C_t = C and the normal part with C_n = 2C (the default);
+///   isotropic  C (u − u_Γ)·w alone: C_t = C_n = C (sortflow's form before issue 22).
+enum class WallPenaltyForm { paper, isotropic };
+const char* to_string(WallPenaltyForm form);
+
+/// The coefficients (C_t, C_n) of the Nitsche penalty μ/h_n [C_t (I − n⊗n) + C_n n⊗n].
+struct NitscheCoefficients {
+  double tangential = 0.0, normal = 0.0;
+};
+
 /// The condition on one physical group. Units: velocities m/s, pressure Pa, C dimensionless.
 struct BoundaryCondition {
   std::string group;  ///< gmsh physical-group name
   BoundaryKind kind = BoundaryKind::wall;
   /// wall, slip, inflow: Nitsche coefficient C in C μ / h_n (tangential part), > 0; default 100.
   double penalty = 100.0;
-  /// Coefficient for the normal part; < 0 means "same as penalty" (the default).
+  /// Coefficient C_n for the normal part, > 0; < 0 (the default) means: wall, 2·penalty with
+  /// the paper form, penalty with the isotropic form; slip and inflow, penalty.
   double normal_penalty = -1.0;
+  /// wall: how the penalty is split when normal_penalty is not given; default paper (C_n = 2C).
+  WallPenaltyForm penalty_form = WallPenaltyForm::paper;
   /// wall, inflow: add the symmetric (adjoint-consistent) Nitsche term −∫(u − u_Γ)·2μD(w)n.
   bool symmetric = false;
   /// wall: physical wall velocity v_w (tangential for a belt); imposed superficial u = φ v_w.
@@ -82,6 +98,10 @@ struct BoundaryCondition {
   /// pressure: p_ref(x, y, z, t).
   Expression pressure;
 };
+
+/// (C_t, C_n) of a wall, slip or inflow condition: C_t = penalty; C_n = normal_penalty if it is
+/// set (>= 0), else 2·penalty for a wall of the paper form, else penalty.
+NitscheCoefficients nitsche_coefficients(const BoundaryCondition& bc);
 
 enum class TimeScheme { backward_euler, bdf2 };
 

@@ -33,6 +33,22 @@ const char* to_string(BoundaryKind kind) {
   return "?";
 }
 
+const char* to_string(WallPenaltyForm form) {
+  return form == WallPenaltyForm::paper ? "paper" : "isotropic";
+}
+
+NitscheCoefficients nitsche_coefficients(const BoundaryCondition& bc) {
+  NitscheCoefficients c;
+  c.tangential = bc.penalty;
+  if (bc.normal_penalty >= 0)
+    c.normal = bc.normal_penalty;
+  else if (bc.kind == BoundaryKind::wall && bc.penalty_form == WallPenaltyForm::paper)
+    c.normal = 2.0 * bc.penalty;
+  else
+    c.normal = bc.penalty;
+  return c;
+}
+
 const char* to_string(Turbulence t) {
   switch (t) {
     case Turbulence::none:
@@ -682,8 +698,9 @@ class FluidSolver::Assembly {
     const BoundaryCondition& bc = *grp.bc;
     const double t = s_.time_;
     fc.kind = bc.kind;
-    fc.c_t = bc.penalty;
-    fc.c_n = bc.normal_penalty < 0 ? bc.penalty : bc.normal_penalty;
+    const NitscheCoefficients nc = nitsche_coefficients(bc);
+    fc.c_t = nc.tangential;
+    fc.c_n = nc.normal;
     fc.symmetric = bc.symmetric;
     fc.normal = f.normal;
     fc.h_n = f.h_n;

@@ -6,6 +6,10 @@ Usage: plot_jig.py RUN_DIR [--measured PROFILE.csv] [--cycles 0,5,10,20]
 Reads what the jig runner writes into RUN_DIR:
   layers.csv          cycle, t, layer_bottom, layer_top, x_L, x_L_mass, n_L, n_H
   jig_timeseries.csv  t, rho_sup, rho_int, rho_ext, ratio, ke_light, ke_heavy, ...
+                      (ratio = rho_int/rho_ext; below 1 the central column is lighter than the
+                      rest: the light grains gather in the centre; above 1 along the walls)
+  metrics.csv         key, value: r, the time mean of ratio (r < 1: light grains in the central
+                      column, r > 1: along the walls), rho_sup_final, ...
   speed_map.csv       x, z, V_light, V_heavy (time-averaged, smoothed)
 and writes composition.png, rho_sup.png, int_ext.png, kinetic_energy.png, speed_map.png.
 With --measured (CSV with columns height, x_L) it also prints and stores the Pearson
@@ -63,6 +67,15 @@ def composition(run, cycles_wanted):
     return d
 
 
+def metric(run, key):
+    """A value of metrics.csv (key,value rows), NaN if absent."""
+    try:
+        with open(run / "metrics.csv", newline="") as f:
+            return next((float(r["value"]) for r in csv.DictReader(f) if r["key"] == key), math.nan)
+    except (OSError, ValueError):
+        return math.nan
+
+
 def timeseries(run):
     d = read(run / "jig_timeseries.csv")
     t = d["t"]
@@ -75,11 +88,19 @@ def timeseries(run):
     fig.savefig(run / "rho_sup.png", dpi=120)
     plt.close(fig)
 
+    # The ratio's direction (docs/CASES.md §1.3): light grains gathered in the central column
+    # make the centre lighter, ratio < 1; light grains risen along the walls, ratio > 1.
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t, d["ratio"], lw=1.2, label="ρ_int / ρ_ext")
     ax.axhline(1.0, color="k", lw=0.8)
+    r = metric(run, "r")
+    if math.isfinite(r):
+        ax.axhline(r, color="C1", lw=0.8, ls="--", label=f"r = ⟨ρ_int/ρ_ext⟩ = {r:.3f}")
+    ax.text(0.01, 0.02, "< 1: light grains gather in the central column", transform=ax.transAxes, fontsize=8)
+    ax.text(0.01, 0.95, "> 1: light grains rise along the walls", transform=ax.transAxes, fontsize=8, va="top")
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("ρ_int / ρ_ext")
+    ax.set_ylabel("ρ_int / ρ_ext  (< 1: light grains in the centre)")
+    ax.legend(fontsize=8, loc="center right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(run / "int_ext.png", dpi=120)

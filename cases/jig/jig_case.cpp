@@ -518,7 +518,9 @@ class JigRun {
     out.finish(c_, wall, cycles, pile_.size());
     if (root_) {
       std::printf("%s", timers_.table(wall).c_str());
-      std::printf("jig: %zu grains, %.3g cycles, r = %.4f, final rho_sup = %.1f kg/m^3, %ld contact warnings\n",
+      // r = <rho_int/rho_ext>: below 1 the centre is lighter (docs/CASES.md §1.3)
+      std::printf("jig: %zu grains, %.3g cycles, r = %.4f (< 1: light grains in the central column, > 1: along the "
+                  "walls), final rho_sup = %.1f kg/m^3, %ld contact warnings\n",
                   pile_.size(), cycles, out.ratio_mean(), out.rho_sup(), warnings);
     }
     return 0;
