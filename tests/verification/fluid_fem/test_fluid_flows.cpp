@@ -1,7 +1,7 @@
 // Closed-form flows: Poiseuille channel (2D) and square duct (3D, Fourier-series solution)
 // within 1 %; hydrostatic columns (open top and closed box) exact to round-off; Nitsche wall
-// regimes on a channel (shear) flow: the wall slip decreases monotonically to 0 as C grows
-// and is large for C = 1.
+// regimes on a channel (shear) flow, in both wall forms: the wall slip decreases monotonically
+// to 0 as C grows and is large for C = 1.
 #include <cmath>
 #include <cstdio>
 
@@ -149,33 +149,39 @@ TEST_CASE("hydrostatic column", "[verification][hydrostatic]") {
 }
 
 TEST_CASE("Nitsche wall regimes on a channel flow", "[verification][nitsche]") {
-  // Channel 4 x 1 with the parabolic profile imposed at both ends; walls with coefficient C.
-  // Slip = tangential velocity at the wall nodes in the middle third, relative to U_max.
+  // Channel 4 x 1 with the parabolic profile imposed at both ends; walls with coefficient C,
+  // in both wall forms (paper: normal part 2C, the default; isotropic: C). Slip = tangential
+  // velocity at the wall nodes in the middle third, relative to U_max. The tangential part is
+  // held with C in both forms, so both must show the same regimes.
   const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {32, 8, 1}, Vec3(4.0, 1.0, 0));
-  std::vector<double> Cs = {1, 10, 100, 1e3, 1e4, 1e6}, slips;
-  for (double C : Cs) {
-    FluidProblem pb;
-    pb.properties.density = 1.0;
-    pb.properties.viscosity = 0.02;
-    pb.boundaries = {wall("bottom", C), wall("top", C), inflow("left", "4*y*(1-y)", 1e4),
-                     inflow("right", "-4*y*(1-y)", 1e4)};
-    FluidSolver s(mesh, pb);
-    const StepReport r = s.solve_steady();
-    REQUIRE(r.converged);
-    double slip = 0.0;
-    for (std::size_t i = 0; i < mesh.n_nodes(); ++i) {
-      const Vec3& x = mesh.node(static_cast<Index>(i));
-      if ((x[1] < 1e-12 || x[1] > 1 - 1e-12) && x[0] > 4.0 / 3 && x[0] < 8.0 / 3)
-        slip = std::max(slip, std::abs(s.velocity(static_cast<Index>(i))[0]));
+  const std::vector<double> Cs = {1, 10, 100, 1e3, 1e4, 1e6};
+  for (WallPenaltyForm form : {WallPenaltyForm::paper, WallPenaltyForm::isotropic}) {
+    std::vector<double> slips;
+    for (double C : Cs) {
+      FluidProblem pb;
+      pb.properties.density = 1.0;
+      pb.properties.viscosity = 0.02;
+      pb.boundaries = {wall("bottom", C), wall("top", C), inflow("left", "4*y*(1-y)", 1e4),
+                       inflow("right", "-4*y*(1-y)", 1e4)};
+      pb.boundaries[0].penalty_form = pb.boundaries[1].penalty_form = form;
+      FluidSolver s(mesh, pb);
+      const StepReport r = s.solve_steady();
+      REQUIRE(r.converged);
+      double slip = 0.0;
+      for (std::size_t i = 0; i < mesh.n_nodes(); ++i) {
+        const Vec3& x = mesh.node(static_cast<Index>(i));
+        if ((x[1] < 1e-12 || x[1] > 1 - 1e-12) && x[0] > 4.0 / 3 && x[0] < 8.0 / 3)
+          slip = std::max(slip, std::abs(s.velocity(static_cast<Index>(i))[0]));
+      }
+      slips.push_back(slip);
     }
-    slips.push_back(slip);
+    if (rank() == 0) {
+      std::printf("Nitsche wall (%s form): C -> wall slip / U_max\n", to_string(form));
+      for (std::size_t i = 0; i < Cs.size(); ++i)
+        std::printf("  C = %8.0e  slip = %.3e\n", Cs[i], slips[i]);
+    }
+    for (std::size_t i = 1; i < Cs.size(); ++i) CHECK(slips[i] < slips[i - 1]);
+    CHECK(slips.front() > 0.05);  // C = 1: the fluid slips
+    CHECK(slips.back() < 1e-4);   // C = 1e6: no-slip
   }
-  if (rank() == 0) {
-    std::printf("Nitsche wall: C -> wall slip / U_max\n");
-    for (std::size_t i = 0; i < Cs.size(); ++i)
-      std::printf("  C = %8.0e  slip = %.3e\n", Cs[i], slips[i]);
-  }
-  for (std::size_t i = 1; i < Cs.size(); ++i) CHECK(slips[i] < slips[i - 1]);
-  CHECK(slips.front() > 0.05);  // C = 1: the fluid slips
-  CHECK(slips.back() < 1e-4);   // C = 1e6: no-slip
 }
