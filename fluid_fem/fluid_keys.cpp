@@ -177,11 +177,28 @@ VectorExpression vector_expr(const Case& c, const std::string& key) {
   return v;
 }
 
+/// A wall's normal coefficient comes from normal_penalty or from penalty_form, not both
+/// (prefix k = "boundary.<g>.").
+void check_penalty_form(const Case& c, const std::string& k) {
+  if (c.given(k + "normal_penalty") && c.given(k + "penalty_form"))
+    c.fail(k + "penalty_form",
+           "cannot be combined with " + k +
+               "normal_penalty, which sets the normal coefficient itself (give one of them)");
+}
+
 }  // namespace
 
 void check_fluid_boundaries(const Case& c, const Mesh& mesh) {
   std::vector<std::string> errors;
   const auto named = c.children("boundary");
+  for (const auto& g : named)
+    if (c.has("boundary." + g + ".kind") && c.string("boundary." + g + ".kind") == "wall") {
+      try {
+        check_penalty_form(c, "boundary." + g + ".");
+      } catch (const InputError& e) {
+        errors.insert(errors.end(), e.messages().begin(), e.messages().end());
+      }
+    }
   std::string groups;
   for (const auto& g : mesh.boundary_names()) groups += (groups.empty() ? "" : ", ") + g;
   for (const auto& g : named)
@@ -241,10 +258,7 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
       if (c.has(k + "normal_penalty")) bc.normal_penalty = c.real(k + "normal_penalty");
     }
     if (bc.kind == BoundaryKind::wall) {
-      if (c.given(k + "normal_penalty") && c.given(k + "penalty_form"))
-        c.fail(k + "penalty_form",
-               "cannot be combined with " + k +
-                   "normal_penalty, which sets the normal coefficient itself (give one of them)");
+      check_penalty_form(c, k);
       bc.penalty_form = c.string(k + "penalty_form") == "isotropic" ? WallPenaltyForm::isotropic
                                                                      : WallPenaltyForm::paper;
     }

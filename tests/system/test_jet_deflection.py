@@ -45,8 +45,14 @@ import numpy as np
 EXE, SRC, WORK = sys.argv[1], pathlib.Path(sys.argv[2]), pathlib.Path(sys.argv[3])
 # The coarse jet field: the exit cells 0.2 d (the example: 0.05 d), the far cells 8 h d, and
 # pseudo-time steps growing from 1e-5 s by 1.2 per easy step up to 1e-3 s, to 0.02 s.
+# The plate keeps the isotropic Nitsche form (C_n = C) the field was tuned with: this short
+# coarse start-up (0.02 s of pseudo-time) is the jet's transient, and with the paper form (C_n
+# = 2C, the default since issue 22) the plate slows it so much that the centreline at 50 mm has
+# 1.2 instead of 66 m/s at 0.02 s (the converged field differs by 5 % at 10 d_eq only); the
+# deflection checks need a developed jet, not a statement about the wall form.
 FIELD_SETTINGS = ["mesh.parameters.h=0.2", "mesh.parameters.far=10", "time.pseudo_growth=1.2",
-                  "time.dt_max=1e-3", "time.end=0.02", "output.interval=1"]
+                  "time.dt_max=1e-3", "time.end=0.02", "output.interval=1",
+                  "boundary.plate.penalty_form=isotropic"]
 failures = []
 G = 9.81
 

@@ -156,6 +156,26 @@ TEST_CASE("boundary.<g>.penalty_form: default paper, isotropic on request", "[un
   REQUIRE(msgs.size() == 1);
   CHECK_THAT(msgs[0], Catch::Contains("boundary.walls.penalty_form") &&
                           Catch::Contains("normal_penalty"));
+  // and by the check every runner makes before it computes (sortflow check, run)
+  {
+    sortflow::CaseSchema schema;
+    declare_fluid_keys(schema);
+    std::string text = "[mesh]\nfile = \"box.geo\"\n";
+    for (const char* g : {"left", "right", "top"})
+      text += std::string("[boundary.") + g + "]\nkind = \"slip\"\n";
+    text += "[boundary.bottom]\nkind = \"wall\"\nnormal_penalty = 9.0\npenalty_form = \"isotropic\"\n";
+    sortflow::Case c = sortflow::Case::parse(write_case("nitsche_check.toml", text), {});
+    c.validate(schema);
+    const sortflow::Mesh mesh = sortflow::make_box_mesh(2, {2, 2, 1}, Vec3(1, 1, 0));
+    std::vector<std::string> m;
+    try {
+      check_fluid_boundaries(c, mesh);
+    } catch (const sortflow::InputError& e) {
+      m = e.messages();
+    }
+    REQUIRE(m.size() == 1);
+    CHECK_THAT(m[0], Catch::Contains("boundary.bottom.penalty_form"));
+  }
   // an unknown form: refused by the schema
   CHECK_THROWS_AS(problem_of("penalty_form = \"strong\"\n"), sortflow::InputError);
 }
