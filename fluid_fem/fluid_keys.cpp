@@ -65,12 +65,24 @@ void declare_boundary_keys(CaseSchema& s) {
       .positive()
       .def(100.0)
       .when("kind", nitsche)
-      .doc("Nitsche coefficient C in C mu/h_n (wall: the jig's penalisation, 1..1e6)");
+      .doc(
+          "Nitsche coefficient C in C mu/h_n, h_n = d|K|/|F| the height of the facet's cell "
+          "normal to the facet (wall: the jig's penalisation, 1..1e6)");
   s.add("boundary.*.normal_penalty")
       .real()
       .positive()
       .when("kind", nitsche)
-      .doc("C for the normal component (default: penalty)");
+      .doc(
+          "C_n for the normal component (default: wall 2 penalty with penalty_form = paper, "
+          "else penalty); not together with penalty_form");
+  s.add("boundary.*.penalty_form")
+      .string()
+      .choices({"paper", "isotropic"})
+      .def_str("paper")
+      .when("kind", {"wall"})
+      .doc(
+          "paper: C mu/h_n on u - u_w plus the same on its normal part (normal held with 2C, "
+          "tangential with C, the jig paper's form); isotropic: both with C");
   s.add("boundary.*.symmetric")
       .boolean()
       .def_bool(false)
@@ -165,11 +177,28 @@ VectorExpression vector_expr(const Case& c, const std::string& key) {
   return v;
 }
 
+/// A wall's normal coefficient comes from normal_penalty or from penalty_form, not both
+/// (prefix k = "boundary.<g>.").
+void check_penalty_form(const Case& c, const std::string& k) {
+  if (c.given(k + "normal_penalty") && c.given(k + "penalty_form"))
+    c.fail(k + "penalty_form",
+           "cannot be combined with " + k +
+               "normal_penalty, which sets the normal coefficient itself (give one of them)");
+}
+
 }  // namespace
 
 void check_fluid_boundaries(const Case& c, const Mesh& mesh) {
   std::vector<std::string> errors;
   const auto named = c.children("boundary");
+  for (const auto& g : named)
+    if (c.has("boundary." + g + ".kind") && c.string("boundary." + g + ".kind") == "wall") {
+      try {
+        check_penalty_form(c, "boundary." + g + ".");
+      } catch (const InputError& e) {
+        errors.insert(errors.end(), e.messages().begin(), e.messages().end());
+      }
+    }
   std::string groups;
   for (const auto& g : mesh.boundary_names()) groups += (groups.empty() ? "" : ", ") + g;
   for (const auto& g : named)
@@ -227,6 +256,11 @@ FluidProblem fluid_problem_from_case(const Case& c, int dim) {
     if (bc.kind != BoundaryKind::pressure) {
       bc.penalty = c.real(k + "penalty");
       if (c.has(k + "normal_penalty")) bc.normal_penalty = c.real(k + "normal_penalty");
+    }
+    if (bc.kind == BoundaryKind::wall) {
+      check_penalty_form(c, k);
+      bc.penalty_form = c.string(k + "penalty_form") == "isotropic" ? WallPenaltyForm::isotropic
+                                                                     : WallPenaltyForm::paper;
     }
     if (bc.kind == BoundaryKind::wall || bc.kind == BoundaryKind::inflow)
       bc.symmetric = c.boolean(k + "symmetric");
