@@ -1,19 +1,20 @@
 #include "contact_nscd/contact_detection.h"
 
+#include "contact_nscd/parallel_loop.h"
+
 #include <omp.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 
 namespace sortflow::nscd {
 
 double ContactDetection::max_displacement(const Grains& g) const {
   if (x_build_.size() != static_cast<std::size_t>(g.size())) return 1e300;
-  double m2 = 0.0;
-  const Index n = g.size();
-#pragma omp parallel for reduction(max : m2) schedule(static) if (n > 2048)
-  for (Index i = 0; i < n; ++i) m2 = std::max(m2, (g.x[i] - x_build_[i]).squaredNorm());
+  const double m2 = parallel_max(g.size(), 2048, 0.0,
+                                 [&](Index i) { return (g.x[i] - x_build_[i]).squaredNorm(); });
   return std::sqrt(m2);
 }
 
@@ -110,6 +111,10 @@ std::vector<std::array<int, 3>> half_stencil(int dim) {
 void ContactDetection::find_grain_pairs(const Grains& g, double alert,
                                         std::vector<Candidate>& out) {
   const Index n = g.size();
+  if (n <= sweep_limit_) {
+    sweep_grain_pairs(g, alert, out);
+    return;
+  }
   const std::vector<std::array<int, 3>> stencil = half_stencil(g.dim());
   const std::array<long, 3> nc = nc_;
   const int n_threads = omp_get_max_threads();
@@ -145,6 +150,54 @@ void ContactDetection::find_grain_pairs(const Grains& g, double alert,
     }
   }
   for (auto& l : local) out.insert(out.end(), l.begin(), l.end());
+}
+
+void ContactDetection::sweep_grain_pairs(const Grains& g, double alert,
+                                         std::vector<Candidate>& out) {
+  // The grid's list, found without visiting its cells. For grain k of the cell order (order_),
+  // the grid visits the later grains of k's cell, then the half stencil's cells, whose indices
+  // all exceed k's cell's (their offsets are lexicographically positive in (z, y, x)): its list
+  // is every later grain m > k of a neighbour cell within reach, in increasing m. Here the
+  // grains are sorted along the grid's longest axis and each is tested against those that
+  // follow it closer than 2 r_max + alert along that axis (a pair within reach is closer than
+  // that along every axis, in floating point too: the axis difference is the one in the
+  // distance); the pairs found, kept only between neighbour cells as the grid keeps them, are
+  // sorted by (k, m). The same candidates in the same order, with the same arithmetic.
+  const Index n = g.size();
+  int axis = 0;
+  for (int k = 1; k < g.dim(); ++k)
+    if (nc_[k] > nc_[axis]) axis = k;
+  sweep_.resize(n);
+  for (Index k = 0; k < n; ++k) sweep_[k] = {g.x[order_[k]][axis], k};
+  std::sort(sweep_.begin(), sweep_.end());
+  const double reach_max = 2 * g.max_radius() + alert;
+  const long nx = nc_[0], nxy = nc_[0] * nc_[1];
+  auto neighbours = [&](Index i, Index j) {
+    const long ci = cell_of_[i], cj = cell_of_[j];
+    return std::abs(ci % nx - cj % nx) <= 1 && std::abs((ci / nx) % nc_[1] - (cj / nx) % nc_[1]) <= 1 &&
+           std::abs(ci / nxy - cj / nxy) <= 1;
+  };
+  found_.clear();
+  for (Index t = 0; t < n; ++t) {
+    const double c = sweep_[t].first;
+    const Index kt = sweep_[t].second;
+    for (Index u = t + 1; u < n && sweep_[u].first - c < reach_max; ++u) {
+      const Index ku = sweep_[u].second;
+      const Index k = std::min(kt, ku), m = std::max(kt, ku);
+      const Index i = order_[k], j = order_[m];
+      if (!neighbours(i, j)) continue;
+      const double reach = g.radius[i] + g.radius[j] + alert;
+      if ((g.x[j] - g.x[i]).squaredNorm() < reach * reach) found_.push_back({k, m});
+    }
+  }
+  std::sort(found_.begin(), found_.end());
+  for (const auto& [k, m] : found_) {
+    const Index i = order_[k], j = order_[m];
+    if (g.id[i] < g.id[j])
+      out.push_back({i, j, -1, ContactKind::grain});
+    else
+      out.push_back({j, i, -1, ContactKind::grain});
+  }
 }
 
 void ContactDetection::find_plane_contacts(const Grains& g, const Obstacles& obs, double alert,
@@ -205,10 +258,46 @@ void ContactDetection::find_mesh_contacts(const Grains& g, const Obstacles& obs,
   }
   for (Index k = 0; k < static_cast<Index>(obs.finites().size()); ++k) {
     const auto [blo, bhi] = obs.finite_bounds(k);
-    for_grains_in_box(blo.array() - pad, bhi.array() + pad, dim, [&](Index i) {
-      if (obs.closest_on_finite(k, g.x[i]).dist - g.radius[i] < alert)
-        out.push_back({i, -1, k, ContactKind::finite});
-    });
+    if (obs.finite_moves(k) || g.size() > sweep_limit_) {
+      for_grains_in_box(blo.array() - pad, bhi.array() + pad, dim, [&](Index i) {
+        if (obs.closest_on_finite(k, g.x[i]).dist - g.radius[i] < alert)
+          out.push_back({i, -1, k, ContactKind::finite});
+      });
+      continue;
+    }
+    fixed_finite_contacts(g, obs, k, blo, bhi, pad, alert, out);
+  }
+}
+
+void ContactDetection::fixed_finite_contacts(const Grains& g, const Obstacles& obs, Index k,
+                                             const Vec3& blo, const Vec3& bhi, double pad,
+                                             double alert, std::vector<Candidate>& out) const {
+  // for_grains_in_box's grains (those of the cells the padded box overlaps, in cell order,
+  // i.e. in order_), without the exact test for those outside the padded box: a fixed
+  // primitive lies inside its bounds, so such a grain's distance exceeds pad = r_max + alert
+  // and its gap alert (eps: far above the rounding of the distance, far below any gap).
+  const int dim = g.dim();
+  const double eps = 1e-6 * pad;
+  const Vec3 lo = blo.array() - pad, hi = bhi.array() + pad;
+  long r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0};
+  for (int d = 0; d < dim; ++d) {
+    r0[d] = static_cast<long>(std::floor((lo[d] - lo_[d]) / cell_));
+    r1[d] = static_cast<long>(std::floor((hi[d] - lo_[d]) / cell_));
+    if (r1[d] < 0 || r0[d] >= nc_[d]) return;
+  }
+  const long nx = nc_[0], nxy = nc_[0] * nc_[1];
+  for (Index m = 0; m < g.size(); ++m) {
+    const Index i = order_[m];
+    const Vec3& x = g.x[i];
+    bool outside = false;
+    for (int d = 0; d < dim; ++d) outside |= x[d] < lo[d] - eps || x[d] > hi[d] + eps;
+    if (outside) continue;
+    const long c = cell_of_[i];
+    const long cc[3] = {c % nx, (c / nx) % nc_[1], c / nxy};
+    bool in_cells = true;
+    for (int d = 0; d < dim; ++d) in_cells &= cc[d] >= r0[d] && cc[d] <= r1[d];
+    if (in_cells && obs.closest_on_finite(k, x).dist - g.radius[i] < alert)
+      out.push_back({i, -1, k, ContactKind::finite});
   }
 }
 

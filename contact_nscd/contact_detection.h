@@ -41,6 +41,10 @@ class ContactDetection {
   /// Largest grain displacement since the last build (m).
   double max_displacement(const Grains& grains) const;
   long n_builds() const { return n_builds_; }
+  /// Up to this many grains the grain pairs and the fixed finite primitives' candidates are
+  /// found by sorting, above it through the grid's cells (the same candidates in the same
+  /// order either way; default 2048, where the grid's search goes parallel; tests set it).
+  void set_sweep_limit(Index n) { sweep_limit_ = n; }
   double cell_size() const { return cell_; }
   /// Checkpoints: the Verlet reference (positions and time of the last build) and the grid.
   void save_state(CheckpointWriter& ck, const std::string& prefix) const;
@@ -58,6 +62,13 @@ class ContactDetection {
   /// The grain pairs closer than alert (half stencil: each pair once), in parallel over
   /// contiguous chunks of grains (deterministic concatenation).
   void find_grain_pairs(const Grains& grains, double alert, std::vector<Candidate>& out);
+  /// find_grain_pairs for up to sweep_limit grains: the same list by a sort along the
+  /// longest axis (the grid of a sparse stream over a large machine has few, large cells).
+  void sweep_grain_pairs(const Grains& grains, double alert, std::vector<Candidate>& out);
+  /// find_mesh_contacts' candidates of fixed finite primitive k (bounds blo, bhi).
+  void fixed_finite_contacts(const Grains& grains, const Obstacles& obs, Index k, const Vec3& blo,
+                             const Vec3& bhi, double pad, double alert,
+                             std::vector<Candidate>& out) const;
   /// Every grain against every plane.
   void find_plane_contacts(const Grains& grains, const Obstacles& obs, double alert,
                            std::vector<Candidate>& out) const;
@@ -77,6 +88,9 @@ class ContactDetection {
   long n_builds_ = 0;
   std::vector<Index> cell_of_, start_, order_;
   std::vector<std::vector<Candidate>> local_;  ///< per-thread candidate lists (kept)
+  Index sweep_limit_ = 2048;
+  std::vector<std::pair<double, Index>> sweep_;  ///< (coordinate, position in order_)
+  std::vector<std::pair<Index, Index>> found_;   ///< pairs of positions in order_
 };
 
 }  // namespace sortflow::nscd

@@ -2,6 +2,7 @@
 
 #include "contact_nscd/rigid_rotation.h"
 #include "contact_nscd/cluster_stepper.h"
+#include "contact_nscd/parallel_loop.h"
 
 #include <omp.h>
 
@@ -89,12 +90,9 @@ void GrainSystem::member_spheres(std::vector<Vec3>& x, std::vector<double>& r,
 }
 
 double GrainSystem::v_max(double dt) const {
-  const Index n = grains_.size();
-  double vm = 0.0;
-#pragma omp parallel for reduction(max : vm) schedule(static) if (n > 2048)
-  for (Index i = 0; i < n; ++i)
-    vm = std::max(vm, grains_.v[i].norm() + grains_.force[i].norm() * grains_.inv_mass[i] * dt);
-  return vm;
+  return parallel_max(grains_.size(), 2048, 0.0, [&](Index i) {
+    return grains_.v[i].norm() + grains_.force[i].norm() * grains_.inv_mass[i] * dt;
+  });
 }
 
 int substep_count(double dt, double v_max, double r_min, const NscdSettings& s) {
@@ -254,8 +252,7 @@ void GrainSystem::make_rows(bool same_grains) {
       sorted_old[r] = {old_refs_[r].key, static_cast<Index>(r)};
     std::sort(sorted_old.begin(), sorted_old.end());
   }
-#pragma omp parallel for schedule(static) if (n_rows > 4096)
-  for (Index r = 0; r < n_rows; ++r) {
+  parallel_for(n_rows, 4096, [&](Index r) {
     const Candidate& c = candidates_[r];
     ContactRow& row = rows_[r];
     RowRef& ref = refs_[r];
@@ -275,7 +272,7 @@ void GrainSystem::make_rows(bool same_grains) {
       row.P = old_rows_[found].P;
       if (rolling && old_rolling) rolling_[r].M = old_rolling_[found].M;
     }
-  }
+  });
 }
 
 Index GrainSystem::old_row_of(
@@ -358,15 +355,14 @@ void GrainSystem::free_velocity(double h) {
   const Index n = grains_.size();
   v0_.resize(n);
   w0_.resize(n);
-#pragma omp parallel for schedule(static) if (n > 2048)
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, 2048, [&](Index i) {
     v0_[i] = grains_.v[i];
     w0_[i] = grains_.w[i];
     grains_.v[i] += h * grains_.inv_mass[i] * grains_.force[i];
     Vec3 dw = h * grains_.inv_inertia[i] * grains_.torque[i];
     if (dim_ == 2) dw.x() = dw.y() = 0.0;
     grains_.w[i] += dw;
-  }
+  });
 }
 
 void GrainSystem::update_rows(double h, double tol, bool save) {
@@ -385,8 +381,7 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
                     !corrects_positions(),
                     v0_.data(),
                     w0_.data()};
-#pragma omp parallel for schedule(static) if (n_rows > 2048)
-  for (Index r = 0; r < n_rows; ++r) {
+  parallel_for(n_rows, 2048, [&](Index r) {
     ContactRow& c = rows_[r];
     RowRef& ref = refs_[r];
     RollingRow* rr = rolling ? &rolling_[r] : nullptr;
@@ -407,7 +402,7 @@ void GrainSystem::update_rows(double h, double tol, bool save) {
       c.P.setZero();
       if (rr) *rr = RollingRow{};
     }
-  }
+  });
 }
 
 GrainSystem::RowGeometry GrainSystem::grain_pair_geometry(ContactRow& c) const {
@@ -505,17 +500,23 @@ double GrainSystem::finish_substep(double h) {
   const Vec3* w = grains_.w.data();
   end_gap_.resize(n_rows);
   double* end_gap = end_gap_.data();
-#pragma omp parallel for reduction(max : pen) reduction(+ : active) schedule(static) if (n_rows > 2048)
-  for (Index r = 0; r < n_rows; ++r) {
+  // (the plain loop below n_rows = 2048: parallel_loop.h)
+  auto row_end = [&](Index r, double& pen_r, Index& active_r) {  // (the reduction's copies)
     const ContactRow& c = rows_[r];
     if (!refs_[r].valid) {
       end_gap[r] = 1e300;  // inactive (PositionProblem::gap)
-      continue;
+      return;
     }
     const double un = relative_velocity(c, v, w).dot(c.n);
     end_gap[r] = refs_[r].gap + h * un;
-    pen = std::max(pen, -end_gap[r]);
-    if (c.P.dot(c.n) > 0.0) ++active;
+    pen_r = std::max(pen_r, -end_gap[r]);
+    if (c.P.dot(c.n) > 0.0) ++active_r;
+  };
+  if (n_rows > 2048) {
+#pragma omp parallel for reduction(max : pen) reduction(+ : active) schedule(static)
+    for (Index r = 0; r < n_rows; ++r) row_end(r, pen, active);
+  } else {
+    for (Index r = 0; r < n_rows; ++r) row_end(r, pen, active);
   }
   for (Index r : obstacle_rows_) diag_.group_force[refs_[r].group] -= rows_[r].P;
   diag_.n_candidates = n_rows;
@@ -553,11 +554,10 @@ double GrainSystem::correct_positions(double tol, double pen) {
 
 void GrainSystem::integrate(double h) {
   const Index n = grains_.size();
-#pragma omp parallel for schedule(static) if (n > 2048)
-  for (Index i = 0; i < n; ++i) {
+  parallel_for(n, 2048, [&](Index i) {
     grains_.x[i] += h * grains_.v[i];
     grains_.q[i] = advance_orientation(grains_.q[i], grains_.w[i], h);
-  }
+  });
   if (corrects_positions())
     for (Index i : corrector_.moved()) grains_.x[i] += corrector_.displacement(i);
 }

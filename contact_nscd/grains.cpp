@@ -65,6 +65,12 @@ void apply(std::vector<T>& a, const std::vector<Index>& perm, std::vector<T>& tm
 }  // namespace
 
 void Grains::permute(const std::vector<Index>& perm) {
+  // The detection permutes at every rebuild; in a sparse stream the cell order rarely changes
+  // between two rebuilds: the identity moves nothing and allocates nothing.
+  bool identity = true;
+  for (std::size_t k = 0; k < perm.size() && identity; ++k)
+    identity = perm[k] == static_cast<Index>(k);
+  if (identity) return;
   {
     std::vector<Vec3> t;
     apply(x, perm, t);

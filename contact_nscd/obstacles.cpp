@@ -320,7 +320,7 @@ void Obstacles::add_rectangle(FiniteKind kind, const Vec3& corner, const Vec3& e
   f.l2 = l2;
   f.half_thickness = half_thickness;
   f.group = group;
-  finites_.push_back(f);
+  push_finite(f);
 }
 
 void Obstacles::add_plate(const Vec3& corner, const Vec3& edge1, const Vec3& edge2,
@@ -348,7 +348,7 @@ void Obstacles::add_cylinder(const Vec3& centre, const Vec3& axis, double length
   f.l2 = radius;
   f.caps = caps;
   f.group = group;
-  finites_.push_back(f);
+  push_finite(f);
 }
 
 namespace {
@@ -461,8 +461,10 @@ int Obstacles::group_of(ContactKind kind, Index prim) const {
   }
 }
 
-std::vector<Vec3> Obstacles::finite_samples(Index k) const {
-  const Finite& f = finites_[k];
+namespace {
+
+/// The rest sample points of a finite primitive (Obstacles::finite_samples).
+std::vector<Vec3> rest_samples(const Finite& f) {
   if (f.kind != FiniteKind::cylinder)
     return {f.o, f.o + f.l1 * f.e1, f.o + f.l2 * f.e2, f.o + f.l1 * f.e1 + f.l2 * f.e2};
   std::vector<Vec3> pts;
@@ -478,16 +480,30 @@ std::vector<Vec3> Obstacles::finite_samples(Index k) const {
   return pts;
 }
 
-std::pair<Vec3, Vec3> Obstacles::finite_bounds(Index k) const {
+}  // namespace
+
+void Obstacles::push_finite(const Finite& f) {
+  finites_.push_back(f);
+  samples_.push_back(rest_samples(f));
+  rest_bounds_.emplace_back();
+  rest_bounds_.back() = finite_bounds_from_samples(static_cast<Index>(finites_.size()) - 1, false);
+}
+
+std::pair<Vec3, Vec3> Obstacles::finite_bounds_from_samples(Index k, bool displaced) const {
   const Finite& f = finites_[k];
   Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
   for (const Vec3& p : finite_samples(k)) {
-    const Vec3 x = p + displacement(f.group, p);
+    const Vec3 x = displaced ? Vec3(p + displacement(f.group, p)) : p;
     lo = lo.cwiseMin(x);
     hi = hi.cwiseMax(x);
   }
   const double pad = f.kind == FiniteKind::cylinder ? f.l2 : f.half_thickness;
   return {lo.array() - pad, hi.array() + pad};
+}
+
+std::pair<Vec3, Vec3> Obstacles::finite_bounds(Index k) const {
+  // a fixed primitive's bounds are its rest bounds (p + 0 = p: the same numbers)
+  return finite_moves(k) ? finite_bounds_from_samples(k, true) : rest_bounds_[k];
 }
 
 double Obstacles::max_finite_speed(double t, double h) const {

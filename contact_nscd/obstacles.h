@@ -195,7 +195,14 @@ class Obstacles {
   int group_of(ContactKind kind, Index prim) const;
   /// The points where a finite primitive's displacement bounds are taken (rest: corners,
   /// end centres and rim points); the bilinear corner amplitudes peak at plate corners.
-  std::vector<Vec3> finite_samples(Index k) const;
+  /// (Computed once when the primitive is added: the bounds and speeds of every sub-step read
+  /// them.)
+  const std::vector<Vec3>& finite_samples(Index k) const { return samples_[k]; }
+  /// Whether finite primitive k's group has a driver that moves its geometry.
+  bool finite_moves(Index k) const {
+    const auto& drv = groups_[finites_[k].group].driver;
+    return drv && drv->moves_geometry();
+  }
   /// Driver displacement at rest point p0 of group g at the current time.
   Vec3 displacement(int g, const Vec3& p0) const;
   /// Current bounding box of finite primitive k (its displaced samples, the cylinder's full
@@ -216,6 +223,10 @@ class Obstacles {
                      double half_thickness, int group);
   /// The contact of x with finite primitive f in its rest placement.
   static ObstacleContact rest_contact(const Finite& f, const Vec3& x);
+  /// Append a finite primitive with its samples and rest bounds.
+  void push_finite(const Finite& f);
+  /// finite_bounds from the samples, displaced to the current time or at rest.
+  std::pair<Vec3, Vec3> finite_bounds_from_samples(Index k, bool displaced) const;
   /// contact() for triangles, segments and finite primitives.
   ObstacleContact contact_off_plane(ContactKind kind, Index prim, const Vec3& x, double r) const;
   int dim_;
@@ -226,6 +237,8 @@ class Obstacles {
   std::vector<Triangle> triangles_;
   std::vector<Segment> segments_;
   std::vector<Finite> finites_;
+  std::vector<std::vector<Vec3>> samples_;              ///< finite_samples, per finite
+  std::vector<std::pair<Vec3, Vec3>> rest_bounds_;       ///< finite_bounds at rest, per finite
   std::vector<Vec3> vertex0_, vertex_;
   std::vector<int> vertex_group_;
   std::vector<std::pair<const void*, Index>> vertex_source_;
