@@ -273,10 +273,12 @@ void ContactDetection::fixed_finite_contacts(const Grains& g, const Obstacles& o
                                              const Vec3& blo, const Vec3& bhi, double pad,
                                              double alert, std::vector<Candidate>& out) const {
   // for_grains_in_box's grains (those of the cells the padded box overlaps, in cell order,
-  // i.e. in order_), without the exact test for those outside the padded box: a fixed
-  // primitive lies inside its bounds, so such a grain's distance exceeds pad = r_max + alert
-  // and its gap alert (eps: far above the rounding of the distance, far below any gap).
+  // i.e. in order_), without the exact test for those outside the padded box: a fixed plate or
+  // cylinder lies inside its bounds, so such a grain's distance exceeds pad = r_max + alert and
+  // its gap alert (eps: far above the rounding of the distance, far below any gap). Not for a
+  // one-sided wall: a grain behind it has a negative distance however far (an inactive row).
   const int dim = g.dim();
+  const bool box_test = obs.finites()[k].kind != FiniteKind::wall;
   const double eps = 1e-6 * pad;
   const Vec3 lo = blo.array() - pad, hi = bhi.array() + pad;
   long r0[3] = {0, 0, 0}, r1[3] = {0, 0, 0};
@@ -290,7 +292,7 @@ void ContactDetection::fixed_finite_contacts(const Grains& g, const Obstacles& o
     const Index i = order_[m];
     const Vec3& x = g.x[i];
     bool outside = false;
-    for (int d = 0; d < dim; ++d) outside |= x[d] < lo[d] - eps || x[d] > hi[d] + eps;
+    for (int d = 0; d < dim && box_test; ++d) outside |= x[d] < lo[d] - eps || x[d] > hi[d] + eps;
     if (outside) continue;
     const long c = cell_of_[i];
     const long cc[3] = {c % nx, (c / nx) % nc_[1], c / nxy};

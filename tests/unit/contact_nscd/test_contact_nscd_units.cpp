@@ -13,6 +13,7 @@
 #include "contact_nscd/grain_fill.h"
 #include "contact_nscd/grain_system.h"
 #include "contact_nscd/grains.h"
+#include "contact_nscd/kinematic_driver.h"
 #include "contact_nscd/obstacles.h"
 
 using namespace sortflow;
@@ -149,6 +150,68 @@ TEST_CASE("cell-grid detection finds exactly the brute-force candidates", "[unit
     for (Index i = 1; i < g.size(); ++i) mean_step += (g.x[i] - g.x[i - 1]).norm() / g.size();
     CHECK(mean_step < 0.5 * (f.hi - f.lo).norm());
   }
+}
+
+TEST_CASE("the sorted sweep of a small system gives the grid's candidates in the grid's order",
+          "[unit][nscd]") {
+  // Up to ContactDetection's sweep limit the grain pairs and the fixed finite primitives'
+  // candidates are found without the grid's cells; the list must be the grid's, element by
+  // element (the solve's row order and so its answers depend on it). Exact comparison: the
+  // same pairs tested with the same arithmetic. A dense fill, and a sparse stream over a long
+  // machine (the belt sorter's case: few, large cells) with plates, a wall and a cylinder,
+  // fixed and moving; with and without the permutation by cell.
+  for (int dim : {2, 3})
+    for (bool sparse : {false, true})
+      for (bool permute : {true, false}) {
+        FillSpec f;
+        f.dim = dim;
+        f.lo = Vec3(0, 0, 0);
+        f.hi = sparse ? (dim == 3 ? Vec3(0.6, 0.16, 0.3) : Vec3(0.6, 0.3, 0))
+                      : (dim == 3 ? Vec3(0.08, 0.08, 0.08) : Vec3(0.2, 0.2, 0));
+        f.r_min = 0.002;
+        f.r_max = 0.004;
+        f.n_max = sparse ? 60 : 400;
+        f.seed = 7;
+        FilledGrains fg = random_fill(f);
+        Grains g(dim);
+        for (std::size_t i = 0; i < fg.x.size(); ++i) g.add(fg.x[i], fg.radius[i], 2500, 0);
+        if (sparse)  // pairs 0.1 mm apart on the plate below, as on a belt
+          for (int k = 0; k < 6; ++k)
+            for (double dx : {0.0, 0.0071})
+              g.add(Vec3(0.1 + 0.05 * k + dx, 0.05, dim == 3 ? 0.0085 : 0.0), 0.0035, 2500, 0);
+        Obstacles o(dim);
+        o.add_box_container(f.lo, f.hi, {"-y"}, o.add_group("box", 1));
+        if (dim == 3) {
+          const int fixed = o.add_group("fixed", 1);
+          o.add_plate(Vec3(0, 0, 0.004), Vec3(0.6, 0, 0), Vec3(0, 0.16, 0), 0.001, fixed);
+          o.add_wall(Vec3(0, 0.08, 0), Vec3(0.6, 0, 0), Vec3(0, 0, 0.03), fixed);
+          o.add_cylinder(Vec3(0.3, 0.08, 0.1), Vec3(0, 1, 0), 0.16, 0.02, true, fixed);
+          const int lifted =
+              o.add_group("lifted", 1, std::make_unique<TranslationDriver>(Vec3(0, 0, 0.5), 0, 1));
+          o.add_plate(Vec3(0.2, 0, 0.05), Vec3(0.1, 0, 0), Vec3(0, 0.16, 0), 0.001, lifted);
+          o.update(0.01);
+        }
+        const double alert = 0.001;
+        Grains g_grid = g, g_sweep = g;
+        ContactDetection grid, sweep;
+        grid.set_sweep_limit(-1);  // always the grid's cells
+        std::vector<Candidate> c_grid, c_sweep;
+        grid.build(g_grid, o, alert, permute, c_grid);
+        sweep.build(g_sweep, o, alert, permute, c_sweep);
+        INFO("dim " << dim << (sparse ? " sparse" : " dense") << " permute " << permute);
+        REQUIRE(g.size() <= 2048);
+        REQUIRE(c_grid.size() == c_sweep.size());
+        long n_finite = 0, n_grain = 0;
+        for (std::size_t k = 0; k < c_grid.size(); ++k) {
+          const Candidate &a = c_grid[k], &b = c_sweep[k];
+          CHECK((a.a == b.a && a.b == b.b && a.prim == b.prim && a.kind == b.kind));
+          n_finite += a.kind == ContactKind::finite;
+          n_grain += a.kind == ContactKind::grain;
+        }
+        CHECK(g_grid.id == g_sweep.id);
+        CHECK(n_grain > 5);
+        if (dim == 3 && sparse) CHECK(n_finite > 5);
+      }
 }
 
 TEST_CASE("a free spinning sphere turns by w t about w (small and large angles per step)",
