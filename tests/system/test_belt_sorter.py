@@ -8,7 +8,8 @@ demo:  cases/belt_sorter/demo.toml run in full (4 s, 3 s of feed at 20 g/s): the
        post` writes its plots.
 sweep: `sortflow sweep demo.toml --vary belt.speed=1.1,1.3,1.5 --jobs 2` (1.5 s each, 1 s of feed):
        three rows in summary.csv with the sorter's metrics; the grains reach the belt end at
-       about each belt speed.
+       about each belt speed; `sortflow post` of the sweep plots the transport metrics against the
+       speed (sorter_vs_speed.png).
 vibrating: cases/belt_sorter/demo_vibrating.toml (a 40 g batch on a vibrating feeder, 4 s): the
        ledger balances, the batch is fed to within one grain, grains reach the accept bin.
 bad:   bad input is refused with exit 2 naming the key and the line, before computing.
@@ -132,6 +133,11 @@ def sweep():
         V, vx = float(r["belt.speed"]), float(r.get("stream_vx_mean", "nan"))
         check(abs(vx - V) < 0.16 * V, f"{r['variant']}: mean x velocity at the belt end {vx:.4g} m/s within 16 % "
                                       f"of {V}")
+    # `sortflow post` of the sweep folder runs post/plot_sweep.py: the sorter's four transport
+    # metrics against the swept belt speed.
+    p = run([EXE, "post", str(OUT)])
+    check(p.returncode == 0, "sortflow post of the sweep exits 0")
+    check((OUT / "sorter_vs_speed.png").exists(), "post wrote sorter_vs_speed.png")
 
 
 def vibrating():
