@@ -37,6 +37,7 @@ void ContactDetection::build(Grains& g, const Obstacles& obs, double alert, bool
   }
   make_grid(g, alert);
   sort_into_cells(g, sort_by_cell);
+  if (g.size() <= sweep_limit_) decode_cells();
   x_build_ = g.x;
   find_grain_pairs(g, alert, out);
   find_plane_contacts(g, obs, alert, out);
@@ -152,6 +153,17 @@ void ContactDetection::find_grain_pairs(const Grains& g, double alert,
   for (auto& l : local) out.insert(out.end(), l.begin(), l.end());
 }
 
+void ContactDetection::decode_cells() {
+  const Index n = static_cast<Index>(cell_of_.size());
+  const long nx = nc_[0], nxy = nc_[0] * nc_[1];
+  cell_xyz_.resize(n);
+  for (Index i = 0; i < n; ++i) {
+    const long c = cell_of_[i];
+    cell_xyz_[i] = {static_cast<int>(c % nx), static_cast<int>((c / nx) % nc_[1]),
+                    static_cast<int>(c / nxy)};
+  }
+}
+
 void ContactDetection::sweep_grain_pairs(const Grains& g, double alert,
                                          std::vector<Candidate>& out) {
   // The grid's list, found without visiting its cells. For grain k of the cell order (order_),
@@ -171,11 +183,9 @@ void ContactDetection::sweep_grain_pairs(const Grains& g, double alert,
   for (Index k = 0; k < n; ++k) sweep_[k] = {g.x[order_[k]][axis], k};
   std::sort(sweep_.begin(), sweep_.end());
   const double reach_max = 2 * g.max_radius() + alert;
-  const long nx = nc_[0], nxy = nc_[0] * nc_[1];
   auto neighbours = [&](Index i, Index j) {
-    const long ci = cell_of_[i], cj = cell_of_[j];
-    return std::abs(ci % nx - cj % nx) <= 1 && std::abs((ci / nx) % nc_[1] - (cj / nx) % nc_[1]) <= 1 &&
-           std::abs(ci / nxy - cj / nxy) <= 1;
+    const auto &a = cell_xyz_[i], &b = cell_xyz_[j];
+    return std::abs(a[0] - b[0]) <= 1 && std::abs(a[1] - b[1]) <= 1 && std::abs(a[2] - b[2]) <= 1;
   };
   found_.clear();
   for (Index t = 0; t < n; ++t) {
@@ -287,15 +297,13 @@ void ContactDetection::fixed_finite_contacts(const Grains& g, const Obstacles& o
     r1[d] = static_cast<long>(std::floor((hi[d] - lo_[d]) / cell_));
     if (r1[d] < 0 || r0[d] >= nc_[d]) return;
   }
-  const long nx = nc_[0], nxy = nc_[0] * nc_[1];
   for (Index m = 0; m < g.size(); ++m) {
     const Index i = order_[m];
     const Vec3& x = g.x[i];
     bool outside = false;
     for (int d = 0; d < dim && box_test; ++d) outside |= x[d] < lo[d] - eps || x[d] > hi[d] + eps;
     if (outside) continue;
-    const long c = cell_of_[i];
-    const long cc[3] = {c % nx, (c / nx) % nc_[1], c / nxy};
+    const auto& cc = cell_xyz_[i];
     bool in_cells = true;
     for (int d = 0; d < dim; ++d) in_cells &= cc[d] >= r0[d] && cc[d] <= r1[d];
     if (in_cells && obs.closest_on_finite(k, x).dist - g.radius[i] < alert)

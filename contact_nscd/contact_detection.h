@@ -62,6 +62,8 @@ class ContactDetection {
   /// The grain pairs closer than alert (half stencil: each pair once), in parallel over
   /// contiguous chunks of grains (deterministic concatenation).
   void find_grain_pairs(const Grains& grains, double alert, std::vector<Candidate>& out);
+  /// cell_xyz_ from cell_of_ (the sorted paths test cell coordinates, not indices).
+  void decode_cells();
   /// find_grain_pairs for up to sweep_limit grains: the same list by a sort along the
   /// longest axis (the grid of a sparse stream over a large machine has few, large cells).
   void sweep_grain_pairs(const Grains& grains, double alert, std::vector<Candidate>& out);
@@ -91,6 +93,7 @@ class ContactDetection {
   Index sweep_limit_ = 2048;
   std::vector<std::pair<double, Index>> sweep_;  ///< (coordinate, position in order_)
   std::vector<std::pair<Index, Index>> found_;   ///< pairs of positions in order_
+  std::vector<std::array<int, 3>> cell_xyz_;     ///< each grain's cell coordinates (sorted paths)
 };
 
 }  // namespace sortflow::nscd
