@@ -178,7 +178,7 @@ class OneWayField {
     bool jet = false;       ///< a jet copy: offset is the origin o_k
     Vec3 axis = Vec3::UnitX();         ///< a_k (jet copies)
     Mat3 rotation = Mat3::Identity();  ///< R_k (jet copies of a 3D field)
-    Vec3 world_lo, world_hi;           ///< the world box (jet copies)
+    Vec3 world_lo = Vec3::Zero(), world_hi = Vec3::Zero();  ///< the world box (jet copies)
   };
   /// The copies whose box may hold a point, by bins along one axis (CSR, copies in
   /// increasing index order in each bin).
