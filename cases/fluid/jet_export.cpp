@@ -75,7 +75,12 @@ void export_jet_field(const std::filesystem::path& dir, const Mesh& mesh,
     }
     out.write(fluid.time(), fields);
   }
-  coupling::write_jet_frame(dir / "jet_field.h5", frame);
+  // The frame goes into a copy, renamed over jet_field.h5 once whole: HDF5 changes metadata in
+  // place, so a kill while it wrote into the file itself could damage the field (core/step_files.h).
+  const std::filesystem::path h5 = dir / "jet_field.h5", tmp = dir / "jet_field.h5.tmp";
+  std::filesystem::copy_file(h5, tmp, std::filesystem::copy_options::overwrite_existing);
+  coupling::write_jet_frame(tmp, frame);
+  std::filesystem::rename(tmp, h5);
   std::printf(
       "jet field: %s (%s), nozzle exit at (%.6g, %.6g, %.6g) m, axis (%.4g, %.4g, %.4g), d %.6g m, "
       "U %.6g m/s\n",
